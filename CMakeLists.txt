@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(hybridmap VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(HYBRIDMAP_BUILD_TESTS "Build the tests" ON)
+option(HYBRIDMAP_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(HYBRIDMAP_WITH_OPEN3D "Build the Open3D comparison benchmarks (needs libopen3d-dev)" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+include(cmake/Dependencies.cmake)
+include(cmake/HybridmapHelpers.cmake)
+
+if(HYBRIDMAP_BUILD_TESTS)
+  enable_testing()
+endif()
+
+add_subdirectory(src/hybridmap/core)
+add_subdirectory(src/hybridmap/io)
+add_subdirectory(src/hybridmap/mapping)
+add_subdirectory(src/hybridmap/eval)
+add_subdirectory(apps/hybridmap)
+if(HYBRIDMAP_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(HYBRIDMAP_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,25 @@
+# hybridmap_module(NAME SOURCES ... DEPS ...): one static library per module, named hybridmap_<NAME>.
+# The dependency direction (core <- io <- {mapping, eval, ...} <- apps) is expressed by DEPS only.
+function(hybridmap_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(hybridmap_${name} STATIC ${ARG_SOURCES})
+  add_library(hybridmap::${name} ALIAS hybridmap_${name})
+  target_include_directories(hybridmap_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(hybridmap_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  set_target_properties(hybridmap_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# hybridmap_test(NAME SOURCES ... DEPS ... LABELS ...): a GoogleTest executable registered with CTest.
+function(hybridmap_test name)
+  if(NOT HYBRIDMAP_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE HYBRIDMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()

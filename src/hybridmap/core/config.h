@@ -1,0 +1,223 @@
+#pragma once
+/// Configuration: plain structs with defaults that declare their fields once, in a Visit method:
+///
+///   struct TsdfOptions {
+///     double voxel_size_m = 0.02;
+///     template <typename V> void Visit(V& v) { v("voxel_size_m", voxel_size_m, "voxel edge"); }
+///     Status Validate() const;
+///   };
+///
+/// Fields are bool, int, double, float, std::string, or nested structs with their own Visit.
+/// From that one declaration come YAML reading (unknown keys are errors), YAML writing (the
+/// effective config beside every output), `key.sub=value` overrides, and a listing for --help.
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <type_traits>
+
+#include "hybridmap/core/status.h"
+
+namespace hybridmap::config {
+
+namespace internal {
+
+template <typename T>
+constexpr bool kIsSection = !std::is_arithmetic_v<T> && !std::is_same_v<T, std::string>;
+
+template <typename T>
+std::string TypeName() {
+  if constexpr (std::is_same_v<T, bool>) return "a boolean (true/false)";
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) return "an integer";
+  if constexpr (std::is_floating_point_v<T>) return "a number";
+  return "a string";
+}
+
+class YamlWriter {
+ public:
+  explicit YamlWriter(YAML::Node node) : node_(std::move(node)) {}
+  template <typename F>
+  void operator()(const char* name, F& field, const char* /*doc*/) {
+    if constexpr (kIsSection<F>) {
+      YamlWriter sub{YAML::Node(YAML::NodeType::Map)};
+      field.Visit(sub);
+      node_[name] = sub.node_;
+    } else {
+      node_[name] = field;
+    }
+  }
+  YAML::Node node_;
+};
+
+class YamlReader {
+ public:
+  YamlReader(const YAML::Node& node, std::string prefix) : node_(node), prefix_(std::move(prefix)) {}
+
+  template <typename F>
+  void operator()(const char* name, F& field, const char* /*doc*/) {
+    known_.insert(name);
+    if (!status_.ok()) return;
+    const YAML::Node child = node_[name];
+    if (!child) return;
+    const std::string key = prefix_ + name;
+    if constexpr (kIsSection<F>) {
+      if (!child.IsMap()) {
+        status_ = InvalidArgumentError("config key '" + key + "' must be a section (a map)");
+        return;
+      }
+      YamlReader sub(child, key + ".");
+      field.Visit(sub);
+      status_ = sub.Finish();
+    } else {
+      if (!child.IsScalar()) {
+        status_ = InvalidArgumentError("config key '" + key + "' must be " + TypeName<F>());
+        return;
+      }
+      try {
+        field = child.as<F>();
+      } catch (const YAML::Exception&) {
+        status_ = InvalidArgumentError("config key '" + key + "' has value '" + child.Scalar() +
+                                       "', which is not " + TypeName<F>());
+      }
+    }
+  }
+
+  /// The first error seen, or an error naming the first unknown key.
+  Status Finish() const {
+    if (!status_.ok()) return status_;
+    for (const auto& kv : node_) {
+      const std::string k = kv.first.as<std::string>();
+      if (!known_.contains(k)) {
+        std::string list;
+        for (const std::string& s : known_) list += (list.empty() ? "" : ", ") + s;
+        return InvalidArgumentError("unknown config key '" + prefix_ + k + "' (known here: " +
+                                    list + ")");
+      }
+    }
+    return Status::Ok();
+  }
+
+ private:
+  const YAML::Node& node_;
+  std::string prefix_;
+  std::set<std::string> known_;
+  Status status_;
+};
+
+class Describer {
+ public:
+  explicit Describer(std::string prefix) : prefix_(std::move(prefix)) {}
+  template <typename F>
+  void operator()(const char* name, F& field, const char* doc) {
+    if constexpr (kIsSection<F>) {
+      Describer sub(prefix_ + name + ".");
+      field.Visit(sub);
+      out_ << sub.out_.str();
+    } else {
+      YAML::Emitter e;
+      e << field;
+      out_ << "  " << prefix_ << name << " = " << e.c_str() << "\n      " << doc << "\n";
+    }
+  }
+  std::ostringstream out_;
+
+ private:
+  std::string prefix_;
+};
+
+}  // namespace internal
+
+template <typename T>
+YAML::Node ToYaml(const T& options) {
+  internal::YamlWriter writer{YAML::Node(YAML::NodeType::Map)};
+  const_cast<T&>(options).Visit(writer);  // Visit only reads through the writer.
+  return writer.node_;
+}
+
+template <typename T>
+std::string ToYamlString(const T& options) {
+  YAML::Emitter e;
+  e << ToYaml(options);
+  return std::string(e.c_str()) + "\n";
+}
+
+/// Reads the keys present in `node` into `options` (absent keys keep their values). `where`
+/// (a file name, say) prefixes every error message.
+template <typename T>
+Status FromYaml(const YAML::Node& node, T* options, std::string_view where) {
+  if (!node || node.IsNull()) return Status::Ok();
+  if (!node.IsMap()) return InvalidArgumentError(std::string(where) + ": config must be a map");
+  internal::YamlReader reader(node, "");
+  options->Visit(reader);
+  return reader.Finish().WithContext(where);
+}
+
+/// Loads a YAML file into `options` (keys absent from the file keep their values).
+template <typename T>
+Status LoadFile(const std::string& path, T* options) {
+  YAML::Node node;
+  try {
+    node = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    return NotFoundError("cannot open config file '" + path + "'");
+  } catch (const YAML::Exception& e) {
+    return InvalidArgumentError("config file '" + path + "' is not valid YAML: " + e.what());
+  }
+  return FromYaml(node, options, path);
+}
+
+/// Applies "section.key=value" to `options`. Fails on an unknown key or a value of the wrong type.
+template <typename T>
+Status ApplyOverride(std::string_view assignment, T* options) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string_view::npos || eq == 0) {
+    return InvalidArgumentError("override '" + std::string(assignment) +
+                                "' is not of the form key=value");
+  }
+  const std::string key(assignment.substr(0, eq));
+  const std::string value(assignment.substr(eq + 1));
+  YAML::Node root = ToYaml(*options);
+  YAML::Node node = root;
+  std::string part;
+  std::istringstream parts(key);
+  std::vector<std::string> path;
+  while (std::getline(parts, part, '.')) path.push_back(part);
+  for (size_t i = 0; i < path.size(); ++i) {
+    if (!node.IsMap() || !node[path[i]]) {
+      return InvalidArgumentError("unknown config key '" + key + "' in override '" +
+                                  std::string(assignment) + "'");
+    }
+    if (i + 1 < path.size()) {
+      node.reset(node[path[i]]);
+    } else {
+      if (node[path[i]].IsMap()) {
+        return InvalidArgumentError("config key '" + key + "' is a section, not a value");
+      }
+      node[path[i]] = value;
+    }
+  }
+  return FromYaml(root, options, "override '" + std::string(assignment) + "'");
+}
+
+/// One line per key, "  key = default" and its documentation, for --help.
+template <typename T>
+std::string Describe(const T& options) {
+  internal::Describer d("");
+  const_cast<T&>(options).Visit(d);
+  return d.out_.str();
+}
+
+/// Writes the effective config as YAML.
+template <typename T>
+Status WriteFile(const std::string& path, const T& options) {
+  std::ofstream out(path);
+  if (!out) return IoError("cannot write config file '" + path + "'");
+  out << ToYamlString(options);
+  return out ? Status::Ok() : IoError("failed writing config file '" + path + "'");
+}
+
+}  // namespace hybridmap::config

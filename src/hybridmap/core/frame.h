@@ -1,0 +1,24 @@
+#pragma once
+/// A frame: a colour image with its pose, intrinsics, timestamp and index, and optionally a
+/// sensor depth image (which may have its own size and intrinsics, registered to the colour
+/// camera: same pose).
+
+#include <optional>
+
+#include "hybridmap/core/camera.h"
+#include "hybridmap/core/image.h"
+#include "hybridmap/core/transform.h"
+
+namespace hybridmap {
+
+struct Frame {
+  int index = 0;
+  double timestamp_s = 0.0;
+  ColorImage color;  // RGB
+  PinholeCamera color_camera;
+  std::optional<DepthImage> depth;  // metres, 0 = invalid
+  PinholeCamera depth_camera;       // valid when depth is set
+  Rigid3d world_from_camera;
+};
+
+}  // namespace hybridmap
