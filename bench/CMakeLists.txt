@@ -1,1 +1,8 @@
-
+# Whole-pipeline benches (each prints its own table). Google Benchmark micro-benchmarks sit
+# beside the code they measure (src/hybridmap/*/*_benchmark.cc).
+if(TARGET Open3D::Open3D)
+  add_executable(fusion_bench fusion_bench.cc)
+  target_link_libraries(fusion_bench PRIVATE hybridmap::mapping hybridmap::io Open3D::Open3D)
+  target_compile_definitions(fusion_bench PRIVATE HYBRIDMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(fusion_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endif()

@@ -1,1 +1,11 @@
+hybridmap_test(hololens_fusion_test
+  SOURCES hololens_fusion_test.cc
+  DEPS hybridmap::mapping hybridmap::eval hybridmap::io
+  LABELS integration)
 
+hybridmap_test(run_app_test
+  SOURCES run_app_test.cc
+  DEPS hybridmap::io nlohmann_json::nlohmann_json
+  LABELS integration)
+target_compile_definitions(run_app_test PRIVATE HYBRIDMAP_BINARY="$<TARGET_FILE:hybridmap>")
+add_dependencies(run_app_test hybridmap)

@@ -136,7 +136,8 @@ ColorImage RenderMesh(const TriangleMesh& mesh, const PinholeCamera& camera,
 }
 
 Rigid3d OverviewPose(const Eigen::Vector3f& min_corner, const Eigen::Vector3f& max_corner,
-                     const PinholeCamera& camera, const Eigen::Vector3d& up_world) {
+                     const PinholeCamera& camera, const Eigen::Vector3d& up_world,
+                     const Eigen::Vector3d& view_direction_world) {
   const Eigen::Vector3d lo = min_corner.cast<double>().cwiseMin(max_corner.cast<double>());
   const Eigen::Vector3d hi = min_corner.cast<double>().cwiseMax(max_corner.cast<double>());
   const Eigen::Vector3d centre = 0.5 * (lo + hi);
@@ -150,9 +151,11 @@ Rigid3d OverviewPose(const Eigen::Vector3f& min_corner, const Eigen::Vector3f& m
   const Eigen::Vector3d h2 = up.cross(h1);
   const double elevation = 35.0 * std::numbers::pi / 180.0,
                azimuth = 45.0 * std::numbers::pi / 180.0;
+  Eigen::Vector3d horizontal = std::cos(azimuth) * h1 + std::sin(azimuth) * h2;
+  const Eigen::Vector3d hint = view_direction_world - view_direction_world.dot(up) * up;
+  if (hint.norm() > 1e-6 * std::max(1.0, view_direction_world.norm())) horizontal = -hint.normalized();
   const Eigen::Vector3d towards_camera =
-      std::cos(elevation) * (std::cos(azimuth) * h1 + std::sin(azimuth) * h2) +
-      std::sin(elevation) * up;
+      std::cos(elevation) * horizontal + std::sin(elevation) * up;
 
   // Camera axes in world: z forward (to the centre), y down (image up along `up`), x = y cross z.
   const Eigen::Vector3d z_axis = -towards_camera;

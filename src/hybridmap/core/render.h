@@ -49,9 +49,12 @@ ColorImage RenderMesh(const TriangleMesh& mesh, const PinholeCamera& camera,
 /// `up_world`, 45 degrees around it, with the image's up along `up_world`, just far enough that
 /// all 8 corners project inside `camera`'s image with a margin of 5% of its smaller side.
 /// `up_world` is the world's up direction (normalised here); when gravity is unknown pass the
-/// mean camera up (the cameras' -y axes in world). A zero `up_world` means world +z.
+/// mean camera up (the cameras' -y axes in world). A zero `up_world` means world +z. A non-zero
+/// `view_direction_world` (say, the cameras' mean viewing direction) replaces the 45-degree
+/// azimuth: the overview then looks the way it points, seen from above.
 Rigid3d OverviewPose(const Eigen::Vector3f& min_corner, const Eigen::Vector3f& max_corner,
-                     const PinholeCamera& camera, const Eigen::Vector3d& up_world);
+                     const PinholeCamera& camera, const Eigen::Vector3d& up_world,
+                     const Eigen::Vector3d& view_direction_world = Eigen::Vector3d::Zero());
 
 /// Draws the polyline through `points_camera` (camera frame, metres) into `image`, `width_px`
 /// pixels wide. Parts behind the camera are clipped. With `depth` (same size as `image`, e.g.

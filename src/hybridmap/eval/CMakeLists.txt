@@ -1,6 +1,6 @@
 hybridmap_module(eval
-  SOURCES reconstruction.cc
-  DEPS hybridmap::core nanoflann::nanoflann nlohmann_json::nlohmann_json)
+  SOURCES reconstruction.cc reconstruction_files.cc
+  DEPS hybridmap::io hybridmap::core nanoflann::nanoflann nlohmann_json::nlohmann_json)
 
 hybridmap_test(eval_test
   SOURCES reconstruction_test.cc

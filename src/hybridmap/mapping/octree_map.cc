@@ -1,0 +1,98 @@
+#include "hybridmap/mapping/octree_map.h"
+
+#include <fmt/format.h>
+#include <octomap/OcTree.h>
+
+#include "hybridmap/io/octree_io.h"
+
+namespace hybridmap {
+
+Status OctreeOptions::Validate() const {
+  if (!(resolution_m >= 0.005 && resolution_m <= 2.0)) {
+    return InvalidArgumentError(fmt::format("octree.resolution_m = {} must be in [0.005, 2] m", resolution_m));
+  }
+  if (!(occupancy_threshold > 0.0 && occupancy_threshold < 1.0)) {
+    return InvalidArgumentError(
+        fmt::format("octree.occupancy_threshold = {} must be in (0, 1)", occupancy_threshold));
+  }
+  if (!(prob_hit > 0.5 && prob_hit < 1.0)) {
+    return InvalidArgumentError(fmt::format("octree.prob_hit = {} must be in (0.5, 1)", prob_hit));
+  }
+  if (!(prob_miss > 0.0 && prob_miss < 0.5)) {
+    return InvalidArgumentError(fmt::format("octree.prob_miss = {} must be in (0, 0.5)", prob_miss));
+  }
+  if (!(max_depth_m > 0)) {
+    return InvalidArgumentError(fmt::format("octree.max_depth_m = {} must be positive", max_depth_m));
+  }
+  if (pixel_stride < 1) {
+    return InvalidArgumentError(fmt::format("octree.pixel_stride = {} must be >= 1", pixel_stride));
+  }
+  return Status::Ok();
+}
+
+OctreeMap::OctreeMap(const OctreeOptions& options)
+    : options_(options), tree_(std::make_unique<octomap::OcTree>(options.resolution_m)) {
+  HM_CHECK(options.Validate().ok()) << options.Validate().ToString();
+  tree_->setOccupancyThres(options.occupancy_threshold);
+  tree_->setProbHit(options.prob_hit);
+  tree_->setProbMiss(options.prob_miss);
+}
+
+OctreeMap::~OctreeMap() = default;
+
+Status OctreeMap::Integrate(const MapInput& in) {
+  if (in.depth == nullptr || in.depth->empty()) return InvalidArgumentError("octree: no depth image to integrate");
+  HM_RETURN_IF_ERROR(in.depth_camera.Validate().WithContext("octree: depth camera"));
+  const DepthImage& depth = *in.depth;
+  const PinholeCamera& cam = in.depth_camera;
+  const Eigen::Matrix3d r = in.world_from_camera.RotationMatrix();
+  const Eigen::Vector3d t = in.world_from_camera.translation();
+  octomap::Pointcloud cloud;
+  cloud.reserve(depth.size() / (options_.pixel_stride * options_.pixel_stride));
+  const int s = options_.pixel_stride;
+  for (int y = s / 2; y < depth.height(); y += s) {
+    const float* row = depth.Row(y);
+    for (int x = s / 2; x < depth.width(); x += s) {
+      const double d = row[x];
+      if (!(d > 0.0 && d <= options_.max_depth_m)) continue;
+      const Eigen::Vector3d p = r * cam.Unproject(x, y, d) + t;
+      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+    }
+  }
+  const octomap::point3d origin(static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z()));
+  tree_->insertPointCloud(cloud, origin, options_.max_range_m, /*lazy_eval=*/false, options_.discretize);
+  points_ += cloud.size();
+  ++frames_;
+  return Status::Ok();
+}
+
+int OctreeMap::Occupancy(const Eigen::Vector3d& p) const {
+  const octomap::OcTreeNode* node = tree_->search(p.x(), p.y(), p.z());
+  if (node == nullptr) return -1;
+  return tree_->isNodeOccupied(node) ? 1 : 0;
+}
+
+Status OctreeMap::Save(const std::filesystem::path& directory) {
+  HM_RETURN_IF_ERROR(WriteOctreeBt((directory / "octree.bt").string(), *tree_));
+  return WriteOctreeOt((directory / "octree.ot").string(), *tree_);
+}
+
+std::map<std::string, double> OctreeMap::Stats() const {
+  size_t occupied = 0, free = 0;
+  for (auto it = tree_->begin_leafs(), end = tree_->end_leafs(); it != end; ++it) {
+    if (tree_->isNodeOccupied(*it)) {
+      ++occupied;
+    } else {
+      ++free;
+    }
+  }
+  return {{"nodes", static_cast<double>(tree_->size())},
+          {"memory_bytes", static_cast<double>(tree_->memoryUsage())},
+          {"occupied_leaves", static_cast<double>(occupied)},
+          {"free_leaves", static_cast<double>(free)},
+          {"frames", static_cast<double>(frames_)},
+          {"points_inserted", static_cast<double>(points_)},
+          {"resolution_m", options_.resolution_m}};
+}
+
+}  // namespace hybridmap

@@ -1,0 +1,69 @@
+#pragma once
+/// Occupancy octree (OctoMap): each depth pixel's point is inserted with a ray from the camera
+/// centre that marks the cells along it free and the end cell occupied.
+
+#include <memory>
+
+#include "hybridmap/mapping/static_map.h"
+
+namespace octomap {
+class OcTree;
+}
+
+namespace hybridmap {
+
+struct OctreeOptions {
+  /// Leaf size (the original system's default, 5 cm).
+  double resolution_m = 0.05;
+  /// Cells above this occupancy probability count as occupied (the original: 0.7).
+  double occupancy_threshold = 0.7;
+  /// OctoMap's sensor model (its library defaults, which the original kept).
+  double prob_hit = 0.7;
+  double prob_miss = 0.4;
+  /// Rays are cut at this range (m); < 0: unlimited. Depth beyond max_depth_m is dropped first.
+  double max_range_m = -1.0;
+  double max_depth_m = 4.0;
+  /// Discretise the cloud to leaf cells before ray casting (OctoMap's `discretize`), which the
+  /// original used: one ray per distinct end cell instead of one per pixel.
+  bool discretize = true;
+  /// Use every n-th pixel in x and y.
+  int pixel_stride = 1;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("resolution_m", resolution_m, "leaf cell size (m)");
+    v("occupancy_threshold", occupancy_threshold, "occupied above this probability");
+    v("prob_hit", prob_hit, "sensor model: probability of a hit");
+    v("prob_miss", prob_miss, "sensor model: probability of a miss");
+    v("max_range_m", max_range_m, "ray length limit (m), < 0 unlimited");
+    v("max_depth_m", max_depth_m, "depth beyond this is dropped (m)");
+    v("discretize", discretize, "one ray per distinct end cell");
+    v("pixel_stride", pixel_stride, "use every n-th pixel");
+  }
+  Status Validate() const;
+};
+
+/// Not thread-safe.
+class OctreeMap final : public StaticMap {
+ public:
+  explicit OctreeMap(const OctreeOptions& options);
+  ~OctreeMap() override;
+
+  std::string name() const override { return "octree"; }
+  Status Integrate(const MapInput& input) override;
+  /// Writes octree.bt (binary, occupancy only) and octree.ot (full, with probabilities).
+  Status Save(const std::filesystem::path& directory) override;
+  std::map<std::string, double> Stats() const override;
+
+  const octomap::OcTree& tree() const { return *tree_; }
+  /// Occupancy of the leaf at p_world: +1 occupied, 0 free, -1 unknown.
+  int Occupancy(const Eigen::Vector3d& p_world) const;
+
+ private:
+  OctreeOptions options_;
+  std::unique_ptr<octomap::OcTree> tree_;
+  size_t frames_ = 0;
+  size_t points_ = 0;
+};
+
+}  // namespace hybridmap

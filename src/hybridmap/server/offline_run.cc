@@ -1,0 +1,184 @@
+#include "hybridmap/server/offline_run.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "hybridmap/core/config.h"
+#include "hybridmap/core/log.h"
+#include "hybridmap/core/render.h"
+#include "hybridmap/core/thread_pool.h"
+#include "hybridmap/core/timing.h"
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/io/json_io.h"
+
+namespace hybridmap {
+
+Status PictureOptions::Validate() const {
+  if (width_px < 16 || height_px < 16 || width_px > 8192 || height_px > 8192) {
+    return InvalidArgumentError(
+        fmt::format("picture size {}x{} must be within 16..8192 pixels", width_px, height_px));
+  }
+  if (!(fov_deg > 5 && fov_deg < 170)) {
+    return InvalidArgumentError(fmt::format("picture.fov_deg = {} must be in (5, 170)", fov_deg));
+  }
+  return Status::Ok();
+}
+
+Status RunConfig::Validate() const {
+  if (threads < 1 || threads > 256) {
+    return InvalidArgumentError(fmt::format("threads = {} must be in [1, 256]", threads));
+  }
+  if (max_frames < 0) return InvalidArgumentError(fmt::format("max_frames = {} must be >= 0", max_frames));
+  if (frame_stride < 1) {
+    return InvalidArgumentError(fmt::format("frame_stride = {} must be >= 1", frame_stride));
+  }
+  if (first_frame < 0) return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
+  if (depth != "sensor") {
+    return InvalidArgumentError("depth = '" + depth + "' is not available (use: sensor)");
+  }
+  HM_RETURN_IF_ERROR(maps.Validate());
+  return picture.Validate();
+}
+
+namespace {
+
+nlohmann::json TimingsJson(const StageStats& stats) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [stage, s] : stats.Summaries()) {
+    out[stage] = {{"count", s.count},       {"total_s", s.total_s},     {"mean_ms", s.mean_ms},
+                  {"median_ms", s.median_ms}, {"p95_ms", s.p95_ms},     {"min_ms", s.min_ms},
+                  {"max_ms", s.max_ms}};
+  }
+  return out;
+}
+
+/// The mean of one camera axis (0 = x, 1 = y, 2 = z) in world coordinates, times `sign`.
+Eigen::Vector3d MeanCameraAxis(const std::vector<Rigid3d>& poses, int axis, double sign) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const Rigid3d& p : poses) sum += sign * p.RotationMatrix().col(axis);
+  return sum.norm() > 1e-6 ? sum.normalized() : Eigen::Vector3d::Zero();
+}
+
+/// Bounds of the central 98 % of the vertices along each axis, so that a few stray vertices do
+/// not shrink the picture.
+void RobustBounds(const TriangleMesh& mesh, Eigen::Vector3f* lo, Eigen::Vector3f* hi) {
+  std::vector<float> values(mesh.vertices.size());
+  for (int a = 0; a < 3; ++a) {
+    for (size_t i = 0; i < values.size(); ++i) values[i] = mesh.vertices[i][a];
+    const size_t k_lo = values.size() / 100, k_hi = values.size() - 1 - values.size() / 100;
+    std::nth_element(values.begin(), values.begin() + k_lo, values.end());
+    (*lo)[a] = values[k_lo];
+    std::nth_element(values.begin(), values.begin() + k_hi, values.end());
+    (*hi)[a] = values[k_hi];
+  }
+}
+
+Status WritePicture(const TriangleMesh& mesh, const std::vector<Rigid3d>& poses,
+                    const PictureOptions& options, const std::filesystem::path& path) {
+  PinholeCamera camera;
+  camera.width = options.width_px;
+  camera.height = options.height_px;
+  camera.fx = camera.fy = 0.5 * options.width_px / std::tan(0.5 * options.fov_deg * M_PI / 180.0);
+  camera.cx = 0.5 * options.width_px - 0.5;
+  camera.cy = 0.5 * options.height_px - 0.5;
+  Eigen::Vector3f lo, hi;
+  ColorImage image;
+  if (!mesh.empty()) {
+    RobustBounds(mesh, &lo, &hi);
+    const Rigid3d pose = OverviewPose(lo, hi, camera, MeanCameraAxis(poses, 1, -1.0),
+                                      MeanCameraAxis(poses, 2, 1.0));
+    image = RenderMesh(mesh, camera, pose, RenderOptions());
+  } else {
+    image = ColorImage(camera.width, camera.height, Rgb8{255, 255, 255});
+  }
+  return WriteColorPng(path.string(), image);
+}
+
+}  // namespace
+
+StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& config,
+                               const std::filesystem::path& output_dir,
+                               const std::function<void(const RunProgress&)>& progress) {
+  HM_RETURN_IF_ERROR(config.Validate());
+  if (!source.has_depth()) {
+    return FailedPreconditionError("sequence '" + source.name() +
+                                   "' has no depth images; this build fuses sensor depth only");
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(output_dir, ec);
+  if (ec) return IoError("cannot create output directory '" + output_dir.string() + "': " + ec.message());
+  HM_RETURN_IF_ERROR(config::WriteFile((output_dir / "config.yaml").string(), config));
+
+  ThreadPool pool(config.threads);
+  HM_ASSIGN_OR_RETURN(std::unique_ptr<MapSet> maps, MapSet::Make(config.maps, &pool));
+  StageStats stats;
+  std::vector<int> positions;
+  for (int i = config.first_frame; i < source.size(); i += config.frame_stride) {
+    if (config.max_frames > 0 && static_cast<int>(positions.size()) >= config.max_frames) break;
+    positions.push_back(i);
+  }
+  if (positions.empty()) {
+    return InvalidArgumentError(fmt::format("no frames selected from '{}' ({} frames, first_frame {})",
+                                            source.name(), source.size(), config.first_frame));
+  }
+  RunResult result;
+  std::vector<Rigid3d> poses;
+  const Stopwatch wall;
+  for (int position : positions) {
+    Stopwatch frame_watch;
+    StatusOr<Frame> frame = [&] {
+      ScopedTimer t(&stats, "read");
+      return source.Read(position);
+    }();
+    if (!frame.ok()) return frame.status().WithContext(fmt::format("frame {} of '{}'", position, source.name()));
+    ++result.frames;
+    poses.push_back(frame->world_from_camera);
+    if (!frame->depth.has_value()) {
+      ++result.frames_without_depth;
+    } else {
+      MapInput in;
+      in.depth = &*frame->depth;
+      in.depth_camera = frame->depth_camera;
+      in.color = &frame->color;
+      in.color_camera = frame->color_camera;
+      in.world_from_camera = frame->world_from_camera;
+      HM_RETURN_IF_ERROR(maps->Integrate(in, &stats).WithContext(fmt::format("frame {}", frame->index)));
+      ++result.frames_integrated;
+    }
+    stats.Add("frame", frame_watch.ElapsedS());
+    if (progress) progress({result.frames, static_cast<int>(positions.size()), wall.ElapsedS()});
+  }
+  const double fusion_time_s = wall.ElapsedS();
+
+  {
+    ScopedTimer t(&stats, "save_maps");
+    HM_RETURN_IF_ERROR(maps->Save(output_dir));
+  }
+  if (maps->tsdf() != nullptr) {
+    ScopedTimer t(&stats, "picture");
+    HM_RETURN_IF_ERROR(WritePicture(maps->tsdf()->ExtractMesh(), poses, config.picture, output_dir / "map.png"));
+  }
+  result.wall_time_s = wall.ElapsedS();
+
+  nlohmann::json metrics;
+  metrics["input"] = source.name();
+  metrics["frames"] = result.frames;
+  metrics["frames_integrated"] = result.frames_integrated;
+  metrics["frames_without_depth"] = result.frames_without_depth;
+  metrics["wall_time_s"] = result.wall_time_s;
+  metrics["fusion_time_s"] = fusion_time_s;
+  metrics["fusion_fps"] = result.frames / std::max(fusion_time_s, 1e-9);
+  metrics["threads"] = config.threads;
+  metrics["timings_ms"] = TimingsJson(stats);
+  nlohmann::json maps_json = nlohmann::json::object();
+  for (const auto& map : maps->maps()) maps_json[map->name()] = map->Stats();
+  metrics["maps"] = maps_json;
+  result.metrics_path = output_dir / "metrics.json";
+  HM_RETURN_IF_ERROR(WriteJsonFile(result.metrics_path.string(), metrics));
+  return result;
+}
+
+}  // namespace hybridmap

@@ -1,0 +1,77 @@
+#pragma once
+/// Offline mode: drives the static mapping pipeline from a frame source, in order, with no
+/// drops, so that results are reproducible and evaluations exact. Writes one output folder:
+/// mesh.ply, mesh.glb, octree.bt, octree.ot, config.yaml, metrics.json and map.png.
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "hybridmap/core/status.h"
+#include "hybridmap/io/sequence.h"
+#include "hybridmap/mapping/map_set.h"
+
+namespace hybridmap {
+
+struct PictureOptions {
+  int width_px = 1280;
+  int height_px = 960;
+  double fov_deg = 60.0;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("width_px", width_px, "map.png width (pixels)");
+    v("height_px", height_px, "map.png height (pixels)");
+    v("fov_deg", fov_deg, "horizontal field of view of the overview camera (degrees)");
+  }
+  Status Validate() const;
+};
+
+/// Everything `hybridmap run` can be configured with (YAML file and --set key=value).
+struct RunConfig {
+  /// Thread budget for fusion and meshing.
+  int threads = 2;
+  /// Use the first `max_frames` frames (0 = all) of every `frame_stride`-th frame.
+  int max_frames = 0;
+  int frame_stride = 1;
+  /// First position in the sequence to use.
+  int first_frame = 0;
+  /// Where depth comes from: "sensor" (the sequence's depth images).
+  std::string depth = "sensor";
+  MapSetOptions maps;
+  PictureOptions picture;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("threads", threads, "thread budget for fusion and meshing");
+    v("first_frame", first_frame, "first position in the sequence to use");
+    v("max_frames", max_frames, "number of frames to use (0 = all)");
+    v("frame_stride", frame_stride, "use every n-th frame");
+    v("depth", depth, "depth source: sensor");
+    v("maps", maps, "static maps");
+    v("picture", picture, "map.png");
+  }
+  Status Validate() const;
+};
+
+struct RunProgress {
+  int done = 0;
+  int total = 0;
+  double elapsed_s = 0;
+};
+
+struct RunResult {
+  int frames = 0;
+  int frames_integrated = 0;
+  int frames_without_depth = 0;
+  double wall_time_s = 0;
+  std::filesystem::path metrics_path;
+};
+
+/// Runs the pipeline over `source` and writes every output into `output_dir` (created).
+/// `progress` (may be empty) is called after each frame.
+StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& config,
+                               const std::filesystem::path& output_dir,
+                               const std::function<void(const RunProgress&)>& progress = {});
+
+}  // namespace hybridmap

@@ -1,0 +1,116 @@
+// End to end: the `hybridmap` program on the embedded default data writes every output, and bad
+// input gives a clear error and a non-zero exit status instead of a crash.
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "hybridmap/io/gltf.h"
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/io/octree_io.h"
+#include "hybridmap/io/ply.h"
+
+namespace hybridmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code;
+  std::string output;
+};
+
+Result RunHybridmap(const std::string& args) {
+  const std::string command = std::string(HYBRIDMAP_BINARY) + " " + args + " 2>&1";
+  std::FILE* pipe = popen(command.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
+  const int status = pclose(pipe);
+  return {WEXITSTATUS(status), out};
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("hybridmap_run_app_test_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+TEST(RunAppTest, EmbeddedDefaultWritesEveryOutput) {
+  const fs::path out = TempDir("default");
+  const Result r = RunHybridmap("run --output " + out.string() + " --frames 12 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(out.string()), std::string::npos) << "tells where the outputs are";
+  for (const char* name : {"mesh.ply", "mesh.glb", "octree.bt", "octree.ot", "config.yaml", "metrics.json", "map.png"}) {
+    ASSERT_TRUE(fs::exists(out / name)) << name;
+    EXPECT_GT(fs::file_size(out / name), 100u) << name;
+  }
+  auto mesh = ReadPlyMesh((out / "mesh.ply").string());
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  EXPECT_GT(mesh->triangles.size(), 10000u);
+  EXPECT_EQ(mesh->colors.size(), mesh->vertices.size());
+  auto glb = ReadGlb((out / "mesh.glb").string());
+  ASSERT_TRUE(glb.ok()) << glb.status().ToString();
+  EXPECT_EQ(glb->triangles.size(), mesh->triangles.size());
+  EXPECT_TRUE(ReadOctree((out / "octree.bt").string()).ok());
+  EXPECT_TRUE(ReadOctree((out / "octree.ot").string()).ok());
+  auto picture = ReadColorImage(out / "map.png");
+  ASSERT_TRUE(picture.ok());
+  size_t non_background = 0;
+  for (size_t i = 0; i < picture->size(); ++i) non_background += !(picture->data()[i] == Rgb8{255, 255, 255});
+  EXPECT_GT(non_background, picture->size() / 10) << "the map fills a good part of the picture";
+  std::ifstream metrics_file(out / "metrics.json");
+  const nlohmann::json metrics = nlohmann::json::parse(metrics_file);
+  EXPECT_EQ(metrics["frames"], 12);
+  EXPECT_EQ(metrics["frames_integrated"], 12);
+  EXPECT_GT(metrics["maps"]["tsdf"]["blocks"].get<double>(), 100);
+  EXPECT_GT(metrics["maps"]["octree"]["occupied_leaves"].get<double>(), 100);
+  EXPECT_TRUE(metrics["timings_ms"].contains("fuse_tsdf"));
+  fs::remove_all(out);
+}
+
+TEST(RunAppTest, BadInputFailsClearly) {
+  const fs::path out = TempDir("bad");
+  Result r = RunHybridmap("run --input /nonexistent/seq --output " + out.string());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("/nonexistent/seq"), std::string::npos) << r.output;
+  r = RunHybridmap("run --output " + out.string() + " --set maps.tsdf.voxel=1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("maps.tsdf.voxel"), std::string::npos) << r.output;
+  r = RunHybridmap("run --output " + out.string() + " --set maps.tsdf.voxel_size_m=-2");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("voxel_size_m"), std::string::npos) << r.output;
+  r = RunHybridmap("eval-reconstruction --reference /nonexistent/a.ply --estimate /nonexistent/b.ply");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("/nonexistent/a.ply"), std::string::npos) << r.output;
+  fs::remove_all(out);
+}
+
+TEST(RunAppTest, HelpListsOptionsWithDefaults) {
+  const Result r = RunHybridmap("run --help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--input"), std::string::npos);
+  EXPECT_NE(r.output.find("maps.tsdf.voxel_size_m = 0.02"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("maps.octree.resolution_m = 0.05"), std::string::npos);
+}
+
+TEST(RunAppTest, EvalReconstructionPrintsJson) {
+  const fs::path out = TempDir("eval");
+  ASSERT_EQ(RunHybridmap("run --output " + out.string() + " --frames 6 --quiet").exit_code, 0);
+  const std::string ply = (out / "mesh.ply").string();
+  const Result r = RunHybridmap("eval-reconstruction --reference " + ply + " --estimate " + ply);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  EXPECT_DOUBLE_EQ(j["accuracy_m"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j["completeness_m"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(j["f_score"].get<double>(), 1.0);
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace hybridmap
