@@ -1,0 +1,251 @@
+#include "hybridmap/io/sequence.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <map>
+#include <sstream>
+#include <system_error>
+
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/io/sequence_internal.h"
+#include "hybridmap/io/text_util.h"
+
+namespace hybridmap {
+
+StatusOr<SequenceFormat> ParseSequenceFormat(std::string_view name) {
+  std::string lower(name);
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (lower == "auto") return SequenceFormat::kAuto;
+  if (lower == "hybridmap") return SequenceFormat::kHybridmap;
+  if (lower == "tum") return SequenceFormat::kTumRgbd;
+  if (lower == "scannet") return SequenceFormat::kScanNet;
+  if (lower == "dvmvs") return SequenceFormat::kDeepVideoMvs;
+  return InvalidArgumentError("unknown sequence format '" + std::string(name) +
+                              "'; expected one of auto, hybridmap, tum, scannet, dvmvs");
+}
+
+std::string_view SequenceFormatName(SequenceFormat format) {
+  switch (format) {
+    case SequenceFormat::kAuto:
+      return "auto";
+    case SequenceFormat::kHybridmap:
+      return "hybridmap";
+    case SequenceFormat::kTumRgbd:
+      return "tum";
+    case SequenceFormat::kScanNet:
+      return "scannet";
+    case SequenceFormat::kDeepVideoMvs:
+      return "dvmvs";
+  }
+  return "unknown";
+}
+
+StatusOr<SequenceFormat> DetectSequenceFormat(const std::filesystem::path& dir) {
+  HM_RETURN_IF_ERROR(io_internal::CheckDirExists(dir, "sequence folder"));
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto file = [&](const char* name) { return fs::is_regular_file(dir / name, ec); };
+  const auto folder = [&](const char* name) { return fs::is_directory(dir / name, ec); };
+
+  std::vector<SequenceFormat> matches;
+  if (file("calib.json") && file("frame-000000.color.png")) {
+    matches.push_back(SequenceFormat::kHybridmap);
+  }
+  if (file("rgb.txt") && file("depth.txt") && file("groundtruth.txt")) {
+    matches.push_back(SequenceFormat::kTumRgbd);
+  }
+  if (folder("color") && folder("pose") && file("intrinsic/intrinsic_color.txt")) {
+    matches.push_back(SequenceFormat::kScanNet);
+  }
+  if (folder("images") && file("poses.txt") && file("K.txt")) {
+    matches.push_back(SequenceFormat::kDeepVideoMvs);
+  }
+  if (matches.size() == 1) return matches.front();
+  if (matches.empty()) {
+    return NotFoundError(
+        "no known sequence layout in '" + dir.string() +
+        "'; looked for: calib.json + frame-000000.color.png (hybridmap), rgb.txt + depth.txt + "
+        "groundtruth.txt (tum), color/ + pose/ + intrinsic/intrinsic_color.txt (scannet), "
+        "images/ + poses.txt + K.txt (dvmvs)");
+  }
+  std::string names;
+  for (const SequenceFormat f : matches) {
+    if (!names.empty()) names += ", ";
+    names += SequenceFormatName(f);
+  }
+  return InvalidArgumentError("sequence folder '" + dir.string() + "' matches several layouts (" +
+                              names + "); choose one explicitly");
+}
+
+StatusOr<std::unique_ptr<FrameSource>> OpenSequence(const std::filesystem::path& dir,
+                                                    SequenceFormat format) {
+  if (format == SequenceFormat::kAuto) {
+    HM_ASSIGN_OR_RETURN(format, DetectSequenceFormat(dir));
+  }
+  HM_RETURN_IF_ERROR(io_internal::CheckDirExists(dir, "sequence folder"));
+  switch (format) {
+    case SequenceFormat::kHybridmap:
+      return io_internal::OpenHybridmapSequence(dir);
+    case SequenceFormat::kTumRgbd:
+      return io_internal::OpenTumSequence(dir);
+    case SequenceFormat::kScanNet:
+      return io_internal::OpenScanNetSequence(dir);
+    case SequenceFormat::kDeepVideoMvs:
+      return io_internal::OpenDeepVideoMvsSequence(dir);
+    case SequenceFormat::kAuto:
+      break;
+  }
+  return InternalError("unhandled sequence format");
+}
+
+namespace io_internal {
+namespace {
+
+class ListedFrameSource final : public FrameSource {
+ public:
+  explicit ListedFrameSource(ListedSequence sequence) : sequence_(std::move(sequence)) {}
+
+  int size() const override { return static_cast<int>(sequence_.frames.size()); }
+  std::string name() const override { return sequence_.name; }
+  bool has_depth() const override { return sequence_.has_depth; }
+
+  StatusOr<Frame> Read(int i) const override {
+    if (i < 0 || i >= size()) {
+      return InvalidArgumentError("frame position " + std::to_string(i) + " is outside [0, " +
+                                  std::to_string(size()) + ") of sequence " + sequence_.name);
+    }
+    const FrameEntry& entry = sequence_.frames[static_cast<size_t>(i)];
+    Frame frame;
+    frame.index = entry.index;
+    frame.timestamp_s = entry.timestamp_s;
+    frame.world_from_camera = entry.world_from_camera;
+    frame.color_camera = sequence_.color_camera;
+    HM_ASSIGN_OR_RETURN(frame.color, ReadColorImage(entry.color_path));
+    HM_RETURN_IF_ERROR(CheckSize(entry.color_path, frame.color.width(), frame.color.height(),
+                                 sequence_.color_camera));
+    if (sequence_.has_depth && !entry.depth_path.empty()) {
+      HM_ASSIGN_OR_RETURN(DepthImage depth, ReadDepthPng(entry.depth_path, sequence_.depth_scale));
+      HM_RETURN_IF_ERROR(
+          CheckSize(entry.depth_path, depth.width(), depth.height(), sequence_.depth_camera));
+      if (!(sequence_.all_zero_depth_is_absent && CountValid(depth) == 0)) {
+        frame.depth = std::move(depth);
+        frame.depth_camera = sequence_.depth_camera;
+      }
+    }
+    return frame;
+  }
+
+ private:
+  static Status CheckSize(const std::filesystem::path& path, int width, int height,
+                          const PinholeCamera& camera) {
+    if (width != camera.width || height != camera.height) {
+      return InvalidArgumentError("image '" + path.string() + "' is " + std::to_string(width) +
+                                  "x" + std::to_string(height) + ", but the sequence's camera is " +
+                                  std::to_string(camera.width) + "x" +
+                                  std::to_string(camera.height));
+    }
+    return Status::Ok();
+  }
+
+  ListedSequence sequence_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> MakeListedFrameSource(ListedSequence sequence) {
+  return std::make_unique<ListedFrameSource>(std::move(sequence));
+}
+
+Status CheckFileExists(const std::filesystem::path& path, std::string_view what) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return NotFoundError(std::string(what) + " '" + path.string() + "' does not exist");
+  }
+  return Status::Ok();
+}
+
+Status CheckDirExists(const std::filesystem::path& path, std::string_view what) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(path, ec)) {
+    return NotFoundError(std::string(what) + " '" + path.string() +
+                         "' does not exist or is not a folder");
+  }
+  return Status::Ok();
+}
+
+StatusOr<std::vector<NumberedFile>> ListNumberedFiles(const std::filesystem::path& dir,
+                                                      const std::vector<std::string>& exts) {
+  HM_RETURN_IF_ERROR(CheckDirExists(dir, "folder"));
+  const auto lower = [](std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+  };
+  std::map<long long, std::filesystem::path> by_number;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    if (!entry.is_regular_file(ec)) continue;
+    const std::string ext = lower(entry.path().extension().string());
+    if (std::find(exts.begin(), exts.end(), ext) == exts.end()) continue;
+    const std::string stem = entry.path().stem().string();
+    if (stem.empty() || stem.size() > 15 ||
+        !std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); })) {
+      continue;
+    }
+    const long long number = std::stoll(stem);
+    const auto [it, inserted] = by_number.emplace(number, entry.path());
+    if (!inserted) {
+      return InvalidArgumentError("files '" + it->second.string() + "' and '" +
+                                  entry.path().string() + "' have the same frame number " +
+                                  std::to_string(number));
+    }
+  }
+  if (ec) return IoError("cannot list folder '" + dir.string() + "': " + ec.message());
+  std::vector<NumberedFile> files;
+  files.reserve(by_number.size());
+  for (const auto& [number, path] : by_number) files.push_back({number, path});
+  return files;
+}
+
+StatusOr<std::pair<int, int>> ImageSize(const std::filesystem::path& path, bool depth) {
+  if (depth) {
+    HM_ASSIGN_OR_RETURN(const DepthImage image, ReadDepthPng(path));
+    return std::pair<int, int>(image.width(), image.height());
+  }
+  HM_ASSIGN_OR_RETURN(const ColorImage image, ReadColorImage(path));
+  return std::pair<int, int>(image.width(), image.height());
+}
+
+StatusOr<PinholeCamera> CameraFromK(const Eigen::Matrix3d& k, int width, int height,
+                                    const std::string& source) {
+  constexpr double kTol = 1e-6;
+  if (std::abs(k(0, 1)) > kTol || std::abs(k(1, 0)) > kTol || std::abs(k(2, 0)) > kTol ||
+      std::abs(k(2, 1)) > kTol || std::abs(k(2, 2) - 1.0) > kTol) {
+    std::ostringstream m;
+    m << source << ": not a pinhole intrinsic matrix [fx 0 cx; 0 fy cy; 0 0 1]: [" << k(0, 0) << " "
+      << k(0, 1) << " " << k(0, 2) << "; " << k(1, 0) << " " << k(1, 1) << " " << k(1, 2) << "; "
+      << k(2, 0) << " " << k(2, 1) << " " << k(2, 2) << "]";
+    return InvalidArgumentError(m.str());
+  }
+  PinholeCamera camera;
+  camera.width = width;
+  camera.height = height;
+  camera.fx = k(0, 0);
+  camera.fy = k(1, 1);
+  camera.cx = k(0, 2);
+  camera.cy = k(1, 2);
+  const Status valid = camera.Validate();
+  if (!valid.ok()) return valid.WithContext(source);
+  return camera;
+}
+
+std::string FolderName(const std::filesystem::path& dir) {
+  std::filesystem::path p = dir.lexically_normal();
+  if (p.has_filename()) return p.filename().string();
+  return p.parent_path().filename().string();
+}
+
+}  // namespace io_internal
+}  // namespace hybridmap
