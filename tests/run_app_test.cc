@@ -36,7 +36,8 @@ Result RunHybridmap(const std::string& args) {
 }
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("hybridmap_run_app_test_" + name + "_" + std::to_string(getpid()));
+  const fs::path dir = fs::temp_directory_path() /
+                       ("hybridmap_run_app_test_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   return dir;
 }
@@ -46,7 +47,8 @@ TEST(RunAppTest, EmbeddedDefaultWritesEveryOutput) {
   const Result r = RunHybridmap("run --output " + out.string() + " --frames 12 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find(out.string()), std::string::npos) << "tells where the outputs are";
-  for (const char* name : {"mesh.ply", "mesh.glb", "octree.bt", "octree.ot", "config.yaml", "metrics.json", "map.png"}) {
+  for (const char* name : {"mesh.ply", "mesh.glb", "octree.bt", "octree.ot", "config.yaml",
+                           "metrics.json", "map.png"}) {
     ASSERT_TRUE(fs::exists(out / name)) << name;
     EXPECT_GT(fs::file_size(out / name), 100u) << name;
   }
@@ -62,7 +64,8 @@ TEST(RunAppTest, EmbeddedDefaultWritesEveryOutput) {
   auto picture = ReadColorImage(out / "map.png");
   ASSERT_TRUE(picture.ok());
   size_t non_background = 0;
-  for (size_t i = 0; i < picture->size(); ++i) non_background += !(picture->data()[i] == Rgb8{255, 255, 255});
+  for (size_t i = 0; i < picture->size(); ++i)
+    non_background += !(picture->data()[i] == Rgb8{255, 255, 255});
   EXPECT_GT(non_background, picture->size() / 10) << "the map fills a good part of the picture";
   std::ifstream metrics_file(out / "metrics.json");
   const nlohmann::json metrics = nlohmann::json::parse(metrics_file);
@@ -85,7 +88,8 @@ TEST(RunAppTest, BadInputFailsClearly) {
   r = RunHybridmap("run --output " + out.string() + " --set maps.tsdf.voxel_size_m=-2");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("voxel_size_m"), std::string::npos) << r.output;
-  r = RunHybridmap("eval-reconstruction --reference /nonexistent/a.ply --estimate /nonexistent/b.ply");
+  r = RunHybridmap(
+      "eval-reconstruction --reference /nonexistent/a.ply --estimate /nonexistent/b.ply");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("/nonexistent/a.ply"), std::string::npos) << r.output;
   fs::remove_all(out);

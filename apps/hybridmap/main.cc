@@ -1,10 +1,11 @@
 // hybridmap: the command-line program. Each subcommand parses its options and calls the library.
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "hybridmap/core/config.h"
@@ -48,7 +49,8 @@ class ProgressPrinter {
 };
 
 void AddRunCommand(CLI::App& app, int* exit_code) {
-  auto* cmd = app.add_subcommand("run", "Fuse a posed RGB-D sequence into a coloured TSDF mesh and an occupancy octree");
+  auto* cmd = app.add_subcommand(
+      "run", "Fuse a posed RGB-D sequence into a coloured TSDF mesh and an occupancy octree");
   struct Args {
     std::string input = HYBRIDMAP_DEFAULT_INPUT;
     std::string output = "out/run";
@@ -60,14 +62,17 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     bool quiet = false;
   };
   auto args = std::make_shared<Args>();
-  cmd->add_option("--input,-i", args->input, "sequence folder (hybridmap, tum, scannet or dvmvs layout)")
+  cmd->add_option("--input,-i", args->input,
+                  "sequence folder (hybridmap, tum, scannet or dvmvs layout)")
       ->capture_default_str();
   cmd->add_option("--output,-o", args->output, "output folder")->capture_default_str();
   cmd->add_option("--format", args->format, "sequence layout: auto, hybridmap, tum, scannet, dvmvs")
       ->capture_default_str();
   cmd->add_option("--config,-c", args->config_file, "YAML config file (keys listed below)");
-  cmd->add_option("--set", args->overrides, "override a config key: --set maps.tsdf.voxel_size_m=0.01 (repeatable)");
-  cmd->add_option("--frames", args->frames, "use at most this many frames (same as --set max_frames=N)");
+  cmd->add_option("--set", args->overrides,
+                  "override a config key: --set maps.tsdf.voxel_size_m=0.01 (repeatable)");
+  cmd->add_option("--frames", args->frames,
+                  "use at most this many frames (same as --set max_frames=N)");
   cmd->add_option("--stride", args->stride, "use every n-th frame (same as --set frame_stride=N)");
   cmd->add_flag("--quiet,-q", args->quiet, "no progress output");
   cmd->footer("Config keys (defaults):\n" + config::Describe(RunConfig()));
@@ -88,7 +93,8 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     if (args->frames >= 0) config.max_frames = args->frames;
     if (args->stride >= 0) config.frame_stride = args->stride;
     if (args->input.empty()) {
-      *exit_code = Fail(InvalidArgumentError("no --input given and no embedded default data was built in"));
+      *exit_code =
+          Fail(InvalidArgumentError("no --input given and no embedded default data was built in"));
       return;
     }
     StatusOr<SequenceFormat> format = ParseSequenceFormat(args->format);
@@ -108,22 +114,27 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
       *exit_code = Fail(result.status());
       return;
     }
-    std::fprintf(stderr,
-                 "fused %d of %d frames in %.2f s\noutputs in %s: mesh.ply mesh.glb octree.bt octree.ot "
-                 "config.yaml metrics.json map.png\n",
-                 result->frames_integrated, result->frames, result->wall_time_s, args->output.c_str());
+    std::fprintf(
+        stderr,
+        "fused %d of %d frames in %.2f s\noutputs in %s: mesh.ply mesh.glb octree.bt octree.ot "
+        "config.yaml metrics.json map.png\n",
+        result->frames_integrated, result->frames, result->wall_time_s, args->output.c_str());
     *exit_code = 0;
   });
 }
 
 void AddEvalReconstructionCommand(CLI::App& app, int* exit_code) {
   auto* cmd = app.add_subcommand("eval-reconstruction",
-                                 "Accuracy, completeness and F-score of an estimated mesh or cloud against a reference (JSON on stdout)");
+                                 "Accuracy, completeness and F-score of an estimated mesh or cloud "
+                                 "against a reference (JSON on stdout)");
   auto args = std::make_shared<ReconstructionFilesOptions>();
   auto output = std::make_shared<std::string>();
-  cmd->add_option("--reference,-r", args->reference_path, "reference PLY (mesh or point cloud)")->required();
-  cmd->add_option("--estimate,-e", args->estimate_path, "estimated PLY (mesh or point cloud)")->required();
-  cmd->add_option("--threshold", args->eval.threshold_m, "distance threshold for precision/recall/F-score (m)")
+  cmd->add_option("--reference,-r", args->reference_path, "reference PLY (mesh or point cloud)")
+      ->required();
+  cmd->add_option("--estimate,-e", args->estimate_path, "estimated PLY (mesh or point cloud)")
+      ->required();
+  cmd->add_option("--threshold", args->eval.threshold_m,
+                  "distance threshold for precision/recall/F-score (m)")
       ->capture_default_str();
   cmd->add_option("--sample-spacing", args->sample_spacing_m,
                   "sample mesh surfaces with this spacing (m); 0 = use the vertices")
@@ -156,7 +167,8 @@ int main(int argc, char** argv) {
   CLI::App app{"hybridmap: hybrid maps of populated indoor scenes from one moving camera"};
   app.require_subcommand(1);
   std::string log_level = "info";
-  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")
+      ->capture_default_str();
   int exit_code = 1;
   hybridmap::AddRunCommand(app, &exit_code);
   hybridmap::AddEvalReconstructionCommand(app, &exit_code);

@@ -11,7 +11,8 @@ Status PinholeCamera::Validate() const {
     return InvalidArgumentError(fmt::format("camera size {}x{} is not positive", width, height));
   }
   if (!(fx > 0) || !(fy > 0) || !std::isfinite(fx) || !std::isfinite(fy)) {
-    return InvalidArgumentError(fmt::format("camera focal lengths fx={} fy={} must be positive", fx, fy));
+    return InvalidArgumentError(
+        fmt::format("camera focal lengths fx={} fy={} must be positive", fx, fy));
   }
   if (!(cx >= -0.5 && cx <= width - 0.5) || !(cy >= -0.5 && cy <= height - 0.5)) {
     return InvalidArgumentError(fmt::format(
@@ -41,7 +42,8 @@ Eigen::Matrix3d PinholeCamera::K() const {
 }
 
 std::string PinholeCamera::ToString() const {
-  return fmt::format("{}x{} fx={:.3f} fy={:.3f} cx={:.3f} cy={:.3f}", width, height, fx, fy, cx, cy);
+  return fmt::format("{}x{} fx={:.3f} fy={:.3f} cx={:.3f} cy={:.3f}", width, height, fx, fy, cx,
+                     cy);
 }
 
 }  // namespace hybridmap

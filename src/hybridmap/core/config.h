@@ -55,7 +55,8 @@ class YamlWriter {
 
 class YamlReader {
  public:
-  YamlReader(const YAML::Node& node, std::string prefix) : node_(node), prefix_(std::move(prefix)) {}
+  YamlReader(const YAML::Node& node, std::string prefix)
+      : node_(node), prefix_(std::move(prefix)) {}
 
   template <typename F>
   void operator()(const char* name, F& field, const char* /*doc*/) {
@@ -94,8 +95,8 @@ class YamlReader {
       if (!known_.contains(k)) {
         std::string list;
         for (const std::string& s : known_) list += (list.empty() ? "" : ", ") + s;
-        return InvalidArgumentError("unknown config key '" + prefix_ + k + "' (known here: " +
-                                    list + ")");
+        return InvalidArgumentError("unknown config key '" + prefix_ + k +
+                                    "' (known here: " + list + ")");
       }
     }
     return Status::Ok();

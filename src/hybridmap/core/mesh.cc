@@ -59,7 +59,8 @@ PointCloud TriangleMesh::SampleSurface(double spacing_m) const {
           auto mix = [&](std::uint8_t x, std::uint8_t y, std::uint8_t z) {
             return static_cast<std::uint8_t>(std::lround(w * x + u * y + v * z));
           };
-          cloud.colors.push_back({mix(ca.r, cb.r, cc.r), mix(ca.g, cb.g, cc.g), mix(ca.b, cb.b, cc.b)});
+          cloud.colors.push_back(
+              {mix(ca.r, cb.r, cc.r), mix(ca.g, cb.g, cc.g), mix(ca.b, cb.b, cc.b)});
         }
       }
     }

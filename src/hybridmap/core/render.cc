@@ -153,7 +153,8 @@ Rigid3d OverviewPose(const Eigen::Vector3f& min_corner, const Eigen::Vector3f& m
                azimuth = 45.0 * std::numbers::pi / 180.0;
   Eigen::Vector3d horizontal = std::cos(azimuth) * h1 + std::sin(azimuth) * h2;
   const Eigen::Vector3d hint = view_direction_world - view_direction_world.dot(up) * up;
-  if (hint.norm() > 1e-6 * std::max(1.0, view_direction_world.norm())) horizontal = -hint.normalized();
+  if (hint.norm() > 1e-6 * std::max(1.0, view_direction_world.norm()))
+    horizontal = -hint.normalized();
   const Eigen::Vector3d towards_camera =
       std::cos(elevation) * horizontal + std::sin(elevation) * up;
 

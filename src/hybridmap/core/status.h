@@ -96,10 +96,10 @@ class [[nodiscard]] StatusOr {
 #define HM_STATUS_CONCAT(a, b) HM_STATUS_CONCAT_INNER(a, b)
 
 /// Returns the status from the enclosing function when `expr` is not OK.
-#define HM_RETURN_IF_ERROR(expr)                     \
-  do {                                               \
-    ::hybridmap::Status hm_status_ = (expr);         \
-    if (!hm_status_.ok()) return hm_status_;         \
+#define HM_RETURN_IF_ERROR(expr)             \
+  do {                                       \
+    ::hybridmap::Status hm_status_ = (expr); \
+    if (!hm_status_.ok()) return hm_status_; \
   } while (false)
 
 /// `HM_ASSIGN_OR_RETURN(auto x, MakeX());` declares x from the value or returns the error.

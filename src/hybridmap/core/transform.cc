@@ -9,7 +9,8 @@ namespace hybridmap {
 StatusOr<Rigid3d> Rigid3d::FromMatrix(const Eigen::Matrix4d& m, double tolerance) {
   if (!m.allFinite()) return InvalidArgumentError("pose matrix has non-finite entries");
   const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
-  const double orthonormality = (r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double orthonormality =
+      (r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   const double det = r.determinant();
   if (orthonormality > tolerance || std::abs(det - 1.0) > tolerance) {
     std::ostringstream os;

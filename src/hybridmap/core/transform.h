@@ -33,7 +33,8 @@ class Rigid3d {
     return Rigid3d(r_inv, -(r_inv * translation_));
   }
   Rigid3d operator*(const Rigid3d& b_from_c) const {
-    return Rigid3d(rotation_ * b_from_c.rotation_, rotation_ * b_from_c.translation_ + translation_);
+    return Rigid3d(rotation_ * b_from_c.rotation_,
+                   rotation_ * b_from_c.translation_ + translation_);
   }
   Eigen::Vector3d operator*(const Eigen::Vector3d& p) const { return rotation_ * p + translation_; }
 

@@ -10,8 +10,9 @@ namespace {
 TEST(Rigid3dTest, ComposeInverseAndNaming) {
   const Rigid3d world_from_a(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
                              Eigen::Vector3d(1, 2, 3));
-  const Rigid3d a_from_b(Eigen::AngleAxisd(-0.7, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),
-                         Eigen::Vector3d(-0.5, 0.1, 0.2));
+  const Rigid3d a_from_b(
+      Eigen::AngleAxisd(-0.7, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),
+      Eigen::Vector3d(-0.5, 0.1, 0.2));
   const Eigen::Vector3d p_b(0.3, -0.2, 1.5);
   const Rigid3d world_from_b = world_from_a * a_from_b;
   EXPECT_LT((world_from_b * p_b - world_from_a * (a_from_b * p_b)).norm(), 1e-12);

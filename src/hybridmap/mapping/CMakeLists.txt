@@ -3,7 +3,7 @@ hybridmap_module(mapping
   DEPS hybridmap::io octomap octomath)
 
 hybridmap_test(mapping_test
-  SOURCES marching_cubes_test.cc tsdf_test.cc octree_map_test.cc depopulate_test.cc
+  SOURCES marching_cubes_test.cc tsdf_test.cc octree_map_test.cc depopulate_test.cc map_set_test.cc
   DEPS hybridmap::mapping)
 
 hybridmap_benchmark(mapping_benchmark

@@ -95,7 +95,8 @@ struct AnalyticScene {
   /// Distance from p to the nearest surface of the scene.
   double SurfaceDistance(const Eigen::Vector3d& p) const {
     double best = std::numeric_limits<double>::infinity();
-    for (const Sphere& s : spheres) best = std::min(best, std::abs((p - s.centre).norm() - s.radius));
+    for (const Sphere& s : spheres)
+      best = std::min(best, std::abs((p - s.centre).norm() - s.radius));
     auto box_distance = [](const Box& b, const Eigen::Vector3d& q) {
       const Eigen::Vector3d outside = (b.min - q).cwiseMax(q - b.max).cwiseMax(0.0);
       const double inside = std::min((q - b.min).minCoeff(), (b.max - q).minCoeff());

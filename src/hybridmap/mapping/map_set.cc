@@ -6,7 +6,8 @@ namespace hybridmap {
 
 Status MapSetOptions::Validate() const {
   if (!use_tsdf && !use_octree) {
-    return InvalidArgumentError("maps: both use_tsdf and use_octree are false; enable at least one map");
+    return InvalidArgumentError(
+        "maps: both use_tsdf and use_octree are false; enable at least one map");
   }
   if (use_tsdf) HM_RETURN_IF_ERROR(tsdf.Validate());
   if (use_octree) HM_RETURN_IF_ERROR(octree.Validate());
@@ -40,7 +41,8 @@ Status MapSet::Integrate(const MapInput& input, StageStats* stats) {
 Status MapSet::Save(const std::filesystem::path& directory) {
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);
-  if (ec) return IoError("cannot create output directory '" + directory.string() + "': " + ec.message());
+  if (ec)
+    return IoError("cannot create output directory '" + directory.string() + "': " + ec.message());
   for (const auto& map : maps_) HM_RETURN_IF_ERROR(map->Save(directory));
   return Status::Ok();
 }

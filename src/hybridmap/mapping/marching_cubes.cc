@@ -10,14 +10,25 @@
 namespace hybridmap::mc {
 
 const std::array<std::array<int, 2>, 12> kEdgeCorners = {{
-    {0, 1}, {2, 3}, {4, 5}, {6, 7},  // along x
-    {0, 2}, {1, 3}, {4, 6}, {5, 7},  // along y
-    {0, 4}, {1, 5}, {2, 6}, {3, 7},  // along z
+    {0, 1},
+    {2, 3},
+    {4, 5},
+    {6, 7},  // along x
+    {0, 2},
+    {1, 3},
+    {4, 6},
+    {5, 7},  // along y
+    {0, 4},
+    {1, 5},
+    {2, 6},
+    {3, 7},  // along z
 }};
 
 namespace {
 
-Eigen::Vector3d CornerPosition(int c) { return {double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)}; }
+Eigen::Vector3d CornerPosition(int c) {
+  return {double(c & 1), double((c >> 1) & 1), double((c >> 2) & 1)};
+}
 
 int EdgeBetween(int a, int b) {
   for (int e = 0; e < 12; ++e) {

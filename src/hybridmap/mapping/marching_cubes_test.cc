@@ -30,7 +30,8 @@ TEST(MarchingCubesTableTest, EveryCaseUsesExactlyTheCrossedEdgesAndIsClosed) {
     }
     EXPECT_EQ(used, crossed) << "case " << cas;
     for (const auto& [edge, count] : directed) {
-      EXPECT_EQ(count, 1) << "case " << cas << ": a directed edge is repeated (inconsistent winding)";
+      EXPECT_EQ(count, 1) << "case " << cas
+                          << ": a directed edge is repeated (inconsistent winding)";
     }
     EXPECT_LE(CaseTriangles(cas).size(), 12u);
   }

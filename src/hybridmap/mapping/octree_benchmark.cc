@@ -19,7 +19,8 @@ void BM_OctreeInsert(benchmark::State& state) {
   for (int i = 0; i < 8; ++i) {
     const double yaw = 2 * M_PI * i / 8;
     const Eigen::Vector3d eye(0, 0, 1.3);
-    poses.push_back(testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), -0.3)));
+    poses.push_back(
+        testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), -0.3)));
     depth.push_back(scene.Render(cam, poses.back()));
   }
   OctreeOptions options;

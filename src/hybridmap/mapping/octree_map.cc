@@ -9,7 +9,8 @@ namespace hybridmap {
 
 Status OctreeOptions::Validate() const {
   if (!(resolution_m >= 0.005 && resolution_m <= 2.0)) {
-    return InvalidArgumentError(fmt::format("octree.resolution_m = {} must be in [0.005, 2] m", resolution_m));
+    return InvalidArgumentError(
+        fmt::format("octree.resolution_m = {} must be in [0.005, 2] m", resolution_m));
   }
   if (!(occupancy_threshold > 0.0 && occupancy_threshold < 1.0)) {
     return InvalidArgumentError(
@@ -19,10 +20,12 @@ Status OctreeOptions::Validate() const {
     return InvalidArgumentError(fmt::format("octree.prob_hit = {} must be in (0.5, 1)", prob_hit));
   }
   if (!(prob_miss > 0.0 && prob_miss < 0.5)) {
-    return InvalidArgumentError(fmt::format("octree.prob_miss = {} must be in (0, 0.5)", prob_miss));
+    return InvalidArgumentError(
+        fmt::format("octree.prob_miss = {} must be in (0, 0.5)", prob_miss));
   }
   if (!(max_depth_m > 0)) {
-    return InvalidArgumentError(fmt::format("octree.max_depth_m = {} must be positive", max_depth_m));
+    return InvalidArgumentError(
+        fmt::format("octree.max_depth_m = {} must be positive", max_depth_m));
   }
   if (pixel_stride < 1) {
     return InvalidArgumentError(fmt::format("octree.pixel_stride = {} must be >= 1", pixel_stride));
@@ -41,7 +44,8 @@ OctreeMap::OctreeMap(const OctreeOptions& options)
 OctreeMap::~OctreeMap() = default;
 
 Status OctreeMap::Integrate(const MapInput& in) {
-  if (in.depth == nullptr || in.depth->empty()) return InvalidArgumentError("octree: no depth image to integrate");
+  if (in.depth == nullptr || in.depth->empty())
+    return InvalidArgumentError("octree: no depth image to integrate");
   HM_RETURN_IF_ERROR(in.depth_camera.Validate().WithContext("octree: depth camera"));
   const DepthImage& depth = *in.depth;
   const PinholeCamera& cam = in.depth_camera;
@@ -56,11 +60,14 @@ Status OctreeMap::Integrate(const MapInput& in) {
       const double d = row[x];
       if (!(d > 0.0 && d <= options_.max_depth_m)) continue;
       const Eigen::Vector3d p = r * cam.Unproject(x, y, d) + t;
-      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                      static_cast<float>(p.z()));
     }
   }
-  const octomap::point3d origin(static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z()));
-  tree_->insertPointCloud(cloud, origin, options_.max_range_m, /*lazy_eval=*/false, options_.discretize);
+  const octomap::point3d origin(static_cast<float>(t.x()), static_cast<float>(t.y()),
+                                static_cast<float>(t.z()));
+  tree_->insertPointCloud(cloud, origin, options_.max_range_m, /*lazy_eval=*/false,
+                          options_.discretize);
   points_ += cloud.size();
   ++frames_;
   return Status::Ok();

@@ -18,7 +18,8 @@ TEST(OctreeMapTest, WallsOccupiedSpaceBetweenFree) {
   const Eigen::Vector3d eye(0.0, 0.0, 1.2);
   for (int i = 0; i < 8; ++i) {
     const double yaw = 2 * M_PI * i / 8;
-    const Rigid3d pose = testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0));
+    const Rigid3d pose =
+        testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0));
     const DepthImage depth = scene.Render(cam, pose);
     MapInput in;
     in.depth = &depth;

@@ -13,14 +13,16 @@ namespace hybridmap {
 
 Status TsdfOptions::Validate() const {
   if (!(voxel_size_m > 0.001 && voxel_size_m <= 1.0)) {
-    return InvalidArgumentError(fmt::format("tsdf.voxel_size_m = {} must be in (0.001, 1] m", voxel_size_m));
+    return InvalidArgumentError(
+        fmt::format("tsdf.voxel_size_m = {} must be in (0.001, 1] m", voxel_size_m));
   }
   if (!(truncation_voxels >= 1.0 && truncation_voxels <= 100.0)) {
     return InvalidArgumentError(
         fmt::format("tsdf.truncation_voxels = {} must be in [1, 100]", truncation_voxels));
   }
   if (!(min_depth_m >= 0 && max_depth_m > min_depth_m)) {
-    return InvalidArgumentError(fmt::format("tsdf depth range [{}, {}] m is empty", min_depth_m, max_depth_m));
+    return InvalidArgumentError(
+        fmt::format("tsdf depth range [{}, {}] m is empty", min_depth_m, max_depth_m));
   }
   if (!(max_weight >= 1.0)) {
     return InvalidArgumentError(fmt::format("tsdf.max_weight = {} must be at least 1", max_weight));
@@ -34,7 +36,8 @@ Status TsdfOptions::Validate() const {
         fmt::format("tsdf.allocation_stride_px = {} must be >= 0", allocation_stride_px));
   }
   if (!(min_mesh_weight > 0)) {
-    return InvalidArgumentError(fmt::format("tsdf.min_mesh_weight = {} must be positive", min_mesh_weight));
+    return InvalidArgumentError(
+        fmt::format("tsdf.min_mesh_weight = {} must be positive", min_mesh_weight));
   }
   return Status::Ok();
 }
@@ -92,7 +95,8 @@ const TsdfVolume::Block* TsdfVolume::FindBlock(const Eigen::Vector3i& index) con
 }
 
 int TsdfVolume::AllocateBlock(const Eigen::Vector3i& index) {
-  const auto [it, inserted] = slot_of_.try_emplace(PackBlockIndex(index), static_cast<int>(blocks_.size()));
+  const auto [it, inserted] =
+      slot_of_.try_emplace(PackBlockIndex(index), static_cast<int>(blocks_.size()));
   if (inserted) {
     auto block = std::make_unique<Block>();
     block->index = index;
@@ -118,7 +122,8 @@ void TsdfVolume::AllocateAlongRays(const MapInput& in, std::vector<int>* touched
   const PinholeCamera& cam = in.depth_camera;
   int stride = options_.allocation_stride_px;
   if (stride == 0) {
-    stride = std::max(1, static_cast<int>(0.5 * block_size_ * std::min(cam.fx, cam.fy) / options_.max_depth_m));
+    stride = std::max(
+        1, static_cast<int>(0.5 * block_size_ * std::min(cam.fx, cam.fy) / options_.max_depth_m));
   }
   const Eigen::Matrix3f r = in.world_from_camera.RotationMatrix().cast<float>();
   const Eigen::Vector3f t = in.world_from_camera.translation().cast<float>();
@@ -161,15 +166,15 @@ void TsdfVolume::SelectFrustumBlocks(const MapInput& in, std::vector<int>* selec
   const float radius = 0.5f * std::sqrt(3.0f) * block_size_;
   const float z_max = static_cast<float>(options_.max_depth_m) + truncation_m_ + radius;
   for (int slot = 0; slot < static_cast<int>(blocks_.size()); ++slot) {
-    const Eigen::Vector3f centre_w = (blocks_[slot]->index.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * block_size_;
+    const Eigen::Vector3f centre_w =
+        (blocks_[slot]->index.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * block_size_;
     const Eigen::Vector3f c = r * centre_w + t;
     if (c.z() + radius <= 0.0f || c.z() - radius > z_max) continue;
     const float z = std::max(c.z(), 1e-3f);
     const float margin_u = cam.fx * radius / z, margin_v = cam.fy * radius / z;
     const float u = cam.fx * c.x() / z + cam.cx, v = cam.fy * c.y() / z + cam.cy;
-    if (c.z() > radius &&
-        (u < -margin_u - 0.5f || u > cam.width - 0.5f + margin_u || v < -margin_v - 0.5f ||
-         v > cam.height - 0.5f + margin_v)) {
+    if (c.z() > radius && (u < -margin_u - 0.5f || u > cam.width - 0.5f + margin_u ||
+                           v < -margin_v - 0.5f || v > cam.height - 0.5f + margin_v)) {
       continue;
     }
     selected->push_back(slot);
@@ -185,7 +190,8 @@ bool TsdfVolume::UpdateBlock(Block* block, const MapInput& in) const {
   const Rigid3d camera_from_world = in.world_from_camera.Inverse();
   const Eigen::Matrix3f r = camera_from_world.RotationMatrix().cast<float>();
   const Eigen::Vector3f t = camera_from_world.translation().cast<float>();
-  const Eigen::Vector3f origin_w = (block->index.cast<float>() * kSide + Eigen::Vector3f::Constant(0.5f)) * voxel_size_;
+  const Eigen::Vector3f origin_w =
+      (block->index.cast<float>() * kSide + Eigen::Vector3f::Constant(0.5f)) * voxel_size_;
   const Eigen::Vector3f base = r * origin_w + t;
   const Eigen::Vector3f dx = r.col(0) * voxel_size_, dy = r.col(1) * voxel_size_,
                         dz = r.col(2) * voxel_size_;
@@ -245,7 +251,8 @@ bool TsdfVolume::UpdateBlock(Block* block, const MapInput& in) const {
 }
 
 Status TsdfVolume::Integrate(const MapInput& in) {
-  if (in.depth == nullptr || in.depth->empty()) return InvalidArgumentError("tsdf: no depth image to integrate");
+  if (in.depth == nullptr || in.depth->empty())
+    return InvalidArgumentError("tsdf: no depth image to integrate");
   HM_RETURN_IF_ERROR(in.depth_camera.Validate().WithContext("tsdf: depth camera"));
   if (in.depth->width() != in.depth_camera.width || in.depth->height() != in.depth_camera.height) {
     return InvalidArgumentError(fmt::format("tsdf: depth image is {}x{} but its camera is {}x{}",
@@ -330,7 +337,8 @@ void TsdfVolume::MeshBlock(int slot, BlockMesh* out) const {
               const std::int64_t gx = g0.x() + x + (a & 1), gy = g0.y() + y + ((a >> 1) & 1),
                                  gz = g0.z() + z + ((a >> 2) & 1);
               const std::uint64_t key = EdgeKey(gx, gy, gz, axis);
-              const auto [it, inserted] = local.try_emplace(key, static_cast<int>(out->vertices.size()));
+              const auto [it, inserted] =
+                  local.try_emplace(key, static_cast<int>(out->vertices.size()));
               if (inserted) {
                 const float fa = c[a]->tsdf, fb = c[b]->tsdf;
                 const float s = fa / (fa - fb);
@@ -380,25 +388,29 @@ const TriangleMesh& TsdfVolume::ExtractMesh() {
     if (bm == nullptr || bm->triangles.empty()) continue;
     remap.resize(bm->vertices.size());
     for (size_t i = 0; i < bm->vertices.size(); ++i) {
-      const auto [it, inserted] = global.try_emplace(bm->keys[i], static_cast<int>(mesh_.vertices.size()));
+      const auto [it, inserted] =
+          global.try_emplace(bm->keys[i], static_cast<int>(mesh_.vertices.size()));
       if (inserted) {
         mesh_.vertices.push_back(bm->vertices[i]);
         mesh_.colors.push_back(bm->colors[i]);
       }
       remap[i] = it->second;
     }
-    for (const Eigen::Vector3i& t : bm->triangles) mesh_.triangles.emplace_back(remap[t[0]], remap[t[1]], remap[t[2]]);
+    for (const Eigen::Vector3i& t : bm->triangles)
+      mesh_.triangles.emplace_back(remap[t[0]], remap[t[1]], remap[t[2]]);
   }
   mesh_.ComputeVertexNormals();
   return mesh_;
 }
 
 size_t TsdfVolume::memory_bytes() const {
-  size_t bytes = blocks_.size() * (sizeof(Block) + sizeof(std::unique_ptr<Block>) + 2 * sizeof(void*) + 16);
+  size_t bytes =
+      blocks_.size() * (sizeof(Block) + sizeof(std::unique_ptr<Block>) + 2 * sizeof(void*) + 16);
   for (const auto& bm : block_meshes_) {
     if (bm == nullptr) continue;
-    bytes += bm->vertices.capacity() * sizeof(Eigen::Vector3f) + bm->colors.capacity() * sizeof(Rgb8) +
-             bm->keys.capacity() * 8 + bm->triangles.capacity() * sizeof(Eigen::Vector3i);
+    bytes += bm->vertices.capacity() * sizeof(Eigen::Vector3f) +
+             bm->colors.capacity() * sizeof(Rgb8) + bm->keys.capacity() * 8 +
+             bm->triangles.capacity() * sizeof(Eigen::Vector3i);
   }
   return bytes;
 }
@@ -415,7 +427,8 @@ std::map<std::string, double> TsdfVolume::Stats() const {
 
 Status TsdfVolume::Save(const std::filesystem::path& directory) {
   const TriangleMesh& mesh = ExtractMesh();
-  HM_RETURN_IF_ERROR(WritePly((directory / "mesh.ply").string(), mesh, PlyFormat::kBinaryLittleEndian));
+  HM_RETURN_IF_ERROR(
+      WritePly((directory / "mesh.ply").string(), mesh, PlyFormat::kBinaryLittleEndian));
   return WriteGlb((directory / "mesh.glb").string(), mesh);
 }
 

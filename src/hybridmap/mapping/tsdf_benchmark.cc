@@ -26,7 +26,8 @@ const RoomFrames& Frames() {
     for (int i = 0; i < 16; ++i) {
       const double yaw = 2 * M_PI * i / 16;
       const Eigen::Vector3d eye(0.3 * std::cos(yaw), 0.3 * std::sin(yaw), 1.3);
-      f.poses.push_back(testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), -0.3)));
+      f.poses.push_back(
+          testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), -0.3)));
       f.depth.push_back(scene.Render(kVga, f.poses.back()));
     }
     return f;

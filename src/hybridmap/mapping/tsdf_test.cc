@@ -30,7 +30,8 @@ std::vector<Rigid3d> ViewsAround(const Eigen::Vector3d& centre, double distance,
     // Points spread over a sphere (golden-angle spiral), avoiding the poles' degenerate "up".
     const double z = 0.9 * (1.0 - 2.0 * (i + 0.5) / n);
     const double a = i * 2.399963;
-    const Eigen::Vector3d dir(std::sqrt(1 - z * z) * std::cos(a), std::sqrt(1 - z * z) * std::sin(a), z);
+    const Eigen::Vector3d dir(std::sqrt(1 - z * z) * std::cos(a),
+                              std::sqrt(1 - z * z) * std::sin(a), z);
     poses.push_back(LookAt(centre + distance * dir, centre));
   }
   return poses;
@@ -90,7 +91,8 @@ std::vector<Rigid3d> RoomViews(const Eigen::Vector3d& eye, int n) {
   for (int i = 0; i < n; ++i) {
     const double yaw = 2 * M_PI * i / n;
     for (double pitch : {-0.5, 0.0, 0.5}) {
-      const Eigen::Vector3d dir(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch), std::sin(pitch));
+      const Eigen::Vector3d dir(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch),
+                                std::sin(pitch));
       poses.push_back(LookAt(eye, eye + dir));
     }
   }
@@ -145,8 +147,8 @@ size_t VerticesInside(const TriangleMesh& mesh, const testing::Box& box, double 
   size_t n = 0;
   for (const auto& v : mesh.vertices) {
     const Eigen::Vector3d p = v.cast<double>();
-    if ((p.array() > box.min.array() - margin).all() && (p.array() < box.max.array() + margin).all() &&
-        p.z() > 0.08) {
+    if ((p.array() > box.min.array() - margin).all() &&
+        (p.array() < box.max.array() + margin).all() && p.z() > 0.08) {
       ++n;
     }
   }

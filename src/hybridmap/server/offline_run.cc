@@ -31,11 +31,13 @@ Status RunConfig::Validate() const {
   if (threads < 1 || threads > 256) {
     return InvalidArgumentError(fmt::format("threads = {} must be in [1, 256]", threads));
   }
-  if (max_frames < 0) return InvalidArgumentError(fmt::format("max_frames = {} must be >= 0", max_frames));
+  if (max_frames < 0)
+    return InvalidArgumentError(fmt::format("max_frames = {} must be >= 0", max_frames));
   if (frame_stride < 1) {
     return InvalidArgumentError(fmt::format("frame_stride = {} must be >= 1", frame_stride));
   }
-  if (first_frame < 0) return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
+  if (first_frame < 0)
+    return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
   if (depth != "sensor") {
     return InvalidArgumentError("depth = '" + depth + "' is not available (use: sensor)");
   }
@@ -48,8 +50,8 @@ namespace {
 nlohmann::json TimingsJson(const StageStats& stats) {
   nlohmann::json out = nlohmann::json::object();
   for (const auto& [stage, s] : stats.Summaries()) {
-    out[stage] = {{"count", s.count},       {"total_s", s.total_s},     {"mean_ms", s.mean_ms},
-                  {"median_ms", s.median_ms}, {"p95_ms", s.p95_ms},     {"min_ms", s.min_ms},
+    out[stage] = {{"count", s.count},         {"total_s", s.total_s}, {"mean_ms", s.mean_ms},
+                  {"median_ms", s.median_ms}, {"p95_ms", s.p95_ms},   {"min_ms", s.min_ms},
                   {"max_ms", s.max_ms}};
   }
   return out;
@@ -88,8 +90,8 @@ Status WritePicture(const TriangleMesh& mesh, const std::vector<Rigid3d>& poses,
   ColorImage image;
   if (!mesh.empty()) {
     RobustBounds(mesh, &lo, &hi);
-    const Rigid3d pose = OverviewPose(lo, hi, camera, MeanCameraAxis(poses, 1, -1.0),
-                                      MeanCameraAxis(poses, 2, 1.0));
+    const Rigid3d pose =
+        OverviewPose(lo, hi, camera, MeanCameraAxis(poses, 1, -1.0), MeanCameraAxis(poses, 2, 1.0));
     image = RenderMesh(mesh, camera, pose, RenderOptions());
   } else {
     image = ColorImage(camera.width, camera.height, Rgb8{255, 255, 255});
@@ -109,7 +111,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   }
   std::error_code ec;
   std::filesystem::create_directories(output_dir, ec);
-  if (ec) return IoError("cannot create output directory '" + output_dir.string() + "': " + ec.message());
+  if (ec)
+    return IoError("cannot create output directory '" + output_dir.string() + "': " + ec.message());
   HM_RETURN_IF_ERROR(config::WriteFile((output_dir / "config.yaml").string(), config));
 
   ThreadPool pool(config.threads);
@@ -121,8 +124,9 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     positions.push_back(i);
   }
   if (positions.empty()) {
-    return InvalidArgumentError(fmt::format("no frames selected from '{}' ({} frames, first_frame {})",
-                                            source.name(), source.size(), config.first_frame));
+    return InvalidArgumentError(
+        fmt::format("no frames selected from '{}' ({} frames, first_frame {})", source.name(),
+                    source.size(), config.first_frame));
   }
   RunResult result;
   std::vector<Rigid3d> poses;
@@ -133,7 +137,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       ScopedTimer t(&stats, "read");
       return source.Read(position);
     }();
-    if (!frame.ok()) return frame.status().WithContext(fmt::format("frame {} of '{}'", position, source.name()));
+    if (!frame.ok())
+      return frame.status().WithContext(fmt::format("frame {} of '{}'", position, source.name()));
     ++result.frames;
     poses.push_back(frame->world_from_camera);
     if (!frame->depth.has_value()) {
@@ -145,7 +150,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       in.color = &frame->color;
       in.color_camera = frame->color_camera;
       in.world_from_camera = frame->world_from_camera;
-      HM_RETURN_IF_ERROR(maps->Integrate(in, &stats).WithContext(fmt::format("frame {}", frame->index)));
+      HM_RETURN_IF_ERROR(
+          maps->Integrate(in, &stats).WithContext(fmt::format("frame {}", frame->index)));
       ++result.frames_integrated;
     }
     stats.Add("frame", frame_watch.ElapsedS());
@@ -159,7 +165,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   }
   if (maps->tsdf() != nullptr) {
     ScopedTimer t(&stats, "picture");
-    HM_RETURN_IF_ERROR(WritePicture(maps->tsdf()->ExtractMesh(), poses, config.picture, output_dir / "map.png"));
+    HM_RETURN_IF_ERROR(
+        WritePicture(maps->tsdf()->ExtractMesh(), poses, config.picture, output_dir / "map.png"));
   }
   result.wall_time_s = wall.ElapsedS();
 
