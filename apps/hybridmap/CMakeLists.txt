@@ -1,4 +1,4 @@
-add_executable(hybridmap main.cc)
+add_executable(hybridmap main.cc run_command.cc eval_command.cc)
 target_link_libraries(hybridmap PRIVATE hybridmap::server hybridmap::eval CLI11::CLI11)
 target_compile_definitions(hybridmap PRIVATE
   HYBRIDMAP_DEFAULT_INPUT="${PROJECT_SOURCE_DIR}/data/hololens-000-subset")

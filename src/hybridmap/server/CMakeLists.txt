@@ -1,3 +1,2 @@
-hybridmap_module(server
-  SOURCES offline_run.cc
-  DEPS hybridmap::mapping hybridmap::io hybridmap::core)
+hybridmap_module(
+    server SOURCES offline_run.cc DEPS hybridmap::mapping hybridmap::io hybridmap::core)

@@ -163,7 +163,12 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     ScopedTimer t(&stats, "save_maps");
     HM_RETURN_IF_ERROR(maps->Save(output_dir));
   }
+  if (maps->tsdf() != nullptr)
+    result.outputs.insert(result.outputs.end(), {"mesh.ply", "mesh.glb"});
+  if (maps->octree() != nullptr)
+    result.outputs.insert(result.outputs.end(), {"octree.bt", "octree.ot"});
   if (maps->tsdf() != nullptr) {
+    result.outputs.push_back("map.png");
     ScopedTimer t(&stats, "picture");
     HM_RETURN_IF_ERROR(
         WritePicture(maps->tsdf()->ExtractMesh(), poses, config.picture, output_dir / "map.png"));
@@ -185,6 +190,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["maps"] = maps_json;
   result.metrics_path = output_dir / "metrics.json";
   HM_RETURN_IF_ERROR(WriteJsonFile(result.metrics_path.string(), metrics));
+  result.outputs.insert(result.outputs.end(), {"config.yaml", "metrics.json"});
   return result;
 }
 

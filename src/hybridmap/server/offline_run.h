@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "hybridmap/core/status.h"
 #include "hybridmap/io/sequence.h"
@@ -66,6 +67,8 @@ struct RunResult {
   int frames_without_depth = 0;
   double wall_time_s = 0;
   std::filesystem::path metrics_path;
+  /// Names of the files written into the output folder.
+  std::vector<std::string> outputs;
 };
 
 /// Runs the pipeline over `source` and writes every output into `output_dir` (created).

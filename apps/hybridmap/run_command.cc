@@ -1,0 +1,122 @@
+// hybridmap run: fuse a posed RGB-D sequence.
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "hybridmap/core/config.h"
+#include "hybridmap/core/log.h"
+#include "hybridmap/io/sequence.h"
+#include "hybridmap/server/offline_run.h"
+
+#ifndef HYBRIDMAP_DEFAULT_INPUT
+#define HYBRIDMAP_DEFAULT_INPUT ""
+#endif
+
+namespace hybridmap {
+namespace {
+
+/// A progress bar on a terminal, or a line every 10 % otherwise.
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
+  void operator()(const RunProgress& p) {
+    if (quiet_ || p.total == 0) return;
+    const double fps = p.done / std::max(p.elapsed_s, 1e-9);
+    if (tty_) {
+      const int width = 30, filled = width * p.done / p.total;
+      std::fprintf(stderr, "\r[%s%s] %d/%d frames, %.1f fps", std::string(filled, '#').c_str(),
+                   std::string(width - filled, '.').c_str(), p.done, p.total, fps);
+      if (p.done == p.total) std::fprintf(stderr, "\n");
+    } else if (p.done == p.total || p.done * 10 / p.total != (p.done - 1) * 10 / p.total) {
+      std::fprintf(stderr, "fused %d/%d frames (%.1f fps)\n", p.done, p.total, fps);
+    }
+  }
+
+ private:
+  bool quiet_;
+  bool tty_;
+};
+
+}  // namespace
+
+void AddRunCommand(CLI::App& app, int* exit_code) {
+  auto* cmd = app.add_subcommand(
+      "run", "Fuse a posed RGB-D sequence into a coloured TSDF mesh and an occupancy octree");
+  struct Args {
+    std::string input = HYBRIDMAP_DEFAULT_INPUT;
+    std::string output = "out/run";
+    std::string format = "auto";
+    std::string config_file;
+    std::vector<std::string> overrides;
+    int frames = -1;
+    int stride = -1;
+    bool quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("--input,-i", args->input,
+                  "sequence folder (hybridmap, tum, scannet or dvmvs layout)")
+      ->capture_default_str();
+  cmd->add_option("--output,-o", args->output, "output folder")->capture_default_str();
+  cmd->add_option("--format", args->format, "sequence layout: auto, hybridmap, tum, scannet, dvmvs")
+      ->capture_default_str();
+  cmd->add_option("--config,-c", args->config_file, "YAML config file (keys listed below)");
+  cmd->add_option("--set", args->overrides,
+                  "override a config key: --set maps.tsdf.voxel_size_m=0.01 (repeatable)");
+  cmd->add_option("--frames", args->frames,
+                  "use at most this many frames (same as --set max_frames=N)");
+  cmd->add_option("--stride", args->stride, "use every n-th frame (same as --set frame_stride=N)");
+  cmd->add_flag("--quiet,-q", args->quiet, "no progress output");
+  cmd->footer("Config keys (defaults):\n" + config::Describe(RunConfig()));
+  cmd->callback([args, exit_code] {
+    RunConfig config;
+    if (!args->config_file.empty()) {
+      if (Status s = config::LoadFile(args->config_file, &config); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+    }
+    for (const std::string& o : args->overrides) {
+      if (Status s = config::ApplyOverride(o, &config); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+    }
+    if (args->frames >= 0) config.max_frames = args->frames;
+    if (args->stride >= 0) config.frame_stride = args->stride;
+    if (args->input.empty()) {
+      *exit_code =
+          Fail(InvalidArgumentError("no --input given and no embedded default data was built in"));
+      return;
+    }
+    StatusOr<SequenceFormat> format = ParseSequenceFormat(args->format);
+    if (!format.ok()) {
+      *exit_code = Fail(format.status());
+      return;
+    }
+    StatusOr<std::unique_ptr<FrameSource>> source = OpenSequence(args->input, *format);
+    if (!source.ok()) {
+      *exit_code = Fail(source.status());
+      return;
+    }
+    HM_LOG_INFO("input {} ({} frames)", (*source)->name(), (*source)->size());
+    ProgressPrinter printer(args->quiet);
+    StatusOr<RunResult> result = RunOffline(**source, config, args->output, std::ref(printer));
+    if (!result.ok()) {
+      *exit_code = Fail(result.status());
+      return;
+    }
+    std::string files;
+    for (const std::string& f : result->outputs) files += " " + f;
+    std::fprintf(stderr, "fused %d of %d frames in %.2f s\noutputs in %s:%s\n",
+                 result->frames_integrated, result->frames, result->wall_time_s,
+                 args->output.c_str(), files.c_str());
+    *exit_code = 0;
+  });
+}
+
+}  // namespace hybridmap
