@@ -1,0 +1,41 @@
+hybridmap_module(net
+  SOURCES wire_frame.cc legacy_protocol.cc native_protocol.cc
+  DEPS hybridmap::io hybridmap::core)
+
+hybridmap_test(net_test
+  SOURCES legacy_protocol_test.cc native_protocol_test.cc
+  DEPS hybridmap::net)
+
+# Fuzz targets for every decoder, built with Debian's clang and libFuzzer (libclang-rt-14-dev)
+# and run for a bounded time by CTest (label "fuzz"). The protocol parsers need only core.
+find_program(HYBRIDMAP_CLANGXX NAMES clang++-14 clang++)
+if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
+  set(fuzz_sources
+    ${CMAKE_CURRENT_SOURCE_DIR}/legacy_protocol.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/native_protocol.cc
+    ${PROJECT_SOURCE_DIR}/src/hybridmap/core/status.cc
+    ${PROJECT_SOURCE_DIR}/src/hybridmap/core/transform.cc
+    ${PROJECT_SOURCE_DIR}/src/hybridmap/core/camera.cc)
+  foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz)
+    set(out ${PROJECT_BINARY_DIR}/fuzz/${fuzzer})
+    add_custom_command(
+      OUTPUT ${out}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/fuzz
+      COMMAND ${HYBRIDMAP_CLANGXX} -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined
+              -fno-sanitize-recover=undefined -I${PROJECT_SOURCE_DIR}/src -isystem ${EIGEN3_INCLUDE_DIR}
+              ${fuzz_sources} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${fuzzer}.cc -lfmt -o ${out}
+      DEPENDS ${fuzz_sources} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${fuzzer}.cc
+              ${CMAKE_CURRENT_SOURCE_DIR}/byte_io.h ${CMAKE_CURRENT_SOURCE_DIR}/wire_frame.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/legacy_protocol.h ${CMAKE_CURRENT_SOURCE_DIR}/native_protocol.h
+      COMMENT "Building fuzz target ${fuzzer} with clang"
+      VERBATIM)
+    add_custom_target(${fuzzer} ALL DEPENDS ${out})
+    # New inputs go to the build tree; the committed seeds are only read.
+    set(corpus ${PROJECT_BINARY_DIR}/fuzz/${fuzzer}_corpus)
+    add_test(NAME fuzz.${fuzzer}
+             COMMAND sh -c "mkdir -p '${corpus}' && exec '${out}' -max_total_time=10 -rss_limit_mb=1024 -seed=1 '${corpus}' '${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${fuzzer}'")
+    set_tests_properties(fuzz.${fuzzer} PROPERTIES LABELS "fuzz" TIMEOUT 120)
+  endforeach()
+else()
+  message(STATUS "clang++ not found: the protocol fuzz targets are not built")
+endif()
