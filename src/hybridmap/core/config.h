@@ -39,7 +39,7 @@ std::string TypeName() {
 
 class YamlWriter {
  public:
-  explicit YamlWriter(YAML::Node node) : node_(std::move(node)) {}
+  explicit YamlWriter(const YAML::Node& node) : node_(node) {}
   template <typename F>
   void operator()(const char* name, F& field, const char* /*doc*/) {
     if constexpr (kIsSection<F>) {
@@ -94,7 +94,10 @@ class YamlReader {
       const std::string k = kv.first.as<std::string>();
       if (!known_.contains(k)) {
         std::string list;
-        for (const std::string& s : known_) list += (list.empty() ? "" : ", ") + s;
+        for (const std::string& s : known_) {
+          if (!list.empty()) list += ", ";
+          list += s;
+        }
         return InvalidArgumentError("unknown config key '" + prefix_ + k +
                                     "' (known here: " + list + ")");
       }

@@ -180,7 +180,7 @@ StatusOr<std::unique_ptr<octomap::OcTree>> ReadOctree(const fs::path& path) {
     return InvalidArgumentError(Quoted(path) + " holds an octree of type '" +
                                 abstract->getTreeType() + "', expected 'OcTree'");
   }
-  abstract.release();
+  (void)abstract.release();  // now owned by the returned pointer
   return std::unique_ptr<octomap::OcTree>(tree);
 }
 

@@ -81,7 +81,7 @@ struct AnalyticScene {
   DepthImage Render(const PinholeCamera& cam, const Rigid3d& world_from_camera) const {
     DepthImage depth(cam.width, cam.height, 0.0f);
     const Eigen::Matrix3d r = world_from_camera.RotationMatrix();
-    const Eigen::Vector3d o = world_from_camera.translation();
+    const Eigen::Vector3d& o = world_from_camera.translation();
     for (int v = 0; v < cam.height; ++v) {
       for (int u = 0; u < cam.width; ++u) {
         const Eigen::Vector3d ray_c = cam.Unproject(u, v, 1.0);

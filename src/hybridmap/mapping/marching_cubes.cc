@@ -118,8 +118,8 @@ std::array<std::vector<std::array<int, 3>>, 256> BuildTable() {
 }  // namespace
 
 const std::vector<std::array<int, 3>>& CaseTriangles(int case_index) {
-  static const std::array<std::vector<std::array<int, 3>>, 256> table = BuildTable();
-  return table[case_index];
+  static const std::array<std::vector<std::array<int, 3>>, 256> kTable = BuildTable();
+  return kTable[case_index];
 }
 
 }  // namespace hybridmap::mc

@@ -52,7 +52,7 @@ Status OctreeMap::Integrate(const MapInput& in) {
   const Eigen::Matrix3d r = in.world_from_camera.RotationMatrix();
   const Eigen::Vector3d t = in.world_from_camera.translation();
   octomap::Pointcloud cloud;
-  cloud.reserve(depth.size() / (options_.pixel_stride * options_.pixel_stride));
+  cloud.reserve(depth.size() / static_cast<size_t>(options_.pixel_stride * options_.pixel_stride));
   const int s = options_.pixel_stride;
   for (int y = s / 2; y < depth.height(); y += s) {
     const float* row = depth.Row(y);

@@ -16,7 +16,7 @@ struct RoomFrames {
 };
 
 const RoomFrames& Frames() {
-  static const RoomFrames frames = [] {
+  static const RoomFrames kFrames = [] {
     testing::AnalyticScene scene;
     scene.has_room = true;
     scene.room = {Eigen::Vector3d(-2.5, -2.0, 0.0), Eigen::Vector3d(2.5, 2.0, 2.6)};
@@ -32,7 +32,7 @@ const RoomFrames& Frames() {
     }
     return f;
   }();
-  return frames;
+  return kFrames;
 }
 
 void BM_TsdfIntegrate(benchmark::State& state) {

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/core/config.h"
@@ -11,6 +13,7 @@
 #include "hybridmap/core/render.h"
 #include "hybridmap/core/thread_pool.h"
 #include "hybridmap/core/timing.h"
+#include "hybridmap/depth/depth_metrics.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
 
@@ -38,9 +41,11 @@ Status RunConfig::Validate() const {
   }
   if (first_frame < 0)
     return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
-  if (depth != "sensor") {
-    return InvalidArgumentError("depth = '" + depth + "' is not available (use: sensor)");
+  if (depth != "sensor" && depth != "mvs" && depth != "auto") {
+    return InvalidArgumentError("depth = '" + depth + "' is not a depth source (sensor, mvs, auto)");
   }
+  HM_RETURN_IF_ERROR(mvs.Validate());
+  HM_RETURN_IF_ERROR(postprocess.Validate());
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
 }
@@ -105,9 +110,10 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
                                const std::filesystem::path& output_dir,
                                const std::function<void(const RunProgress&)>& progress) {
   HM_RETURN_IF_ERROR(config.Validate());
-  if (!source.has_depth()) {
+  const bool use_mvs = config.depth == "mvs" || (config.depth == "auto" && !source.has_depth());
+  if (!use_mvs && !source.has_depth()) {
     return FailedPreconditionError("sequence '" + source.name() +
-                                   "' has no depth images; this build fuses sensor depth only");
+                                   "' has no depth images; use depth = mvs or auto");
   }
   std::error_code ec;
   std::filesystem::create_directories(output_dir, ec);
@@ -117,6 +123,21 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
 
   ThreadPool pool(config.threads);
   HM_ASSIGN_OR_RETURN(std::unique_ptr<MapSet> maps, MapSet::Make(config.maps, &pool));
+  std::unique_ptr<DepthEstimator> estimator;
+  if (use_mvs) {
+    HM_ASSIGN_OR_RETURN(estimator, MakeDepthEstimator(config.mvs, &pool));
+  }
+  DepthPostProcessor postprocessor(config.postprocess);
+  const bool postprocess = use_mvs || config.postprocess_sensor_depth;
+  // Depth quality against the sequence's own depth, when it has some and depth is estimated.
+  DepthMetricsAccumulator raw_metrics, fused_metrics;
+  const std::filesystem::path depth_dir = output_dir / "depth";
+  if (config.write_depth) {
+    std::filesystem::create_directories(depth_dir, ec);
+    if (ec)
+      return IoError("cannot create directory '" + depth_dir.string() + "': " + ec.message());
+  }
+  bool wrote_camera = false;
   StageStats stats;
   std::vector<int> positions;
   for (int i = config.first_frame; i < source.size(); i += config.frame_stride) {
@@ -141,12 +162,64 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       return frame.status().WithContext(fmt::format("frame {} of '{}'", position, source.name()));
     ++result.frames;
     poses.push_back(frame->world_from_camera);
-    if (!frame->depth.has_value()) {
+    std::optional<DepthImage> depth;
+    PinholeCamera depth_camera;
+    if (estimator != nullptr) {
+      ScopedTimer t(&stats, "depth_estimation");
+      HM_ASSIGN_OR_RETURN(std::optional<DepthEstimate> estimate, estimator->Estimate(*frame));
+      if (estimate.has_value()) {
+        depth = std::move(estimate->depth);
+        depth_camera = estimate->camera;
+        if (frame->depth.has_value()) raw_metrics.Add(*depth, *frame->depth);
+      }
+    } else if (frame->depth.has_value()) {
+      depth = std::move(frame->depth);
+      frame->depth.reset();
+      depth_camera = frame->depth_camera;
+    }
+    if (depth.has_value() && postprocess) {
+      ScopedTimer t(&stats, "depth_postprocess");
+      HM_ASSIGN_OR_RETURN(const bool kept,
+                          postprocessor.Process(frame->world_from_camera, depth_camera, &*depth));
+      if (!kept) depth.reset();
+    }
+    if (estimator != nullptr && frame->depth.has_value()) {
+      if (depth.has_value()) {
+        fused_metrics.Add(*depth, *frame->depth);
+      } else {
+        fused_metrics.AddMissing(*frame->depth, frame->depth->width(), frame->depth->height());
+      }
+    }
+    if (config.write_depth) {
+      if (!depth.has_value() && use_mvs) {
+        // An empty image at the working size, so that eval-depth counts the frame as missing.
+        const int w = config.mvs.width_px;
+        const int h = config.mvs.height_px > 0
+                          ? config.mvs.height_px
+                          : static_cast<int>(std::lround(static_cast<double>(w) *
+                                                         frame->color.height() /
+                                                         std::max(frame->color.width(), 1)));
+        HM_RETURN_IF_ERROR(WriteDepthPng(
+            depth_dir / fmt::format("frame-{:06d}.depth.png", frame->index), DepthImage(w, h)));
+      }
+      if (depth.has_value()) {
+        HM_RETURN_IF_ERROR(WriteDepthPng(
+            depth_dir / fmt::format("frame-{:06d}.depth.png", frame->index), *depth));
+        if (!wrote_camera) {
+          std::ofstream cam_file(depth_dir / "camera.txt");
+          cam_file << depth_camera.width << " " << depth_camera.height << " " << depth_camera.fx
+                   << " " << depth_camera.fy << " " << depth_camera.cx << " " << depth_camera.cy
+                   << "\n";
+          wrote_camera = true;
+        }
+      }
+    }
+    if (!depth.has_value()) {
       ++result.frames_without_depth;
     } else {
       MapInput in;
-      in.depth = &*frame->depth;
-      in.depth_camera = frame->depth_camera;
+      in.depth = &*depth;
+      in.depth_camera = depth_camera;
       in.color = &frame->color;
       in.color_camera = frame->color_camera;
       in.world_from_camera = frame->world_from_camera;
@@ -168,12 +241,14 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (maps->octree() != nullptr)
     result.outputs.insert(result.outputs.end(), {"octree.bt", "octree.ot"});
   if (maps->tsdf() != nullptr) {
-    result.outputs.push_back("map.png");
+    result.outputs.emplace_back("map.png");
     ScopedTimer t(&stats, "picture");
     HM_RETURN_IF_ERROR(
         WritePicture(maps->tsdf()->ExtractMesh(), poses, config.picture, output_dir / "map.png"));
   }
   result.wall_time_s = wall.ElapsedS();
+  result.depth_source = use_mvs ? "mvs" : "sensor";
+  if (config.write_depth) result.outputs.emplace_back("depth/");
 
   nlohmann::json metrics;
   metrics["input"] = source.name();
@@ -184,6 +259,15 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["fusion_time_s"] = fusion_time_s;
   metrics["fusion_fps"] = result.frames / std::max(fusion_time_s, 1e-9);
   metrics["threads"] = config.threads;
+  metrics["depth_source"] = use_mvs ? "mvs" : "sensor";
+  if (estimator != nullptr && raw_metrics.frames() > 0) {
+    // Against the sequence's own depth: the raw estimates (frames with one) and what was fused
+    // after post-processing (every frame; frames without an estimate count as missing).
+    metrics["depth_metrics"] = {
+        {"raw", nlohmann::json::parse(ToJson(raw_metrics.Total()))},
+        {"fused", nlohmann::json::parse(ToJson(fused_metrics.Total()))},
+        {"frames_estimated", raw_metrics.frames()}};
+  }
   metrics["timings_ms"] = TimingsJson(stats);
   nlohmann::json maps_json = nlohmann::json::object();
   for (const auto& map : maps->maps()) maps_json[map->name()] = map->Stats();
