@@ -55,6 +55,7 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     std::vector<std::string> overrides;
     int frames = -1;
     int stride = -1;
+    std::string depth;
     bool quiet = false;
   };
   auto args = std::make_shared<Args>();
@@ -70,6 +71,9 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--frames", args->frames,
                   "use at most this many frames (same as --set max_frames=N)");
   cmd->add_option("--stride", args->stride, "use every n-th frame (same as --set frame_stride=N)");
+  cmd->add_option("--depth", args->depth,
+                  "depth source: sensor, mvs (multi-view stereo) or auto (same as --set depth=...)")
+      ->check(CLI::IsMember({"sensor", "mvs", "auto"}));
   cmd->add_flag("--quiet,-q", args->quiet, "no progress output");
   cmd->footer("Config keys (defaults):\n" + config::Describe(RunConfig()));
   cmd->callback([args, exit_code] {
@@ -88,6 +92,7 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     }
     if (args->frames >= 0) config.max_frames = args->frames;
     if (args->stride >= 0) config.frame_stride = args->stride;
+    if (!args->depth.empty()) config.depth = args->depth;
     if (args->input.empty()) {
       *exit_code =
           Fail(InvalidArgumentError("no --input given and no embedded default data was built in"));
@@ -112,8 +117,9 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     }
     std::string files;
     for (const std::string& f : result->outputs) files += " " + f;
-    std::fprintf(stderr, "fused %d of %d frames in %.2f s\noutputs in %s:%s\n",
-                 result->frames_integrated, result->frames, result->wall_time_s,
+    std::fprintf(stderr, "fused %d of %d frames (%s depth) in %.2f s\noutputs in %s:%s\n",
+                 result->frames_integrated, result->frames, result->depth_source.c_str(),
+                 result->wall_time_s,
                  args->output.c_str(), files.c_str());
     *exit_code = 0;
   });

@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "hybridmap/core/status.h"
+#include "hybridmap/depth/depth_estimator.h"
+#include "hybridmap/depth/postprocess.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/mapping/map_set.h"
 
@@ -37,8 +39,19 @@ struct RunConfig {
   int frame_stride = 1;
   /// First position in the sequence to use.
   int first_frame = 0;
-  /// Where depth comes from: "sensor" (the sequence's depth images).
-  std::string depth = "sensor";
+  /// Where depth comes from: "sensor" (the sequence's depth images), "mvs" (multi-view stereo
+  /// from the colour images and poses, configured by `mvs`) or "auto" (sensor when the
+  /// sequence has depth, otherwise mvs).
+  std::string depth = "auto";
+  /// The multi-view stereo estimator (used when depth resolves to mvs).
+  DepthEstimatorOptions mvs;
+  /// Post-processing of estimated depth (the paper's steps, each switchable).
+  PostProcessOptions postprocess;
+  /// Also post-process sensor depth (the original system only truncates it).
+  bool postprocess_sensor_depth = false;
+  /// Write the depth that is fused, per frame, as depth/frame-NNNNNN.depth.png (16-bit mm) and
+  /// depth/camera.txt (its intrinsics), for `hybridmap eval-depth`.
+  bool write_depth = false;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -48,7 +61,11 @@ struct RunConfig {
     v("first_frame", first_frame, "first position in the sequence to use");
     v("max_frames", max_frames, "number of frames to use (0 = all)");
     v("frame_stride", frame_stride, "use every n-th frame");
-    v("depth", depth, "depth source: sensor");
+    v("depth", depth, "depth source: sensor, mvs or auto (sensor if the sequence has depth)");
+    v("mvs", mvs, "multi-view stereo depth");
+    v("postprocess", postprocess, "post-processing of estimated depth");
+    v("postprocess_sensor_depth", postprocess_sensor_depth, "post-process sensor depth too");
+    v("write_depth", write_depth, "write the fused depth images into depth/");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -65,6 +82,8 @@ struct RunResult {
   int frames = 0;
   int frames_integrated = 0;
   int frames_without_depth = 0;
+  /// "sensor" or "mvs": what `depth` resolved to.
+  std::string depth_source;
   double wall_time_s = 0;
   std::filesystem::path metrics_path;
   /// Names of the files written into the output folder.

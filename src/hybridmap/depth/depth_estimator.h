@@ -1,0 +1,79 @@
+#pragma once
+/// Depth for a frame from its colour image, its pose and earlier frames (the DepthEstimator
+/// family of DESIGN section 4). Built-in backends, chosen by DepthEstimatorOptions::type:
+///  - "plane_sweep": plane-sweep multi-view stereo against the best k keyframes (the default);
+///  - "sgbm": OpenCV's semi-global block matching on the keyframe pair rectified with its
+///    relative pose (for comparison; "not ready" where rectification degenerates);
+///  - "sensor": the frame's own depth, passed through.
+/// Post-processing (postprocess.h) is a separate step that the pipeline applies.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hybridmap/core/frame.h"
+#include "hybridmap/core/status.h"
+#include "hybridmap/core/thread_pool.h"
+#include "hybridmap/depth/keyframes.h"
+#include "hybridmap/depth/plane_sweep.h"
+#include "hybridmap/depth/sgbm_stereo.h"
+
+namespace hybridmap {
+
+struct DepthEstimatorOptions {
+  /// plane_sweep, sgbm or sensor.
+  std::string type = "plane_sweep";
+  /// Working resolution: the colour image is resized to width_px x height_px (0: keep the
+  /// aspect ratio) and the depth comes out at that size.
+  int width_px = 270;
+  int height_px = 0;
+  /// Source keyframes used per frame (the best by the keyframe score) and the fewest that give
+  /// an estimate (fewer: "not ready").
+  int num_sources = 2;
+  int min_sources = 1;
+  KeyframeOptions keyframes;
+  PlaneSweepOptions plane_sweep;
+  SgbmOptions sgbm;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("type", type, "backend: plane_sweep, sgbm or sensor");
+    v("width_px", width_px, "working width (pixels)");
+    v("height_px", height_px, "working height (pixels; 0 = keep the aspect ratio)");
+    v("num_sources", num_sources, "source keyframes per frame (best scores)");
+    v("min_sources", min_sources, "fewest sources that give an estimate");
+    v("keyframes", keyframes, "keyframe selection");
+    v("plane_sweep", plane_sweep, "plane-sweep stereo");
+    v("sgbm", sgbm, "rectified semi-global block matching (OpenCV)");
+  }
+  Status Validate() const;
+};
+
+/// One estimate: depth (metres along the optical axis, 0 = invalid) in `camera` (the working
+/// resolution; same pose as the frame), a confidence in [0, 1] per pixel (may be empty) and the
+/// frame indices of the sources used.
+struct DepthEstimate {
+  DepthImage depth;
+  PinholeCamera camera;
+  Image<float> confidence;
+  std::vector<int> source_frames;
+};
+
+/// Frames are given in time order. Not thread-safe: one caller (the static mapping worker).
+class DepthEstimator {
+ public:
+  virtual ~DepthEstimator() = default;
+  virtual std::string name() const = 0;
+  /// The depth of `frame`, or an empty optional when there is none yet (e.g. no suitable
+  /// keyframe). Errors only on bad input (e.g. a frame with no colour image).
+  virtual StatusOr<std::optional<DepthEstimate>> Estimate(const Frame& frame) = 0;
+  /// Forgets all history (keyframes, previous frames).
+  virtual void Reset() = 0;
+};
+
+/// The one factory. `pool` (may be null: one thread) must outlive the estimator.
+StatusOr<std::unique_ptr<DepthEstimator>> MakeDepthEstimator(const DepthEstimatorOptions& options,
+                                                             ThreadPool* pool);
+
+}  // namespace hybridmap

@@ -1,0 +1,134 @@
+// End to end: keyframe multi-view stereo and post-processing on the embedded real HoloLens
+// subset and on a synthetic textured room, scored against ground truth depth, and the TSDF
+// fused from the estimates against the one fused from the true depth.
+
+#include "hybridmap/depth/depth_estimator.h"
+
+#include <gtest/gtest.h>
+
+#include "hybridmap/depth/depth_metrics.h"
+#include "hybridmap/depth/postprocess.h"
+#include "hybridmap/depth/textured_scene_testing.h"
+#include "hybridmap/eval/reconstruction.h"
+#include "hybridmap/io/sequence.h"
+#include "hybridmap/mapping/tsdf.h"
+
+namespace hybridmap {
+namespace {
+
+struct Scores {
+  DepthMetrics raw, post;
+  int estimates = 0;
+};
+
+/// Runs the estimator over `frames`, post-processes, scores both against the frames' depth and
+/// fuses estimated and true depth into `estimated` and `truth` (either may be null).
+Scores RunPipeline(const std::vector<Frame>& frames, const DepthEstimatorOptions& options,
+                   const PostProcessOptions& post, TsdfVolume* estimated, TsdfVolume* truth) {
+  ThreadPool pool(2);
+  auto estimator = MakeDepthEstimator(options, &pool);
+  EXPECT_TRUE(estimator.ok()) << estimator.status().ToString();
+  DepthPostProcessor processor(post);
+  DepthMetricsAccumulator raw, processed;
+  Scores s;
+  for (const Frame& f : frames) {
+    auto e = (*estimator)->Estimate(f);
+    EXPECT_TRUE(e.ok()) << e.status().ToString();
+    if (truth != nullptr) {
+      MapInput in{&*f.depth, f.depth_camera, nullptr, {}, f.world_from_camera};
+      EXPECT_TRUE(truth->Integrate(in).ok());
+    }
+    if (!e->has_value()) continue;
+    ++s.estimates;
+    DepthEstimate& est = **e;
+    raw.Add(est.depth, *f.depth);
+    auto kept = processor.Process(f.world_from_camera, est.camera, &est.depth);
+    EXPECT_TRUE(kept.ok());
+    processed.Add(est.depth, *f.depth);
+    if (estimated != nullptr && *kept) {
+      MapInput in{&est.depth, est.camera, nullptr, {}, f.world_from_camera};
+      EXPECT_TRUE(estimated->Integrate(in).ok());
+    }
+  }
+  s.raw = raw.Total();
+  s.post = processed.Total();
+  return s;
+}
+
+TEST(DepthEstimatorTest, HololensSubsetDepthQuality) {
+  auto source = OpenSequence(std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset");
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  std::vector<Frame> frames;
+  for (int i = 0; i < (*source)->size(); ++i) frames.push_back(*(*source)->Read(i));
+  const Scores s =
+      RunPipeline(frames, DepthEstimatorOptions(), PostProcessOptions(), nullptr, nullptr);
+  EXPECT_GE(s.estimates, 35);
+  RecordProperty("raw_abs_rel", std::to_string(s.raw.abs_rel));
+  RecordProperty("post_abs_rel", std::to_string(s.post.abs_rel));
+  std::printf("hololens subset: raw abs-rel %.3f valid %.2f; post abs-rel %.3f valid %.2f\n",
+              s.raw.abs_rel, s.raw.valid_fraction, s.post.abs_rel, s.post.valid_fraction);
+  EXPECT_LT(s.raw.abs_rel, 0.12);
+  EXPECT_GT(s.raw.valid_fraction, 0.4);
+  EXPECT_LT(s.post.abs_rel, 0.08);
+  EXPECT_GT(s.post.valid_fraction, 0.15);
+}
+
+TEST(DepthEstimatorTest, SyntheticRoomDepthAndReconstruction) {
+  const testing::TexturedScene scene = testing::DefaultTexturedScene();
+  const PinholeCamera cam = testing::TestCamera();
+  std::vector<Frame> frames;
+  for (int i = 0; i < 16; ++i) {
+    const double a = 0.05 * i;
+    const Eigen::Vector3d eye(-0.5 + 0.07 * i, -1.8 + 0.02 * i, 1.3);
+    const Eigen::Vector3d target(std::sin(a - 0.4), 1.0, 0.8);
+    frames.push_back(testing::RenderTexturedFrame(scene, cam, testing::LookAtPose(eye, target), i));
+  }
+  TsdfOptions tsdf;
+  tsdf.voxel_size_m = 0.025;
+  tsdf.truncation_voxels = 4;
+  TsdfVolume estimated(tsdf, nullptr), truth(tsdf, nullptr);
+  const Scores s =
+      RunPipeline(frames, DepthEstimatorOptions(), PostProcessOptions(), &estimated, &truth);
+  std::printf("synthetic: raw abs-rel %.3f valid %.2f; post abs-rel %.3f valid %.2f\n",
+              s.raw.abs_rel, s.raw.valid_fraction, s.post.abs_rel, s.post.valid_fraction);
+  EXPECT_GE(s.estimates, 14);
+  EXPECT_LT(s.post.abs_rel, 0.1);
+  EXPECT_GE(s.post.valid_fraction, 0.5);
+  PointCloud est_cloud, true_cloud;
+  est_cloud.points = estimated.ExtractMesh().vertices;
+  true_cloud.points = truth.ExtractMesh().vertices;
+  auto eval = EvaluateReconstruction(true_cloud, est_cloud);
+  ASSERT_TRUE(eval.ok()) << eval.status().ToString();
+  std::printf("synthetic reconstruction: accuracy %.4f m (median %.4f), completeness %.4f m\n",
+              eval->accuracy.mean_m, eval->accuracy.median_m, eval->completeness.mean_m);
+  EXPECT_LT(eval->accuracy.mean_m, 0.12);
+  EXPECT_LT(eval->accuracy.median_m, 0.05);
+  EXPECT_LT(eval->completeness.mean_m, 0.08);
+}
+
+TEST(DepthEstimatorTest, FactoryAndNotReady) {
+  DepthEstimatorOptions o;
+  o.type = "learned";
+  EXPECT_NE(MakeDepthEstimator(o, nullptr).status().message().find("mvs.type"), std::string::npos);
+  o.type = "plane_sweep";
+  auto e = MakeDepthEstimator(o, nullptr);
+  ASSERT_TRUE(e.ok());
+  const PinholeCamera cam = testing::TestCamera(90, 60);
+  const Frame f = testing::RenderTexturedFrame(testing::DefaultTexturedScene(), cam,
+                                               testing::LookAtPose({0, -1.8, 1.3}, {0, 1, 1}), 0);
+  auto r = (*e)->Estimate(f);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->has_value()) << "the first frame has no keyframe to match";
+  r = (*e)->Estimate(f);
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->has_value()) << "no baseline to the only keyframe";
+  o.type = "sensor";
+  auto sensor = MakeDepthEstimator(o, nullptr);
+  ASSERT_TRUE(sensor.ok());
+  r = (*sensor)->Estimate(f);
+  ASSERT_TRUE(r.ok() && r->has_value());
+  EXPECT_EQ((*r)->depth, *f.depth);
+}
+
+}  // namespace
+}  // namespace hybridmap

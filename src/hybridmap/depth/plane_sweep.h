@@ -1,0 +1,120 @@
+#pragma once
+/// Plane-sweep multi-view stereo from known poses, on the CPU: fronto-parallel planes spaced
+/// uniformly in inverse depth, a ZNCC cost over a square window between the reference image and
+/// each source image warped by the plane's homography, a robust combination over the sources
+/// (the mean of the best k, so that a source in which the point is occluded is outvoted),
+/// semi-global aggregation along 4 paths, winner-takes-all with parabolic sub-pixel refinement,
+/// and a per-pixel confidence with a multi-view consistency check.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "hybridmap/core/camera.h"
+#include "hybridmap/core/image.h"
+#include "hybridmap/core/status.h"
+#include "hybridmap/core/thread_pool.h"
+#include "hybridmap/core/transform.h"
+#include "hybridmap/depth/keyframes.h"
+
+namespace hybridmap {
+
+struct PlaneSweepOptions {
+  /// Depth hypotheses, uniform in inverse depth over [min_depth_m, max_depth_m].
+  int num_planes = 64;
+  double min_depth_m = 0.3;
+  double max_depth_m = 5.0;
+  /// ZNCC window: (2 r + 1)^2 pixels.
+  int window_radius_px = 3;
+  /// Per plane and pixel, the cost is the mean of the best k source costs (occlusion robust).
+  int best_k_sources = 2;
+  /// Semi-global aggregation: 0 (off) or 4 paths; penalties on the 1 - ZNCC scale.
+  int sgm_paths = 4;
+  double sgm_p1 = 0.3;
+  double sgm_p2 = 3.0;
+  bool subpixel = true;
+  /// A pixel is kept when its matching cost (1 - ZNCC, mean of the best k) at the chosen depth
+  /// is at most this (2 keeps all) ...
+  double max_matching_cost = 0.5;
+  /// ... its aggregated cost beats every hypothesis more than one plane away by this margin
+  /// (per path; 0 keeps all) ...
+  double min_margin = 0.02;
+  /// ... at least this many sources (capped at their number) agree, each with a cost of at most
+  /// consistency_max_cost at the chosen plane (0 = no consistency check) ...
+  int min_consistent_views = 2;
+  double consistency_max_cost = 0.7;
+  /// ... and the reference window is textured: its grey standard deviation is at least this.
+  double min_texture_std = 2.0;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("num_planes", num_planes, "depth hypotheses, uniform in inverse depth");
+    v("min_depth_m", min_depth_m, "nearest hypothesis (m)");
+    v("max_depth_m", max_depth_m, "farthest hypothesis (m)");
+    v("window_radius_px", window_radius_px, "ZNCC window radius (pixels)");
+    v("best_k_sources", best_k_sources, "cost = mean of the best k source costs");
+    v("sgm_paths", sgm_paths, "semi-global aggregation paths: 0 or 4");
+    v("sgm_p1", sgm_p1, "SGM penalty for a one-plane step (1 - ZNCC scale)");
+    v("sgm_p2", sgm_p2, "SGM penalty for a larger jump (1 - ZNCC scale)");
+    v("subpixel", subpixel, "parabolic sub-plane refinement");
+    v("max_matching_cost", max_matching_cost, "keep pixels with 1 - ZNCC at most this (2: all)");
+    v("min_margin", min_margin, "keep pixels whose aggregated cost margin is at least this");
+    v("min_consistent_views", min_consistent_views,
+      "sources that must agree (cost <= consistency_max_cost); 0 = off");
+    v("consistency_max_cost", consistency_max_cost, "a source agrees at this cost or less");
+    v("min_texture_std", min_texture_std, "reference windows with less grey std are invalid");
+  }
+  Status Validate() const;
+};
+
+/// One view: a grey image with its intrinsics and pose.
+struct StereoView {
+  const GreyImage* grey = nullptr;
+  PinholeCamera camera;  // of *grey
+  Rigid3d world_from_camera;
+};
+
+/// Reuses its buffers between calls (no allocation per frame once the size is stable). Not
+/// thread-safe: one caller at a time; it uses `pool` (may be null: one thread) inside.
+class PlaneSweepStereo {
+ public:
+  /// `options` must be valid; `pool` must outlive this object.
+  PlaneSweepStereo(const PlaneSweepOptions& options, ThreadPool* pool);
+  ~PlaneSweepStereo();
+  PlaneSweepStereo(const PlaneSweepStereo&) = delete;
+  PlaneSweepStereo& operator=(const PlaneSweepStereo&) = delete;
+
+  /// Depth (metres along the reference's optical axis, 0 = invalid) and confidence (in [0, 1],
+  /// 0 where invalid) at the reference's size. Fails when there are no sources or a source's
+  /// size differs from the reference's.
+  Status Compute(const StereoView& reference, std::span<const StereoView> sources,
+                 DepthImage* depth, Image<float>* confidence);
+
+  /// The inverse depth (1/m) of plane i.
+  double PlaneInverseDepth(double i) const;
+  const PlaneSweepOptions& options() const { return options_; }
+
+ private:
+  struct GroupScratch;
+  void Resize(int width, int height, int num_sources);
+  void SweepGroup(int group, const StereoView& reference, std::span<const StereoView> sources);
+  void Aggregate();
+  void SelectDepth(int y_begin, int y_end, int num_sources, DepthImage* depth,
+                   Image<float>* confidence) const;
+
+  PlaneSweepOptions options_;
+  ThreadPool* pool_;
+  int width_ = 0, height_ = 0, num_sources_ = 0;
+  std::vector<float> ref_mean_, ref_inv_std_;  // per pixel, over the window
+  std::vector<float> cost_;                    // [pixel][plane], matching cost
+  std::vector<float> aggregated_;              // [pixel][plane]
+  std::vector<std::uint8_t> source_cost_;      // [source][pixel][plane], cost * 100
+  std::vector<float> path_prev_, path_cur_;    // SGM rows, width x planes each
+  std::vector<float> path_min_;                // SGM: minimum of path_prev_ per column
+  std::vector<GroupScratch> groups_;
+  // Per-source homography pieces (per frame): h = A (x, y, 1) + rho b.
+  std::vector<Eigen::Matrix3f> a_;
+  std::vector<Eigen::Vector3f> b_;
+};
+
+}  // namespace hybridmap

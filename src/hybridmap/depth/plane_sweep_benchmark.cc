@@ -1,0 +1,79 @@
+// Plane-sweep stereo and the SGBM backend on one HoloLens frame of the embedded subset, at the
+// default working size (270x180), 64 planes, 2 sources, with 1 and 2 threads.
+
+#include <benchmark/benchmark.h>
+
+#include "hybridmap/depth/plane_sweep.h"
+#include "hybridmap/depth/postprocess.h"
+#include "hybridmap/depth/sgbm_stereo.h"
+#include "hybridmap/io/sequence.h"
+
+namespace hybridmap {
+namespace {
+
+struct Fixture {
+  std::vector<GreyImage> greys;
+  std::vector<StereoView> views;  // 0: reference, 1..: sources
+  Fixture(int width, int height) {
+    auto source = OpenSequence(std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset");
+    HM_CHECK(source.ok()) << source.status().ToString();
+    const int positions[] = {20, 14, 26};
+    greys.reserve(3);
+    for (int p : positions) {
+      const Frame f = *(*source)->Read(p);
+      greys.push_back(ToGrey(f.color, width, height));
+      views.push_back({&greys.back(), f.color_camera.Scaled(width, height), f.world_from_camera});
+    }
+  }
+};
+
+void BM_PlaneSweep(benchmark::State& state) {
+  static Fixture fixture(270, 180);
+  PlaneSweepOptions o;
+  o.num_planes = static_cast<int>(state.range(1));
+  ThreadPool pool(static_cast<int>(state.range(0)));
+  PlaneSweepStereo sweep(o, &pool);
+  DepthImage depth;
+  Image<float> confidence;
+  const std::vector<StereoView> sources(fixture.views.begin() + 1, fixture.views.end());
+  for (auto _ : state) {
+    HM_CHECK(sweep.Compute(fixture.views[0], sources, &depth, &confidence).ok());
+    benchmark::DoNotOptimize(depth.data());
+  }
+  state.counters["valid"] = static_cast<double>(CountValid(depth)) / depth.size();
+}
+BENCHMARK(BM_PlaneSweep)
+    ->Args({1, 64})
+    ->Args({2, 64})
+    ->Args({2, 96})
+    ->Unit(benchmark::kMillisecond);
+
+void BM_Sgbm(benchmark::State& state) {
+  static Fixture fixture(270, 180);
+  SgbmStereo sgbm{SgbmOptions()};
+  for (auto _ : state) {
+    auto d = sgbm.Compute(fixture.views[0], fixture.views[1]);
+    HM_CHECK(d.ok());
+    benchmark::DoNotOptimize(d);
+  }
+}
+BENCHMARK(BM_Sgbm)->Unit(benchmark::kMillisecond);
+
+void BM_PostProcess(benchmark::State& state) {
+  static Fixture fixture(270, 180);
+  PlaneSweepStereo sweep(PlaneSweepOptions(), nullptr);
+  DepthImage depth;
+  Image<float> confidence;
+  const std::vector<StereoView> sources(fixture.views.begin() + 1, fixture.views.end());
+  HM_CHECK(sweep.Compute(fixture.views[0], sources, &depth, &confidence).ok());
+  DepthPostProcessor post{PostProcessOptions()};
+  for (auto _ : state) {
+    DepthImage d = depth;
+    HM_CHECK(post.Process(fixture.views[0].world_from_camera, fixture.views[0].camera, &d).ok());
+    benchmark::DoNotOptimize(d.data());
+  }
+}
+BENCHMARK(BM_PostProcess)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace hybridmap

@@ -1,0 +1,87 @@
+#include "hybridmap/depth/plane_sweep.h"
+
+#include <gtest/gtest.h>
+
+#include "hybridmap/depth/depth_metrics.h"
+#include "hybridmap/depth/sgbm_stereo.h"
+#include "hybridmap/depth/textured_scene_testing.h"
+
+namespace hybridmap {
+namespace {
+
+struct Views {
+  std::vector<Frame> frames;
+  std::vector<GreyImage> greys;
+  StereoView View(int i) const {
+    return {&greys[i], frames[i].color_camera, frames[i].world_from_camera};
+  }
+};
+
+Views Render(const std::vector<Eigen::Vector3d>& eyes, const Eigen::Vector3d& target) {
+  const testing::TexturedScene scene = testing::DefaultTexturedScene();
+  const PinholeCamera cam = testing::TestCamera();
+  Views v;
+  for (size_t i = 0; i < eyes.size(); ++i) {
+    v.frames.push_back(testing::RenderTexturedFrame(
+        scene, cam, testing::LookAtPose(eyes[i], target), static_cast<int>(i)));
+    v.greys.push_back(ToGrey(v.frames.back().color, cam.width, cam.height));
+  }
+  return v;
+}
+
+TEST(PlaneSweepTest, RecoversAnalyticDepth) {
+  const Views v = Render({{0, -1.8, 1.3}, {-0.15, -1.8, 1.35}, {0.15, -1.75, 1.25}}, {0, 1, 0.8});
+  ThreadPool pool(2);
+  PlaneSweepStereo sweep(PlaneSweepOptions(), &pool);
+  DepthImage depth;
+  Image<float> confidence;
+  const std::vector<StereoView> sources = {v.View(1), v.View(2)};
+  ASSERT_TRUE(sweep.Compute(v.View(0), sources, &depth, &confidence).ok());
+  const DepthMetrics m = ComputeDepthMetrics(depth, *v.frames[0].depth);
+  EXPECT_LT(m.abs_rel, 0.03);
+  EXPECT_GT(m.delta1, 0.97);
+  EXPECT_GT(m.valid_fraction, 0.6);
+  // Dense (every filter off) is still mostly right.
+  PlaneSweepOptions dense;
+  dense.max_matching_cost = 2;
+  dense.min_margin = 0;
+  dense.min_consistent_views = 0;
+  dense.min_texture_std = 0;
+  PlaneSweepStereo dense_sweep(dense, nullptr);
+  ASSERT_TRUE(dense_sweep.Compute(v.View(0), sources, &depth, &confidence).ok());
+  const DepthMetrics md = ComputeDepthMetrics(depth, *v.frames[0].depth);
+  EXPECT_GT(md.valid_fraction, 0.9);
+  EXPECT_LT(md.abs_rel, 0.08);
+}
+
+TEST(PlaneSweepTest, RejectsBadInput) {
+  const Views v = Render({{0, -1.8, 1.3}}, {0, 1, 0.8});
+  PlaneSweepStereo sweep(PlaneSweepOptions(), nullptr);
+  DepthImage depth;
+  Image<float> confidence;
+  EXPECT_FALSE(sweep.Compute(v.View(0), {}, &depth, &confidence).ok());
+  GreyImage small(20, 20);
+  const StereoView bad{&small, v.frames[0].color_camera, Rigid3d::Identity()};
+  const std::vector<StereoView> sources = {bad};
+  EXPECT_FALSE(sweep.Compute(v.View(0), sources, &depth, &confidence).ok());
+  PlaneSweepOptions o;
+  o.sgm_paths = 3;
+  EXPECT_NE(o.Validate().message().find("sgm_paths"), std::string::npos);
+}
+
+TEST(SgbmStereoTest, SidewaysPairWorksForwardMotionIsNotReady) {
+  const Views v = Render({{0, -1.8, 1.3}, {0.2, -1.8, 1.3}, {0, -1.5, 1.3}}, {0, 1, 0.8});
+  SgbmStereo sgbm{SgbmOptions()};
+  auto d = sgbm.Compute(v.View(0), v.View(1));
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  ASSERT_TRUE(d->has_value());
+  const DepthMetrics m = ComputeDepthMetrics(**d, *v.frames[0].depth);
+  EXPECT_LT(m.abs_rel, 0.08);
+  EXPECT_GT(m.valid_fraction, 0.2);
+  auto forward = sgbm.Compute(v.View(0), v.View(2));
+  ASSERT_TRUE(forward.ok());
+  EXPECT_FALSE(forward->has_value());
+}
+
+}  // namespace
+}  // namespace hybridmap
