@@ -1,0 +1,35 @@
+#pragma once
+/// Camera trajectories through a synthetic room: a drone flight like the paper's (take-off, the
+/// up-and-down "training" motion used for scale estimation, then flying around at 0.8-2 m,
+/// yawing, sometimes approaching people), a hand-held walk and an orbit. Poses are
+/// world_from_camera (OpenCV camera axes; world z up, z = 0 the floor; metres).
+
+#include <Eigen/Core>
+#include <functional>
+#include <random>
+#include <string_view>
+#include <vector>
+
+#include "hybridmap/core/status.h"
+#include "hybridmap/core/transform.h"
+#include "hybridmap/sim/room.h"
+
+namespace hybridmap::sim {
+
+enum class TrajectoryKind { kDrone, kHandheld, kOrbit };
+
+/// "drone", "handheld", "orbit".
+StatusOr<TrajectoryKind> ParseTrajectoryKind(std::string_view name);
+
+/// The pose of a camera at `p_world` looking at `target_world`, image up towards world +z.
+Rigid3d LookAt(const Eigen::Vector3d& p_world, const Eigen::Vector3d& target_world);
+
+/// Where the people are at time t (seconds): world (x, y) per person.
+using PeopleAt = std::function<std::vector<Eigen::Vector2d>(double t_s)>;
+
+/// Poses of `frames` frames at `fps` through `room`. `people` (may be empty) lets the drone fly
+/// towards people.
+std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int frames, double fps,
+                                    const PeopleAt& people, std::mt19937_64& rng);
+
+}  // namespace hybridmap::sim

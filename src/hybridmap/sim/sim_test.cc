@@ -1,0 +1,248 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+
+#include "hybridmap/core/render.h"
+#include "hybridmap/io/sequence.h"
+#include "hybridmap/sim/camera_path.h"
+#include "hybridmap/sim/room.h"
+#include "hybridmap/sim/simulator.h"
+
+namespace hybridmap::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+SimOptions SmallOptions(int seed, const std::string& trajectory) {
+  SimOptions o;
+  o.seed = seed;
+  o.people = 0;
+  o.frames = 12;
+  o.width = 160;
+  o.height = 120;
+  o.trajectory = trajectory;
+  o.noise_sigma = 0;
+  return o;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 1e9;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// Depth of `depth` at a sub-pixel position by bilinear interpolation of inverse depth (exact on a
+// plane); false when a neighbour is invalid or the neighbours disagree by more than 2 cm.
+bool SampleDepth(const DepthImage& depth, double u, double v, double* z) {
+  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= depth.width() || y0 + 1 >= depth.height()) return false;
+  const double d[4] = {depth(x0, y0), depth(x0 + 1, y0), depth(x0, y0 + 1), depth(x0 + 1, y0 + 1)};
+  const double lo = *std::min_element(d, d + 4), hi = *std::max_element(d, d + 4);
+  if (lo <= 0 || hi - lo > 0.02) return false;
+  const double a = u - x0, b = v - y0;
+  const double inv =
+      (1 - a) * (1 - b) / d[0] + a * (1 - b) / d[1] + (1 - a) * b / d[2] + a * b / d[3];
+  *z = 1.0 / inv;
+  return true;
+}
+
+// Median |reprojected depth of frame i - depth of frame j| over the pixels seen in both.
+double ReprojectionMedianM(const SimFrame& fi, const SimFrame& fj, const PinholeCamera& camera,
+                           int* count) {
+  const Rigid3d j_from_i = fj.world_from_camera.Inverse() * fi.world_from_camera;
+  std::vector<double> errors;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      const float z = fi.static_depth(x, y);
+      if (z <= 0) continue;
+      const Eigen::Vector3d pj = j_from_i * camera.Unproject(x, y, z);
+      if (pj.z() < 0.05) continue;
+      const Eigen::Vector2d uv = camera.Project(pj);
+      double zj;
+      if (!SampleDepth(fj.static_depth, uv.x(), uv.y(), &zj)) continue;
+      errors.push_back(std::abs(zj - pj.z()));
+    }
+  }
+  *count = static_cast<int>(errors.size());
+  return Median(errors);
+}
+
+TEST(RoomTest, SameSeedSameRoomOtherSeedOtherRoom) {
+  RoomOptions options;
+  std::mt19937_64 a(7), b(7), c(8);
+  const Room ra = GenerateRoom(options, a), rb = GenerateRoom(options, b),
+             rc = GenerateRoom(options, c);
+  EXPECT_EQ(ra.mesh.vertices, rb.mesh.vertices);
+  EXPECT_NE(
+      ra.mesh.vertices.size() == rc.mesh.vertices.size() && ra.mesh.vertices == rc.mesh.vertices,
+      true);
+  EXPECT_EQ(ra.triangle_material.size(), ra.mesh.triangles.size());
+  EXPECT_GE(ra.furniture.size(), 4u);
+  EXPECT_GE(ra.width_m, 4.0);
+  EXPECT_LE(ra.width_m, 7.0);
+}
+
+TEST(RoomTest, PathsAvoidFurniture) {
+  RoomOptions options;
+  options.furniture_count = 8;
+  std::mt19937_64 rng(3);
+  const Room room = GenerateRoom(options, rng);
+  FloorGrid grid(room, 0.1, 0.4);
+  for (int k = 0; k < 10; ++k) {
+    Eigen::Vector2d a, b;
+    ASSERT_TRUE(grid.RandomFree(rng, &a));
+    ASSERT_TRUE(grid.RandomFree(rng, &b));
+    const auto path = grid.Path(a, b);
+    for (size_t i = 1; i < path.size(); ++i) {
+      EXPECT_TRUE(grid.SegmentFree(path[i - 1], path[i]));
+      for (const Footprint& f : room.furniture) {
+        const Eigen::Vector2d p = path[i];
+        EXPECT_FALSE(p.x() > f.min.x() && p.x() < f.max.x() && p.y() > f.min.y() &&
+                     p.y() < f.max.y());
+      }
+    }
+  }
+}
+
+TEST(RoomTest, OptionsValidate) {
+  RoomOptions o;
+  EXPECT_TRUE(o.Validate().ok());
+  o.width_m = 1.0;
+  EXPECT_NE(o.Validate().message().find("width_m"), std::string::npos);
+  SimOptions s;
+  s.people = 2;
+  EXPECT_NE(s.Validate().message().find("body_model_dir"), std::string::npos);
+  s.people = 0;
+  s.trajectory = "car";
+  EXPECT_NE(s.Validate().message().find("car"), std::string::npos);
+}
+
+TEST(TrajectoryTest, DroneTakesOffTrainsAndFliesInTheRoom) {
+  RoomOptions options;
+  std::mt19937_64 rng(5);
+  const Room room = GenerateRoom(options, rng);
+  const auto poses = MakeTrajectory(TrajectoryKind::kDrone, room, 600, 30.0, {}, rng);
+  ASSERT_EQ(poses.size(), 600u);
+  EXPECT_LT(poses[0].translation().z(), 0.3);           // on the ground
+  EXPECT_NEAR(poses[60].translation().z(), 1.0, 0.05);  // taken off after 2 s
+  double lo = 1e9, hi = -1e9;
+  for (int i = 60; i < 180; ++i) {
+    lo = std::min(lo, poses[i].translation().z());
+    hi = std::max(hi, poses[i].translation().z());
+  }
+  EXPECT_GT(hi - lo, 0.4);  // the up-and-down training motion
+  for (int i = 200; i < 600; ++i) {
+    const Eigen::Vector3d p = poses[i].translation();
+    EXPECT_GT(p.z(), 0.5);
+    EXPECT_LT(p.z(), 2.3);
+    EXPECT_GT(p.x(), 0.0);
+    EXPECT_LT(p.x(), room.width_m);
+  }
+  // The camera's y axis (down) points down: no roll.
+  EXPECT_LT((poses[300].RotationMatrix() * Eigen::Vector3d::UnitY()).z(), 0.0);
+}
+
+TEST(SimTest, StaticDepthReprojectsBetweenFramesWithinAMillimetre) {
+  for (const char* trajectory : {"drone", "handheld", "orbit"}) {
+    auto sim = Simulator::Create(SmallOptions(11, trajectory));
+    ASSERT_TRUE(sim.ok()) << sim.status().ToString();
+    SimFrame a, b;
+    const int n = (*sim)->frame_count();
+    ASSERT_TRUE((*sim)->Render(n - 4, &a).ok());
+    ASSERT_TRUE((*sim)->Render(n - 1, &b).ok());
+    int count = 0;
+    const double median = ReprojectionMedianM(a, b, (*sim)->camera(), &count);
+    EXPECT_GT(count, 1500) << trajectory << " median " << median;
+    EXPECT_LT(median, 1e-3) << trajectory;
+    // Without people, the depth is the static depth.
+    EXPECT_EQ(a.depth, a.static_depth);
+    EXPECT_GT(CountValid(a.depth), a.depth.size() * 9 / 10);
+  }
+}
+
+TEST(SimTest, StaticMeshAgreesWithStaticDepth) {
+  auto sim = Simulator::Create(SmallOptions(12, "drone"));
+  ASSERT_TRUE(sim.ok());
+  SimFrame f;
+  ASSERT_TRUE((*sim)->Render(8, &f).ok());
+  const MeshRender r =
+      RenderMeshWithDepth((*sim)->room().mesh, (*sim)->camera(), f.world_from_camera);
+  std::vector<double> diff;
+  for (size_t p = 0; p < f.static_depth.size(); ++p) {
+    if (f.static_depth.data()[p] > 0 && r.depth.data()[p] > 0) {
+      diff.push_back(std::abs(f.static_depth.data()[p] - r.depth.data()[p]));
+    }
+  }
+  EXPECT_GT(diff.size(), f.static_depth.size() * 9 / 10);
+  EXPECT_LT(Median(diff), 1e-3);
+}
+
+TEST(SimTest, TexturedColourAndDeterminism) {
+  auto a = Simulator::Create(SmallOptions(21, "orbit"));
+  auto b = Simulator::Create(SmallOptions(21, "orbit"));
+  auto c = Simulator::Create(SmallOptions(22, "orbit"));
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  SimFrame fa, fb, fc;
+  ASSERT_TRUE((*a)->Render(3, &fa).ok());
+  ASSERT_TRUE((*b)->Render(5, &fb).ok());  // order does not matter
+  ASSERT_TRUE((*b)->Render(3, &fb).ok());
+  ASSERT_TRUE((*c)->Render(3, &fc).ok());
+  EXPECT_EQ(fa.color, fb.color);
+  EXPECT_EQ(fa.depth, fb.depth);
+  EXPECT_NE(fa.color, fc.color);
+  // Texture: a good share of neighbouring pixels differ.
+  int differing = 0, total = 0;
+  for (int y = 0; y < fa.color.height(); ++y) {
+    for (int x = 1; x < fa.color.width(); ++x) {
+      const Rgb8 p = fa.color(x, y), q = fa.color(x - 1, y);
+      differing += std::abs(p.g - q.g) > 2;
+      ++total;
+    }
+  }
+  EXPECT_GT(differing, total / 10);
+}
+
+std::string ReadAll(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(SimTest, WritesAReadableSequenceByteIdenticallyForASeed) {
+  const fs::path root = fs::temp_directory_path() / "hybridmap_sim_test";
+  fs::remove_all(root);
+  SimOptions o = SmallOptions(31, "drone");
+  o.frames = 3;
+  o.width = 64;
+  o.height = 48;
+  o.noise_sigma = 2.0;
+  ASSERT_TRUE(WriteSimSequence(o, root / "a").ok());
+  ASSERT_TRUE(WriteSimSequence(o, root / "b").ok());
+  o.seed = 32;
+  ASSERT_TRUE(WriteSimSequence(o, root / "c").ok());
+  EXPECT_FALSE(WriteSimSequence(o, root / "c").ok());  // refuses to overwrite
+  for (const char* name :
+       {"frame-000002.color.png", "frame-000002.depth.png", "frame-000002.pose.txt",
+        "frame-000001.static_depth.png", "frame-000001.instances.png", "static_mesh.ply",
+        "scene.json", "skeletons.json", "calib.json"}) {
+    ASSERT_TRUE(fs::exists(root / "a" / name)) << name;
+    EXPECT_EQ(ReadAll(root / "a" / name), ReadAll(root / "b" / name)) << name;
+  }
+  EXPECT_NE(ReadAll(root / "a" / "static_mesh.ply"), ReadAll(root / "c" / "static_mesh.ply"));
+  auto seq = OpenSequence(root / "a");
+  ASSERT_TRUE(seq.ok()) << seq.status().ToString();
+  EXPECT_EQ((*seq)->size(), 3);
+  EXPECT_TRUE((*seq)->has_depth());
+  auto frame = (*seq)->Read(2);
+  ASSERT_TRUE(frame.ok());
+  auto sim = Simulator::Create(SmallOptions(31, "drone"));
+  ASSERT_TRUE(sim.ok());
+  EXPECT_LT(TranslationBetweenM(frame->world_from_camera, (*sim)->poses()[2]), 1e-9);
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace hybridmap::sim
