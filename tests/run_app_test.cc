@@ -116,5 +116,30 @@ TEST(RunAppTest, EvalReconstructionPrintsJson) {
   fs::remove_all(out);
 }
 
+TEST(RunAppTest, MonocularDepthRunAndEvalDepth) {
+  const fs::path out = TempDir("mvs");
+  const Result r = RunHybridmap("run --depth mvs --output " + out.string() +
+                                " --frames 8 --quiet --set write_depth=true --set "
+                                "maps.use_octree=false");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("mvs depth"), std::string::npos) << r.output;
+  std::ifstream metrics_file(out / "metrics.json");
+  const nlohmann::json metrics = nlohmann::json::parse(metrics_file);
+  EXPECT_EQ(metrics["depth_source"], "mvs");
+  EXPECT_GE(metrics["frames_integrated"].get<int>(), 5) << "all but the first frames";
+  EXPECT_LT(metrics["depth_metrics"]["raw"]["abs_rel"].get<double>(), 0.15);
+  EXPECT_TRUE(fs::exists(out / "depth" / "frame-000005.depth.png"));
+  const Result e = RunHybridmap("eval-depth --input " + std::string(HYBRIDMAP_SOURCE_DIR) +
+                                "/data/hololens-000-subset --estimate " + (out / "depth").string());
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const nlohmann::json j = nlohmann::json::parse(e.output.substr(e.output.find('{')));
+  EXPECT_EQ(j["frames"], 8);
+  EXPECT_GT(j["valid_fraction"].get<double>(), 0.05);
+  EXPECT_LT(j["abs_rel"].get<double>(), 0.15);
+  const Result bad = RunHybridmap("run --depth lidar --output " + out.string());
+  EXPECT_NE(bad.exit_code, 0);
+  fs::remove_all(out);
+}
+
 }  // namespace
 }  // namespace hybridmap

@@ -11,16 +11,26 @@
 namespace hybridmap {
 namespace {
 
+/// Frame 30 of the subset and its two best keyframes (as the estimator would choose them).
 struct Fixture {
   std::vector<GreyImage> greys;
   std::vector<StereoView> views;  // 0: reference, 1..: sources
   Fixture(int width, int height) {
     auto source = OpenSequence(std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset");
     HM_CHECK(source.ok()) << source.status().ToString();
-    const int positions[] = {20, 14, 26};
-    greys.reserve(3);
+    KeyframeStore store{KeyframeOptions()};
+    const int reference = 30;
+    std::vector<Frame> frames;
+    for (int p = 0; p <= reference; ++p) frames.push_back(*(*source)->Read(p));
+    for (int p = 0; p < reference; ++p)
+      store.MaybeAdd(p, frames[p].world_from_camera, {}, GreyImage(1, 1));
+    std::vector<int> positions = {reference};
+    for (int i : store.SelectBest(frames[reference].world_from_camera, 2))
+      positions.push_back(store.keyframes()[i].frame_index);
+    HM_CHECK(positions.size() == 3);
+    greys.reserve(positions.size());
     for (int p : positions) {
-      const Frame f = *(*source)->Read(p);
+      const Frame& f = frames[p];
       greys.push_back(ToGrey(f.color, width, height));
       views.push_back({&greys.back(), f.color_camera.Scaled(width, height), f.world_from_camera});
     }
