@@ -14,5 +14,6 @@ int Fail(const Status& status);
 void AddRunCommand(CLI::App& app, int* exit_code);
 void AddEvalReconstructionCommand(CLI::App& app, int* exit_code);
 void AddEvalDepthCommand(CLI::App& app, int* exit_code);
+void AddSimCommand(CLI::App& app, int* exit_code);
 
 }  // namespace hybridmap

@@ -356,10 +356,17 @@ StatusOr<WalkCycle> FindWalkCycle(const BvhClip& clip) {
     clip.Pose(f, &r, &p);
     root[static_cast<size_t>(f)] = p[0];
   }
-  std::vector<bool> walking(static_cast<size_t>(n), false);
+  // Walking: faster than 55 % of the clip's top speed (and 0.2 m/s).
+  std::vector<double> speed(static_cast<size_t>(n), 0.0);
+  double top = 0.0;
   for (int f = 0; f + window < n; ++f) {
     const Eigen::Vector3d d = root[static_cast<size_t>(f + window)] - root[static_cast<size_t>(f)];
-    walking[static_cast<size_t>(f)] = std::hypot(d.x(), d.z()) / (window * clip.frame_time_s) > 0.6;
+    speed[static_cast<size_t>(f)] = std::hypot(d.x(), d.z()) / (window * clip.frame_time_s);
+    top = std::max(top, speed[static_cast<size_t>(f)]);
+  }
+  std::vector<bool> walking(static_cast<size_t>(n), false);
+  for (int f = 0; f < n; ++f) {
+    walking[static_cast<size_t>(f)] = speed[static_cast<size_t>(f)] > std::max(0.2, 0.55 * top);
   }
   int best_first = 0, best_len = 0;
   for (int f = 0; f < n;) {

@@ -76,6 +76,20 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
   const Eigen::Vector3d centre(room.width_m / 2, room.depth_m / 2, 0.9);
   const std::uint32_t jitter_seed = static_cast<std::uint32_t>(rng());
   FloorGrid grid(room, 0.1, 0.5);
+  // Keeps the camera at least 1 m (horizontally) from every person: pushed straight away.
+  auto avoid_people = [&](double t, Eigen::Vector3d p) {
+    if (!people) return p;
+    for (const Eigen::Vector2d& q : people(t)) {
+      Eigen::Vector2d d = p.head<2>() - q;
+      const double n = d.norm();
+      if (n >= 1.0) continue;
+      d = n > 1e-6 ? Eigen::Vector2d(d / n) : Eigen::Vector2d(1, 0);
+      p.head<2>() += (1.0 - n) * d;
+    }
+    p.x() = std::clamp(p.x(), 0.2, room.width_m - 0.2);
+    p.y() = std::clamp(p.y(), 0.2, room.depth_m - 0.2);
+    return p;
+  };
   auto random_free = [&](Eigen::Vector2d* p) {
     if (!grid.RandomFree(rng, p)) *p = centre.head<2>();
   };
@@ -91,7 +105,7 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
       // Looks across the room through the centre.
       const Eigen::Vector3d target(centre.x() - 0.5 * radius * std::cos(a),
                                    centre.y() - 0.5 * radius * std::sin(a), 0.8);
-      poses.push_back(LookAt(p, target));
+      poses.push_back(LookAt(avoid_people(t, p), target));
     }
     return poses;
   }
@@ -143,7 +157,7 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
       const Eigen::Vector3d p(pos.x(), pos.y(), 1.5 + bob);
       const Eigen::Vector3d target =
           p + Eigen::Vector3d(2.0 * std::cos(yaw), 2.0 * std::sin(yaw), -0.45) + 0.15 * jitter;
-      poses.push_back(LookAt(p + 0.01 * jitter, target));
+      poses.push_back(LookAt(avoid_people(t, p + 0.01 * jitter), target));
     }
     return poses;
   }
@@ -213,7 +227,7 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
     p.z() = std::clamp(p.z(), 0.1, room.height_m - 0.3);
     p.x() = std::clamp(p.x(), 0.2, room.width_m - 0.2);
     p.y() = std::clamp(p.y(), 0.2, room.depth_m - 0.2);
-    poses.push_back(LookAt(p, look));
+    poses.push_back(LookAt(avoid_people(i / fps, p), look));
   }
   return poses;
 }
