@@ -1,5 +1,5 @@
 hybridmap_module(net
-  SOURCES wire_frame.cc legacy_protocol.cc native_protocol.cc
+  SOURCES wire_frame.cc legacy_protocol.cc native_protocol.cc tcp.cc
   DEPS hybridmap::io hybridmap::core)
 
 hybridmap_test(net_test

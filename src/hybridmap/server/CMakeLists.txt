@@ -1,10 +1,15 @@
 hybridmap_module(server
-  SOURCES offline_run.cc
-  DEPS hybridmap::mapping hybridmap::depth hybridmap::io hybridmap::core)
+  SOURCES offline_run.cc map_outputs.cc mapping_server.cc
+  DEPS hybridmap::mapping hybridmap::depth hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test
   SOURCES pooled_queue_test.cc
   DEPS hybridmap::server)
+
+hybridmap_test(mapping_server_test
+  SOURCES mapping_server_test.cc
+  DEPS hybridmap::server hybridmap::client
+  LABELS integration)
 
 # The queue's tests again under ThreadSanitizer (the queue is header-only, so the whole of it is
 # instrumented).

@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "hybridmap/core/config.h"
 #include "hybridmap/core/log.h"
@@ -42,7 +42,8 @@ Status RunConfig::Validate() const {
   if (first_frame < 0)
     return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
   if (depth != "sensor" && depth != "mvs" && depth != "auto") {
-    return InvalidArgumentError("depth = '" + depth + "' is not a depth source (sensor, mvs, auto)");
+    return InvalidArgumentError("depth = '" + depth +
+                                "' is not a depth source (sensor, mvs, auto)");
   }
   HM_RETURN_IF_ERROR(mvs.Validate());
   HM_RETURN_IF_ERROR(postprocess.Validate());
@@ -134,8 +135,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   const std::filesystem::path depth_dir = output_dir / "depth";
   if (config.write_depth) {
     std::filesystem::create_directories(depth_dir, ec);
-    if (ec)
-      return IoError("cannot create directory '" + depth_dir.string() + "': " + ec.message());
+    if (ec) return IoError("cannot create directory '" + depth_dir.string() + "': " + ec.message());
   }
   bool wrote_camera = false;
   StageStats stats;
@@ -194,17 +194,17 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       if (!depth.has_value() && use_mvs) {
         // An empty image at the working size, so that eval-depth counts the frame as missing.
         const int w = config.mvs.width_px;
-        const int h = config.mvs.height_px > 0
-                          ? config.mvs.height_px
-                          : static_cast<int>(std::lround(static_cast<double>(w) *
-                                                         frame->color.height() /
-                                                         std::max(frame->color.width(), 1)));
+        const int h =
+            config.mvs.height_px > 0
+                ? config.mvs.height_px
+                : static_cast<int>(std::lround(static_cast<double>(w) * frame->color.height() /
+                                               std::max(frame->color.width(), 1)));
         HM_RETURN_IF_ERROR(WriteDepthPng(
             depth_dir / fmt::format("frame-{:06d}.depth.png", frame->index), DepthImage(w, h)));
       }
       if (depth.has_value()) {
-        HM_RETURN_IF_ERROR(WriteDepthPng(
-            depth_dir / fmt::format("frame-{:06d}.depth.png", frame->index), *depth));
+        HM_RETURN_IF_ERROR(
+            WriteDepthPng(depth_dir / fmt::format("frame-{:06d}.depth.png", frame->index), *depth));
         if (!wrote_camera) {
           std::ofstream cam_file(depth_dir / "camera.txt");
           cam_file << depth_camera.width << " " << depth_camera.height << " " << depth_camera.fx
@@ -263,10 +263,9 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (estimator != nullptr && raw_metrics.frames() > 0) {
     // Against the sequence's own depth: the raw estimates (frames with one) and what was fused
     // after post-processing (every frame; frames without an estimate count as missing).
-    metrics["depth_metrics"] = {
-        {"raw", nlohmann::json::parse(ToJson(raw_metrics.Total()))},
-        {"fused", nlohmann::json::parse(ToJson(fused_metrics.Total()))},
-        {"frames_estimated", raw_metrics.frames()}};
+    metrics["depth_metrics"] = {{"raw", nlohmann::json::parse(ToJson(raw_metrics.Total()))},
+                                {"fused", nlohmann::json::parse(ToJson(fused_metrics.Total()))},
+                                {"frames_estimated", raw_metrics.frames()}};
   }
   metrics["timings_ms"] = TimingsJson(stats);
   nlohmann::json maps_json = nlohmann::json::object();

@@ -1,0 +1,1 @@
+hybridmap_module(client SOURCES replay.cc DEPS hybridmap::net hybridmap::io hybridmap::core)

@@ -1,0 +1,338 @@
+// The mapping server over loopback: end to end against the offline run, both protocols,
+// misbehaving clients, several clients at once, and saving at shutdown.
+
+#include "hybridmap/server/mapping_server.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <thread>
+
+#include "hybridmap/client/replay.h"
+#include "hybridmap/io/ply.h"
+#include "hybridmap/net/wire_frame.h"
+
+namespace hybridmap {
+namespace {
+
+namespace fs = std::filesystem;
+namespace native = net::native;
+using std::chrono::milliseconds;
+
+const std::string kData = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset";
+
+fs::path TempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("hybridmap_server_test_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+ServeConfig TestConfig(const fs::path& out) {
+  ServeConfig c;
+  c.native_port = 0;
+  c.legacy_port = 0;
+  c.output_dir = out.string();
+  c.pool_full_strategy = "wait";
+  c.read_timeout_ms = 2000;
+  c.stats_interval_s = 0.5;
+  c.maps.octree.pixel_stride = 2;
+  c.picture.width_px = 320;
+  c.picture.height_px = 240;
+  return c;
+}
+
+std::unique_ptr<FrameSource> Source() {
+  auto s = OpenSequence(kData);
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  return std::move(*s);
+}
+
+bool WaitFor(const std::function<bool()>& done, milliseconds limit = milliseconds(20000)) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < until) {
+    if (done()) return true;
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  return done();
+}
+
+TEST(MappingServerTest, NativeReplayInWaitModeGivesTheSameMeshAsTheOfflineRun) {
+  const auto source = Source();
+  const fs::path offline = TempDir("offline"), served = TempDir("served");
+  RunConfig run;
+  run.max_frames = 10;
+  run.maps.octree.pixel_stride = 2;
+  run.picture.width_px = 320;
+  run.picture.height_px = 240;
+  ASSERT_TRUE(RunOffline(*source, run, offline).ok());
+
+  auto server = MappingServer::Start(TestConfig(served));
+  ASSERT_TRUE(server.ok()) << server.status().ToString();
+  ReplayOptions options;
+  options.port = (*server)->native_port();
+  options.max_frames = 10;
+  auto result = Replay(*source, options);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ(result->frames_sent, 10);
+  EXPECT_EQ(result->frames_queued, 10);
+  EXPECT_EQ(result->server_fused, 10u);
+  const fs::path session_dir = served / ("session-" + std::to_string(result->session_id));
+  auto a = ReadPlyMesh(offline / "mesh.ply");
+  auto b = ReadPlyMesh(session_dir / "mesh.ply");
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->vertices.size(), b->vertices.size());
+  ASSERT_EQ(a->triangles.size(), b->triangles.size());
+  double max_error = 0;
+  for (size_t i = 0; i < a->vertices.size(); ++i)
+    max_error = std::max(max_error, double((a->vertices[i] - b->vertices[i]).norm()));
+  EXPECT_LT(max_error, 1e-5) << "geometry is the same; only colours differ (JPEG on the wire)";
+  for (const char* f : {"mesh.glb", "octree.bt", "octree.ot", "map.png", "metrics.json"}) {
+    EXPECT_TRUE(fs::exists(session_dir / f)) << f;
+  }
+  (*server)->Shutdown();
+  EXPECT_TRUE(fs::exists(served / "server_stats.json"));
+  fs::remove_all(offline);
+  fs::remove_all(served);
+}
+
+TEST(MappingServerTest, OriginalProtocolClientsStreamUnchanged) {
+  const auto source = Source();
+  const fs::path out = TempDir("legacy");
+  auto server = MappingServer::Start(TestConfig(out));
+  ASSERT_TRUE(server.ok());
+  ReplayOptions options;
+  options.port = (*server)->legacy_port();
+  options.protocol = "original";
+  options.max_frames = 6;
+  auto result = Replay(*source, options);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ(result->frames_queued, 6);
+  // The original protocol has no end of stream: the session ends when the client closes.
+  ASSERT_TRUE(WaitFor([&] {
+    const auto s = (*server)->Sessions();
+    return s.size() == 1 && s[0].saved;
+  }));
+  const SessionStats s = (*server)->Sessions()[0];
+  EXPECT_EQ(s.protocol, "original");
+  EXPECT_EQ(s.fused, 6u);
+  EXPECT_TRUE(fs::exists(fs::path(s.output_dir) / "mesh.ply"));
+  (*server)->Shutdown();
+  fs::remove_all(out);
+}
+
+// Raw bytes from a misbehaving client; returns what the server said before closing.
+std::vector<std::uint8_t> SendRaw(int port, const std::vector<std::uint8_t>& bytes,
+                                  bool close_early = false) {
+  auto tcp = net::TcpConnection::Connect("127.0.0.1", port, milliseconds(2000));
+  EXPECT_TRUE(tcp.ok());
+  EXPECT_TRUE((*tcp)->WriteAll(bytes, milliseconds(2000)).ok());
+  std::vector<std::uint8_t> reply;
+  if (close_early) return reply;
+  std::vector<std::uint8_t> buf(4096);
+  for (;;) {
+    auto n = (*tcp)->ReadSome(buf, milliseconds(5000));
+    if (!n.ok()) break;  // closed by the server (or timed out, which fails the caller's checks)
+    reply.insert(reply.end(), buf.begin(), buf.begin() + *n);
+  }
+  return reply;
+}
+
+std::string ErrorReason(const std::vector<std::uint8_t>& reply) {
+  native::MessageFramer framer{net::ProtocolLimits()};
+  framer.Feed(reply);
+  for (;;) {
+    auto m = framer.Next();
+    if (!m.ok() || !m->has_value()) return "";
+    if ((*m)->type == native::MessageType::kError)
+      return native::DecodeError((*m)->payload, net::ProtocolLimits())->reason;
+  }
+}
+
+native::Hello TestHello(const FrameSource& source, const std::string& token) {
+  native::Hello hello;
+  const Frame f = *source.Read(0);
+  hello.client_name = "test";
+  hello.access_token = token;
+  hello.calibration.color_camera = f.color_camera;
+  hello.calibration.depth_camera = f.depth_camera;
+  return hello;
+}
+
+TEST(MappingServerTest, MisbehavingClientsAreClosedAndOthersCarryOn) {
+  const auto source = Source();
+  const fs::path out = TempDir("robust");
+  ServeConfig config = TestConfig(out);
+  config.access_token = "s3cret";
+  config.read_timeout_ms = 300;
+  config.max_message_mb = 4;
+  auto server = MappingServer::Start(config);
+  ASSERT_TRUE(server.ok());
+  const int port = (*server)->native_port();
+
+  // A good client opens a session and sends two frames, then waits while others misbehave.
+  auto good =
+      NativeClient::Connect("127.0.0.1", port, TestHello(*source, "s3cret"), milliseconds(5000));
+  ASSERT_TRUE(good.ok()) << good.status().ToString();
+  for (int i = 0; i < 2; ++i)
+    ASSERT_TRUE((*good)->Send(*net::EncodeWireFrame(*source->Read(i))).ok());
+
+  // Garbage instead of a header.
+  EXPECT_NE(ErrorReason(SendRaw(port, std::vector<std::uint8_t>(64, 'x'))).find("magic"),
+            std::string::npos);
+  // An oversized announced length.
+  auto oversized = native::EncodeMessage(native::MessageType::kHello, {});
+  const std::uint32_t huge = 1u << 30;
+  std::memcpy(oversized.data() + 8, &huge, 4);
+  EXPECT_NE(ErrorReason(SendRaw(port, oversized)).find("limit"), std::string::npos);
+  // A wrong and a missing token.
+  auto hello = TestHello(*source, "wrong");
+  EXPECT_EQ(ErrorReason(SendRaw(port, native::EncodeMessage(native::MessageType::kHello,
+                                                            native::EncodeHello(hello)))),
+            "wrong access token");
+  hello.access_token.clear();
+  EXPECT_EQ(ErrorReason(SendRaw(port, native::EncodeMessage(native::MessageType::kHello,
+                                                            native::EncodeHello(hello)))),
+            "an access token is required");
+  // A frame before Hello, and a malformed frame after a good Hello.
+  EXPECT_NE(ErrorReason(SendRaw(port, native::EncodeMessage(native::MessageType::kFrame,
+                                                            std::vector<std::uint8_t>{1, 2, 3})))
+                .find("Hello"),
+            std::string::npos);
+  hello.access_token = "s3cret";
+  auto bad_frame = native::EncodeMessage(native::MessageType::kHello, native::EncodeHello(hello));
+  const auto junk =
+      native::EncodeMessage(native::MessageType::kFrame, std::vector<std::uint8_t>(40, 7));
+  bad_frame.insert(bad_frame.end(), junk.begin(), junk.end());
+  EXPECT_NE(ErrorReason(SendRaw(port, bad_frame)).find("frame"), std::string::npos);
+  // A stalled client (half a header, then silence) is dropped after read_timeout_ms.
+  {
+    auto tcp = net::TcpConnection::Connect("127.0.0.1", port, milliseconds(2000));
+    ASSERT_TRUE(tcp.ok());
+    const auto h = native::EncodeMessage(native::MessageType::kHello, native::EncodeHello(hello));
+    ASSERT_TRUE((*tcp)->WriteAll(std::span(h).first(6), milliseconds(1000)).ok());
+    std::vector<std::uint8_t> buf(16);
+    auto n = (*tcp)->ReadSome(buf, milliseconds(5000));
+    EXPECT_FALSE(n.ok()) << "the server closed the stalled connection";
+    EXPECT_EQ(n.status().code(), StatusCode::kDataLoss);
+  }
+  // A client that disconnects mid-frame, after a Hello and one whole frame, without end of stream.
+  {
+    auto vanishing = NativeClient::Connect("127.0.0.1", port, hello, milliseconds(5000));
+    ASSERT_TRUE(vanishing.ok());
+    ASSERT_TRUE((*vanishing)->Send(*net::EncodeWireFrame(*source->Read(5))).ok());
+    ASSERT_TRUE(WaitFor([&] {
+      for (const SessionStats& s : (*server)->Sessions()) {
+        if (s.client == "test" && s.id != (*good)->session_id() && s.received == 1) return true;
+      }
+      return false;
+    }));
+    native::FramePayload p;
+    p.frame = *net::EncodeWireFrame(*source->Read(6));
+    const auto frame = native::EncodeMessage(native::MessageType::kFrame, native::EncodeFrame(p));
+    ASSERT_TRUE((*vanishing)->SendRawForTest(std::span(frame).first(frame.size() / 2)).ok());
+  }  // closed here, mid-frame
+  ASSERT_TRUE(WaitFor([&] {
+    for (const SessionStats& s : (*server)->Sessions()) {
+      if (s.saved && s.fused == 1) return true;
+    }
+    return false;
+  })) << "the vanished client's whole frame was still fused and saved";
+
+  // The good session is untouched: it finishes normally.
+  for (int i = 2; i < 4; ++i)
+    ASSERT_TRUE((*good)->Send(*net::EncodeWireFrame(*source->Read(i))).ok());
+  auto end = (*good)->Finish();
+  ASSERT_TRUE(end.ok()) << end.status().ToString();
+  EXPECT_EQ(end->frames_received, 4u);
+  EXPECT_EQ(end->frames_fused, 4u);
+  EXPECT_GE((*server)->closed_for_errors(), 8u);
+  (*server)->Shutdown();
+  fs::remove_all(out);
+}
+
+TEST(MappingServerTest, SoakSeveralClientsLoseNothingInWaitModeAndCountEveryDropOtherwise) {
+  const auto source = Source();
+  for (const std::string strategy : {"wait", "discard", "replace_random"}) {
+    SCOPED_TRACE(strategy);
+    const fs::path out = TempDir("soak_" + strategy);
+    ServeConfig config = TestConfig(out);
+    config.pool_full_strategy = strategy;
+    config.queue_capacity = strategy == "wait" ? 2 : 1;
+    config.maps.use_octree = false;
+    config.mapping_threads = 1;
+    auto server = MappingServer::Start(config);
+    ASSERT_TRUE(server.ok());
+    std::vector<std::thread> clients;
+    std::vector<StatusOr<ReplayResult>> results(3, InternalError("not run"));
+    for (int c = 0; c < 3; ++c) {
+      clients.emplace_back([&, c] {
+        ReplayOptions options;
+        options.port = (*server)->native_port();
+        options.first_frame = c;
+        options.max_frames = 8;
+        options.frame_stride = 3;
+        options.client_name = "soak-" + std::to_string(c);
+        results[c] = Replay(*source, options);
+      });
+    }
+    for (auto& t : clients) t.join();
+    for (const auto& r : results) {
+      ASSERT_TRUE(r.ok()) << r.status().ToString();
+      EXPECT_EQ(r->frames_sent, 8);
+      EXPECT_EQ(r->server_received, 8u);
+      EXPECT_EQ(static_cast<std::uint64_t>(r->frames_queued),
+                8u - static_cast<std::uint64_t>(r->frames_dropped));
+      if (strategy == "wait") {
+        EXPECT_EQ(r->server_fused, 8u) << "nothing lost in wait mode";
+      } else {
+        EXPECT_LE(r->server_fused, 8u);
+      }
+    }
+    for (const SessionStats& s : (*server)->Sessions()) {
+      EXPECT_EQ(s.received, s.fused + s.queue.discarded + s.queue.replaced + s.rejected)
+          << "every frame accounted for";
+    }
+    (*server)->Shutdown();
+    fs::remove_all(out);
+  }
+}
+
+TEST(MappingServerTest, ShutdownSavesWhatWasFusedWithoutEndOfStream) {
+  const auto source = Source();
+  const fs::path out = TempDir("shutdown");
+  auto server = MappingServer::Start(TestConfig(out));
+  ASSERT_TRUE(server.ok());
+  auto client = NativeClient::Connect("127.0.0.1", (*server)->native_port(), TestHello(*source, ""),
+                                      milliseconds(5000));
+  ASSERT_TRUE(client.ok());
+  for (int i = 0; i < 3; ++i)
+    ASSERT_TRUE((*client)->Send(*net::EncodeWireFrame(*source->Read(i))).ok());
+  ASSERT_TRUE(WaitFor([&] {
+    const auto s = (*server)->Sessions();
+    return s.size() == 1 && s[0].received == 3;
+  }));
+  (*server)->Shutdown();  // as on SIGINT
+  const SessionStats s = (*server)->Sessions()[0];
+  EXPECT_EQ(s.fused, 3u);
+  auto mesh = ReadPlyMesh(fs::path(s.output_dir) / "mesh.ply");
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  EXPECT_GT(mesh->triangles.size(), 1000u);
+  EXPECT_TRUE(fs::exists(out / "server_stats.json"));
+  fs::remove_all(out);
+}
+
+TEST(MappingServerTest, ConfigIsValidated) {
+  ServeConfig c;
+  c.pool_full_strategy = "drop";
+  EXPECT_NE(c.Validate().message().find("pool_full_strategy"), std::string::npos);
+  c = ServeConfig();
+  c.native_port = c.legacy_port = -1;
+  EXPECT_FALSE(c.Validate().ok());
+  c = ServeConfig();
+  c.queue_capacity = 0;
+  EXPECT_FALSE(c.Validate().ok());
+}
+
+}  // namespace
+}  // namespace hybridmap
