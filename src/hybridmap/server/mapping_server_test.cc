@@ -65,7 +65,8 @@ TEST(MappingServerTest, NativeReplayInWaitModeGivesTheSameMeshAsTheOfflineRun) {
   run.maps.octree.pixel_stride = 2;
   run.picture.width_px = 320;
   run.picture.height_px = 240;
-  ASSERT_TRUE(RunOffline(*source, run, offline).ok());
+  const auto offline_result = RunOffline(*source, run, offline);
+  ASSERT_TRUE(offline_result.ok()) << offline_result.status().ToString();
 
   auto server = MappingServer::Start(TestConfig(served));
   ASSERT_TRUE(server.ok()) << server.status().ToString();
