@@ -10,6 +10,7 @@
 #include "hybridmap/core/camera.h"
 #include "hybridmap/core/image.h"
 #include "hybridmap/core/rasterizer.h"
+#include "hybridmap/core/thread_pool.h"
 #include "hybridmap/core/transform.h"
 #include "hybridmap/sim/body.h"
 #include "hybridmap/sim/room.h"
@@ -34,8 +35,9 @@ struct PersonInstance {
 
 class SceneRenderer {
  public:
-  /// `room` must outlive the renderer; `camera` must be valid.
-  SceneRenderer(const Room& room, const PinholeCamera& camera);
+  /// `room` and `pool` (may be null: single-threaded; shading is spread over its threads, with
+  /// the same result) must outlive the renderer; `camera` must be valid.
+  SceneRenderer(const Room& room, const PinholeCamera& camera, ThreadPool* pool = nullptr);
 
   void Render(const Rigid3d& world_from_camera, const std::vector<PersonInstance>& people,
               SceneView* view);
@@ -44,6 +46,7 @@ class SceneRenderer {
 
  private:
   const Room* room_;
+  ThreadPool* pool_;
   Rasterizer rasterizer_;
   Eigen::Vector3f light_world_;
 };

@@ -194,6 +194,14 @@ TEST(SimTest, TexturedColourAndDeterminism) {
   EXPECT_EQ(fa.color, fb.color);
   EXPECT_EQ(fa.depth, fb.depth);
   EXPECT_NE(fa.color, fc.color);
+  // The thread budget does not change the output.
+  SimOptions one_thread = SmallOptions(21, "orbit");
+  one_thread.threads = 1;
+  auto d = Simulator::Create(one_thread);
+  ASSERT_TRUE(d.ok());
+  SimFrame fd;
+  ASSERT_TRUE((*d)->Render(3, &fd).ok());
+  EXPECT_EQ(fa.color, fd.color);
   // Texture: a good share of neighbouring pixels differ.
   int differing = 0, total = 0;
   for (int y = 0; y < fa.color.height(); ++y) {
@@ -204,6 +212,25 @@ TEST(SimTest, TexturedColourAndDeterminism) {
     }
   }
   EXPECT_GT(differing, total / 10);
+}
+
+TEST(SimTest, MotionBlurNoiseAndExposureKeepGroundTruthExact) {
+  SimOptions plain = SmallOptions(41, "handheld");
+  SimOptions effects = plain;
+  effects.blur_samples = 3;
+  effects.noise_sigma = 3.0;
+  effects.exposure_variation = 0.3;
+  auto a = Simulator::Create(plain);
+  auto b = Simulator::Create(effects);
+  auto c = Simulator::Create(effects);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  SimFrame fa, fb, fc;
+  ASSERT_TRUE((*a)->Render(6, &fa).ok());
+  ASSERT_TRUE((*b)->Render(6, &fb).ok());
+  ASSERT_TRUE((*c)->Render(6, &fc).ok());
+  EXPECT_EQ(fa.depth, fb.depth);  // ground truth is the frame's own instant
+  EXPECT_NE(fa.color, fb.color);
+  EXPECT_EQ(fb.color, fc.color);  // noise is seeded
 }
 
 std::string ReadAll(const fs::path& p) {

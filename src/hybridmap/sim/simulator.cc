@@ -74,6 +74,9 @@ Status SimOptions::Validate() const {
     return fail("width x height", std::to_string(width) + "x" + std::to_string(height),
                 "both must be in [16, 8192]");
   }
+  if (threads < 1 || threads > 256) {
+    return fail("threads", std::to_string(threads), "it must be in [1, 256]");
+  }
   if (noise_sigma < 0 || noise_sigma > 100)
     return fail("noise_sigma", std::to_string(noise_sigma), "it must be in [0, 100]");
   if (blur_samples < 1 || blur_samples > 64)
@@ -166,8 +169,9 @@ StatusOr<std::unique_ptr<Simulator>> Simulator::Create(const SimOptions& options
   sim->poses_ = MakeTrajectory(
       kind, sim->room_, options.frames, options.fps, [self](double t) { return self->PeopleAt(t); },
       camera_rng);
+  if (options.threads > 1) sim->pool_ = std::make_unique<ThreadPool>(options.threads);
   sim->renderer_ = std::unique_ptr<RendererHolder>(
-      new RendererHolder{SceneRenderer(sim->room_, sim->camera_), {}});
+      new RendererHolder{SceneRenderer(sim->room_, sim->camera_, sim->pool_.get()), {}});
   return sim;
 }
 

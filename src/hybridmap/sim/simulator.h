@@ -20,6 +20,7 @@
 #include "hybridmap/core/camera.h"
 #include "hybridmap/core/image.h"
 #include "hybridmap/core/status.h"
+#include "hybridmap/core/thread_pool.h"
 #include "hybridmap/core/transform.h"
 #include "hybridmap/sim/body.h"
 #include "hybridmap/sim/room.h"
@@ -47,6 +48,8 @@ struct SimOptions {
   /// Folders of the body model and the BVH clips (data/body-model, data/cmu-mocap); needed
   /// only with people > 0.
   std::string body_model_dir;
+  /// Thread budget for shading (the output does not depend on it).
+  int threads = 2;
   std::string mocap_dir;
   RoomOptions room;
 
@@ -67,6 +70,7 @@ struct SimOptions {
     v("blur_samples", blur_samples, "sub-frames averaged for motion blur (1 = none)");
     v("shutter_fraction", shutter_fraction, "exposure time as a fraction of the frame interval");
     v("exposure_variation", exposure_variation, "relative amplitude of exposure changes");
+    v("threads", threads, "thread budget for shading (output does not depend on it)");
     v("body_model_dir", body_model_dir, "folder of the body model (data/body-model)");
     v("mocap_dir", mocap_dir, "folder of the BVH clips (data/cmu-mocap)");
     v("room", room, "room generation");
@@ -140,6 +144,7 @@ class Simulator {
   std::vector<int> person_clip_;
   std::vector<std::unique_ptr<Track>> tracks_;
   std::vector<Rigid3d> poses_;
+  std::unique_ptr<ThreadPool> pool_;
   struct RendererHolder;
   std::unique_ptr<RendererHolder> renderer_;
 };
