@@ -76,15 +76,15 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
   const Eigen::Vector3d centre(room.width_m / 2, room.depth_m / 2, 0.9);
   const std::uint32_t jitter_seed = static_cast<std::uint32_t>(rng());
   FloorGrid grid(room, 0.1, 0.5);
-  // Keeps the camera at least 1 m (horizontally) from every person: pushed straight away.
+  // Keeps the camera at least 1.2 m (horizontally) from every person: pushed straight away.
   auto avoid_people = [&](double t, Eigen::Vector3d p) {
     if (!people) return p;
     for (const Eigen::Vector2d& q : people(t)) {
       Eigen::Vector2d d = p.head<2>() - q;
       const double n = d.norm();
-      if (n >= 1.0) continue;
+      if (n >= 1.2) continue;
       d = n > 1e-6 ? Eigen::Vector2d(d / n) : Eigen::Vector2d(1, 0);
-      p.head<2>() += (1.0 - n) * d;
+      p.head<2>() += (1.2 - n) * d;
     }
     p.x() = std::clamp(p.x(), 0.2, room.width_m - 0.2);
     p.y() = std::clamp(p.y(), 0.2, room.depth_m - 0.2);
@@ -195,7 +195,7 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
         dir.normalize();
         for (int tries = 0; tries < 12 && !approach; ++tries) {
           const double a = std::atan2(dir.y(), dir.x()) + Uniform(rng, -0.8, 0.8);
-          const double r = Uniform(rng, 1.2, 2.0);
+          const double r = Uniform(rng, 2.0, 3.2);
           const Eigen::Vector2d q = person + r * Eigen::Vector2d(std::cos(a), std::sin(a));
           if (grid.Free(q)) {
             p = Eigen::Vector3d(q.x(), q.y(), Uniform(rng, 1.0, 1.6));

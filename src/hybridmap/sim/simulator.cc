@@ -7,6 +7,7 @@
 #include <random>
 
 #include "hybridmap/core/config.h"
+#include "hybridmap/core/render.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/io/ply.h"
@@ -386,6 +387,27 @@ Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
     HM_RETURN_IF_ERROR(WriteDepthPng(dir / FrameName(i, "static_depth.png"), f.static_depth));
     HM_RETURN_IF_ERROR(WriteMaskPng(dir / FrameName(i, "instances.png"), f.instances));
     HM_RETURN_IF_ERROR(WriteMaskPng(dir / FrameName(i, "mask.png"), f.people_mask));
+    if (options.write_overlays) {
+      static constexpr int kBones[][2] = {{5, 7},  {7, 9},  {6, 8},   {8, 10},  {5, 6},   {11, 12},
+                                          {5, 11}, {6, 12}, {11, 13}, {13, 15}, {12, 14}, {14, 16},
+                                          {0, 1},  {0, 2},  {1, 3},   {2, 4}};
+      ColorImage overlay = f.color;
+      const Rigid3d camera_from_world = f.world_from_camera.Inverse();
+      for (const PersonTruth& p : f.people) {
+        for (const auto& bone : kBones) {
+          const std::vector<Eigen::Vector3f> line = {
+              (camera_from_world * p.coco17[bone[0]]).cast<float>(),
+              (camera_from_world * p.coco17[bone[1]]).cast<float>()};
+          DrawPolyline3d(line, sim->camera(), Rgb8{255, 220, 0}, 2, &f.depth, &overlay, 0.3f);
+        }
+        for (int j = 0; j < kCoco17Count; ++j) {
+          DrawPoint3d((camera_from_world * p.coco17[j]).cast<float>(), sim->camera(),
+                      p.coco17_visible[j] ? Rgb8{0, 230, 0} : Rgb8{230, 0, 0}, 3, nullptr,
+                      &overlay);
+        }
+      }
+      HM_RETURN_IF_ERROR(WriteColorPng(dir / FrameName(i, "overlay.png"), overlay));
+    }
     nlohmann::json people = nlohmann::json::array();
     for (const PersonTruth& p : f.people) {
       auto points = [](const auto& a) {

@@ -48,6 +48,9 @@ struct SimOptions {
   /// Folders of the body model and the BVH clips (data/body-model, data/cmu-mocap); needed
   /// only with people > 0.
   std::string body_model_dir;
+  /// Also write frame-%06d.overlay.png: the colour with the COCO-17 skeletons drawn (visible
+  /// keypoints green, hidden ones red).
+  bool write_overlays = false;
   /// Thread budget for shading (the output does not depend on it).
   int threads = 2;
   std::string mocap_dir;
@@ -70,6 +73,7 @@ struct SimOptions {
     v("blur_samples", blur_samples, "sub-frames averaged for motion blur (1 = none)");
     v("shutter_fraction", shutter_fraction, "exposure time as a fraction of the frame interval");
     v("exposure_variation", exposure_variation, "relative amplitude of exposure changes");
+    v("write_overlays", write_overlays, "also write skeleton overlay pictures");
     v("threads", threads, "thread budget for shading (output does not depend on it)");
     v("body_model_dir", body_model_dir, "folder of the body model (data/body-model)");
     v("mocap_dir", mocap_dir, "folder of the BVH clips (data/cmu-mocap)");
@@ -166,6 +170,7 @@ struct SimProgress {
 ///   static_mesh.ply              the room's mesh (world frame, vertex colours)
 ///   scene.json                   world frame, room, furniture, people, camera, trajectory
 ///   sim_config.yaml              the effective options
+///   frame-%06d.overlay.png       (with write_overlays) colour with the COCO-17 skeletons
 Status WriteSimSequence(const SimOptions& options, const std::filesystem::path& dir,
                         const std::function<void(const SimProgress&)>& progress = {});
 
