@@ -6,3 +6,8 @@ if(TARGET Open3D::Open3D)
   target_compile_definitions(fusion_bench PRIVATE HYBRIDMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(fusion_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endif()
+
+add_executable(server_bench server_bench.cc)
+target_link_libraries(server_bench PRIVATE hybridmap::server hybridmap::client)
+target_compile_definitions(server_bench PRIVATE HYBRIDMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(server_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -1,1 +1,3 @@
-hybridmap_module(client SOURCES replay.cc DEPS hybridmap::net hybridmap::io hybridmap::core)
+hybridmap_module(client
+  SOURCES replay.cc
+  DEPS hybridmap::net hybridmap::io hybridmap::core)

@@ -57,29 +57,26 @@ void PadTo4(std::string* s, char pad) {
 
 }  // namespace
 
-Status WriteGlb(const fs::path& path, const TriangleMesh& mesh) {
+StatusOr<std::string> EncodeGlb(const TriangleMesh& mesh) {
   const size_t n = mesh.vertices.size();
-  if (n == 0) return InvalidArgumentError("cannot write " + Quoted(path) + ": the mesh is empty");
+  if (n == 0) return InvalidArgumentError("glTF: the mesh is empty");
   if (n > std::numeric_limits<std::uint32_t>::max() / 12) {
-    return InvalidArgumentError("cannot write " + Quoted(path) + ": too many vertices for glTF");
+    return InvalidArgumentError("glTF: too many vertices for glTF");
   }
   if (!mesh.colors.empty() && mesh.colors.size() != n) {
-    return InvalidArgumentError("cannot write " + Quoted(path) + ": " +
-                                std::to_string(mesh.colors.size()) + " colours for " +
+    return InvalidArgumentError("glTF: " + std::to_string(mesh.colors.size()) + " colours for " +
                                 std::to_string(n) + " vertices");
   }
   if (!mesh.normals.empty() && mesh.normals.size() != n) {
-    return InvalidArgumentError("cannot write " + Quoted(path) + ": " +
-                                std::to_string(mesh.normals.size()) + " normals for " +
+    return InvalidArgumentError("glTF: " + std::to_string(mesh.normals.size()) + " normals for " +
                                 std::to_string(n) + " vertices");
   }
   for (size_t f = 0; f < mesh.triangles.size(); ++f) {
     for (int k = 0; k < 3; ++k) {
       const int v = mesh.triangles[f][k];
       if (v < 0 || static_cast<size_t>(v) >= n) {
-        return InvalidArgumentError("cannot write " + Quoted(path) + ": triangle " +
-                                    std::to_string(f) + " has vertex index " + std::to_string(v) +
-                                    " outside [0, " + std::to_string(n) + ")");
+        return InvalidArgumentError("glTF: triangle " + std::to_string(f) + " has vertex index " +
+                                    std::to_string(v) + " outside [0, " + std::to_string(n) + ")");
       }
     }
   }
@@ -176,7 +173,7 @@ Status WriteGlb(const fs::path& path, const TriangleMesh& mesh) {
 
   const size_t total = 12 + 8 + json_text.size() + 8 + bin.size();
   if (total > std::numeric_limits<std::uint32_t>::max()) {
-    return InvalidArgumentError("cannot write " + Quoted(path) + ": the mesh exceeds 4 GiB");
+    return InvalidArgumentError("glTF: the mesh exceeds 4 GiB");
   }
   std::string out;
   out.reserve(total);
@@ -190,6 +187,13 @@ Status WriteGlb(const fs::path& path, const TriangleMesh& mesh) {
   Append(&out, kChunkBin);
   out += bin;
 
+  return out;
+}
+
+Status WriteGlb(const fs::path& path, const TriangleMesh& mesh) {
+  StatusOr<std::string> encoded = EncodeGlb(mesh);
+  if (!encoded.ok()) return encoded.status().WithContext("cannot write " + Quoted(path));
+  const std::string& out = *encoded;
   std::ofstream file(path, std::ios::binary | std::ios::trunc);
   if (!file) return IoError("cannot open " + Quoted(path) + " for writing");
   file.write(out.data(), static_cast<std::streamsize>(out.size()));

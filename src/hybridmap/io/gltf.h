@@ -6,6 +6,7 @@
 /// 255) when present, uint32 indices (mode TRIANGLES; POINTS when the mesh has no triangles).
 
 #include <filesystem>
+#include <string>
 
 #include "hybridmap/core/mesh.h"
 #include "hybridmap/core/status.h"
@@ -15,6 +16,9 @@ namespace hybridmap {
 /// Fails on an empty mesh, attribute counts that are neither 0 nor one per vertex, or
 /// out-of-range triangle indices.
 Status WriteGlb(const std::filesystem::path& path, const TriangleMesh& mesh);
+
+/// The same GLB bytes in memory (for the network protocol).
+StatusOr<std::string> EncodeGlb(const TriangleMesh& mesh);
 
 /// Reads a .glb with an embedded BIN buffer: float VEC3 POSITION, optional float VEC3 NORMAL,
 /// optional COLOR_0 (float or normalised ubyte/ushort, VEC3 or VEC4), uint8/uint16/uint32 indices

@@ -307,6 +307,34 @@ StatusOr<std::uint32_t> DecodeSubscribe(std::span<const std::uint8_t> payload) {
   return channels;
 }
 
+std::vector<std::uint8_t> EncodeMapUpdate(const MapUpdate& update) {
+  std::vector<std::uint8_t> out;
+  ByteWriter w(&out);
+  w.PutString(update.map_name);
+  w.Put(update.frames_fused);
+  w.Put(static_cast<std::uint32_t>(update.glb.size()));
+  w.PutBytes(update.glb);
+  return out;
+}
+
+StatusOr<MapUpdate> DecodeMapUpdate(std::span<const std::uint8_t> payload,
+                                    const ProtocolLimits& limits) {
+  ByteReader r(payload);
+  MapUpdate u;
+  HM_RETURN_IF_ERROR(r.GetString("map update name", limits.max_string_bytes, &u.map_name));
+  HM_RETURN_IF_ERROR(r.Get("map update frames fused", &u.frames_fused));
+  std::uint32_t n = 0;
+  HM_RETURN_IF_ERROR(r.Get("map update mesh size", &n));
+  if (n > limits.max_message_bytes) {
+    return InvalidArgumentError(fmt::format("map update mesh of {} bytes exceeds the limit", n));
+  }
+  std::span<const std::uint8_t> glb;
+  HM_RETURN_IF_ERROR(r.GetBytes("map update mesh", n, &glb));
+  u.glb.assign(glb.begin(), glb.end());
+  HM_RETURN_IF_ERROR(r.ExpectEnd("map update"));
+  return u;
+}
+
 std::vector<std::uint8_t> EncodeText(const std::string& text) {
   std::vector<std::uint8_t> out;
   ByteWriter(&out).PutString(text);

@@ -144,6 +144,17 @@ inline constexpr std::uint32_t kChannelSkeletons = 4;
 std::vector<std::uint8_t> EncodeSubscribe(std::uint32_t channels);
 StatusOr<std::uint32_t> DecodeSubscribe(std::span<const std::uint8_t> payload);
 
+/// MapUpdate payload: string map name | u64 frames fused | u32 n + n bytes of the map's whole mesh
+/// as glTF binary (GLB).
+struct MapUpdate {
+  std::string map_name;
+  std::uint64_t frames_fused = 0;
+  std::vector<std::uint8_t> glb;
+};
+std::vector<std::uint8_t> EncodeMapUpdate(const MapUpdate& update);
+StatusOr<MapUpdate> DecodeMapUpdate(std::span<const std::uint8_t> payload,
+                                    const ProtocolLimits& limits);
+
 /// A string payload (kSaveAck path, kStats JSON).
 std::vector<std::uint8_t> EncodeText(const std::string& text);
 StatusOr<std::string> DecodeText(std::span<const std::uint8_t> payload, std::uint32_t max_bytes);

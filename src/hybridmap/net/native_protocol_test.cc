@@ -178,6 +178,15 @@ TEST(NativeProtocolTest, SmallMessagesRoundTrip) {
   ASSERT_TRUE(sub.ok());
   EXPECT_EQ(*sub, 3u);
   EXPECT_FALSE(native::DecodeSubscribe(native::EncodeSubscribe(64)).ok());
+  auto update =
+      native::DecodeMapUpdate(native::EncodeMapUpdate({"session-1", 12, {1, 2, 3}}), limits);
+  ASSERT_TRUE(update.ok()) << update.status().ToString();
+  EXPECT_EQ(update->map_name, "session-1");
+  EXPECT_EQ(update->frames_fused, 12u);
+  EXPECT_EQ(update->glb.size(), 3u);
+  auto update_bytes = native::EncodeMapUpdate({"m", 1, {1, 2, 3}});
+  update_bytes.pop_back();
+  EXPECT_EQ(native::DecodeMapUpdate(update_bytes, limits).status().code(), StatusCode::kDataLoss);
   auto text = native::DecodeText(native::EncodeText("out/session-1"), 100);
   ASSERT_TRUE(text.ok());
   EXPECT_EQ(*text, "out/session-1");

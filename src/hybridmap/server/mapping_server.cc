@@ -8,6 +8,7 @@
 #include "hybridmap/core/log.h"
 #include "hybridmap/core/thread_pool.h"
 #include "hybridmap/core/timing.h"
+#include "hybridmap/io/gltf.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/net/legacy_protocol.h"
 #include "hybridmap/net/wire_frame.h"
@@ -210,7 +211,7 @@ class Session {
   std::atomic<bool> saved_{false};
   StageStats latency_;
   mutable std::mutex finish_mutex_;
-  bool finished_ = false;             // guarded by finish_mutex_
+  bool finished_ = false;            // guarded by finish_mutex_
   Clock::time_point finished_at_{};  // guarded by finish_mutex_
   std::thread worker_;
 };
@@ -427,6 +428,7 @@ void MappingServer::ServeNative(Connection* c) {
   native::MessageFramer framer(limits_);
   std::shared_ptr<Session> session;
   std::uint32_t channels = 0;
+  std::map<std::string, std::uint64_t> published;  // map name -> frames fused when last sent
   Clock::time_point next_stats = Clock::now();
   std::vector<std::uint8_t> buffer(1 << 16);
   auto send = [&](native::MessageType type, const std::vector<std::uint8_t>& payload) {
@@ -573,10 +575,9 @@ void MappingServer::ServeNative(Connection* c) {
             open = false;
             break;
           }
-          if (*ch & ~native::kChannelStats) {
-            HM_LOG_WARN(
-                "{} subscribed to channels 0x{:x}; only statistics (2) are published so far",
-                tcp.peer(), *ch);
+          if (*ch & native::kChannelSkeletons) {
+            HM_LOG_WARN("{} subscribed to skeletons, which this server does not detect yet",
+                        tcp.peer());
           }
           channels = *ch;
           next_stats = Clock::now();
@@ -595,26 +596,62 @@ void MappingServer::ServeNative(Connection* c) {
       }
       if (!open) break;
     }
-    if (open && (channels & native::kChannelStats) && Clock::now() >= next_stats) {
-      nlohmann::json j = nlohmann::json::array();
-      for (const SessionStats& s : Sessions()) {
-        j.push_back({{"id", s.id},
-                     {"client", s.client},
-                     {"received", s.received},
-                     {"fused", s.fused},
-                     {"input_fps", s.input_fps},
-                     {"mapping_hz", s.mapping_hz},
-                     {"dropped", s.queue.discarded + s.queue.replaced},
-                     {"queued", s.queue.queued},
-                     {"mean_latency_ms", s.mean_latency_ms},
-                     {"finished", s.finished}});
-      }
-      if (!send(native::MessageType::kStats, native::EncodeText(j.dump())).ok()) break;
+    if (open && channels != 0 && Clock::now() >= next_stats) {
+      if (!Publish(channels, &published, send).ok()) break;
       next_stats = Clock::now() + milliseconds(static_cast<int>(1000 * config_.stats_interval_s));
     }
   }
   // A client that vanished without end of stream: fuse and save what it sent.
   if (session != nullptr) CloseSession(session);
+}
+
+Status MappingServer::Publish(
+    std::uint32_t channels, std::map<std::string, std::uint64_t>* published,
+    const std::function<Status(native::MessageType, const std::vector<std::uint8_t>&)>& send) {
+  if (channels & native::kChannelStats) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const SessionStats& s : Sessions()) {
+      j.push_back({{"id", s.id},
+                   {"client", s.client},
+                   {"received", s.received},
+                   {"fused", s.fused},
+                   {"input_fps", s.input_fps},
+                   {"mapping_hz", s.mapping_hz},
+                   {"dropped", s.queue.discarded + s.queue.replaced},
+                   {"queued", s.queue.queued},
+                   {"mean_latency_ms", s.mean_latency_ms},
+                   {"finished", s.finished}});
+    }
+    HM_RETURN_IF_ERROR(send(native::MessageType::kStats, native::EncodeText(j.dump())));
+  }
+  if (channels & native::kChannelMesh) {
+    std::vector<std::pair<std::string, std::shared_ptr<MapSink>>> sinks;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& [name, sink] : sinks_) sinks.emplace_back(name, sink);
+    }
+    for (const auto& [name, sink] : sinks) {
+      native::MapUpdate update;
+      update.map_name = name;
+      {
+        std::lock_guard<std::mutex> lock(sink->mutex);
+        if (sink->maps->tsdf() == nullptr || sink->fused == 0) continue;
+        const auto it = published->find(name);
+        if (it != published->end() && it->second == sink->fused) continue;
+        update.frames_fused = sink->fused;
+        StatusOr<std::string> glb = EncodeGlb(sink->maps->tsdf()->ExtractMesh());
+        if (!glb.ok()) continue;
+        update.glb.assign(glb->begin(), glb->end());
+      }
+      if (update.glb.size() > limits_.max_message_bytes - 1024) {
+        HM_LOG_WARN("map {} is too large to publish ({} bytes)", name, update.glb.size());
+        continue;
+      }
+      HM_RETURN_IF_ERROR(send(native::MessageType::kMapUpdate, native::EncodeMapUpdate(update)));
+      (*published)[name] = update.frames_fused;
+    }
+  }
+  return Status::Ok();
 }
 
 void MappingServer::ServeLegacy(Connection* c) {

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <filesystem>
+#include <functional>
 #include <list>
 #include <map>
 #include <memory>
@@ -136,6 +137,11 @@ class MappingServer {
                                        const net::SessionCalibration& calibration);
   void CloseSession(const std::shared_ptr<Session>& session);
   void StatsLoop();
+  /// Sends the subscribed channels' updates (statistics; meshes of maps that changed since
+  /// `published`).
+  Status Publish(std::uint32_t channels, std::map<std::string, std::uint64_t>* published,
+                 const std::function<Status(net::native::MessageType,
+                                            const std::vector<std::uint8_t>&)>& send);
   void ReapConnections(bool all);
   void LogClientError(const Connection& c, const Status& status);
 

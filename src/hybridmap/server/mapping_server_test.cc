@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "hybridmap/client/replay.h"
+#include "hybridmap/io/gltf.h"
 #include "hybridmap/io/ply.h"
 #include "hybridmap/net/wire_frame.h"
 
@@ -320,6 +321,69 @@ TEST(MappingServerTest, ShutdownSavesWhatWasFusedWithoutEndOfStream) {
   ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
   EXPECT_GT(mesh->triangles.size(), 1000u);
   EXPECT_TRUE(fs::exists(out / "server_stats.json"));
+  fs::remove_all(out);
+}
+
+TEST(MappingServerTest, SubscribersReceiveStatisticsAndMeshUpdates) {
+  const auto source = Source();
+  const fs::path out = TempDir("subscribe");
+  ServeConfig config = TestConfig(out);
+  config.stats_interval_s = 0.2;
+  config.shared_map = true;
+  auto server = MappingServer::Start(config);
+  ASSERT_TRUE(server.ok());
+  auto viewer =
+      net::TcpConnection::Connect("127.0.0.1", (*server)->native_port(), milliseconds(2000));
+  ASSERT_TRUE(viewer.ok());
+  ASSERT_TRUE((*viewer)
+                  ->WriteAll(native::EncodeMessage(native::MessageType::kSubscribe,
+                                                   native::EncodeSubscribe(native::kChannelMesh |
+                                                                           native::kChannelStats)),
+                             milliseconds(1000))
+                  .ok());
+  // Two clients into the one shared map.
+  for (int c = 0; c < 2; ++c) {
+    ReplayOptions options;
+    options.port = (*server)->native_port();
+    options.first_frame = 4 * c;
+    options.max_frames = 4;
+    auto r = Replay(*source, options);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+  }
+  native::MessageFramer framer{net::ProtocolLimits()};
+  std::vector<std::uint8_t> buf(1 << 16);
+  bool got_stats = false;
+  std::optional<native::MapUpdate> last_update;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < until &&
+         !(got_stats && last_update && last_update->frames_fused == 8)) {
+    auto n = (*viewer)->ReadSome(buf, milliseconds(2000));
+    ASSERT_TRUE(n.ok()) << n.status().ToString();
+    framer.Feed(std::span(buf).first(*n));
+    for (;;) {
+      auto m = framer.Next();
+      ASSERT_TRUE(m.ok());
+      if (!m->has_value()) break;
+      if ((*m)->type == native::MessageType::kStats) got_stats = true;
+      if ((*m)->type == native::MessageType::kMapUpdate) {
+        auto u = native::DecodeMapUpdate((*m)->payload, net::ProtocolLimits());
+        ASSERT_TRUE(u.ok());
+        last_update = *u;
+      }
+    }
+  }
+  EXPECT_TRUE(got_stats);
+  ASSERT_TRUE(last_update.has_value());
+  EXPECT_EQ(last_update->map_name, "shared");
+  EXPECT_EQ(last_update->frames_fused, 8u) << "both sessions fused into the shared map";
+  const fs::path glb = out / "update.glb";
+  std::FILE* f = std::fopen(glb.c_str(), "wb");
+  std::fwrite(last_update->glb.data(), 1, last_update->glb.size(), f);
+  std::fclose(f);
+  auto mesh = ReadGlb(glb);
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  EXPECT_GT(mesh->triangles.size(), 1000u);
+  (*server)->Shutdown();
   fs::remove_all(out);
 }
 

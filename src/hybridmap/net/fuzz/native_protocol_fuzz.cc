@@ -23,6 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)native::DecodeEndAck(bytes);
   (void)native::DecodeError(bytes, limits);
   (void)native::DecodeSubscribe(bytes);
+  (void)native::DecodeMapUpdate(bytes, limits);
   (void)native::DecodeText(bytes, limits.max_string_bytes);
   // The stream, fed in uneven pieces, each message decoded by its type.
   native::MessageFramer framer(limits);
