@@ -19,6 +19,9 @@ struct Frame {
   std::optional<DepthImage> depth;  // metres, 0 = invalid
   PinholeCamera depth_camera;       // valid when depth is set
   Rigid3d world_from_camera;
+  /// People mask (0/255, the colour image's size) when the sequence ships one (ground truth of
+  /// synthetic sequences: frame-%06d.mask.png), for evaluation and ground-truth depopulation.
+  std::optional<Mask> people_mask;
 };
 
 }  // namespace hybridmap

@@ -225,6 +225,8 @@ StatusOr<std::unique_ptr<FrameSource>> OpenHybridmapSequence(const fs::path& dir
       entry.depth_path = depth_path;
       ++depth_count;
     }
+    const fs::path mask_path = dir / FrameFileName(i, "mask.png");
+    if (fs::is_regular_file(mask_path, ec)) entry.mask_path = mask_path;
     const fs::path pose_path = dir / FrameFileName(i, "pose.txt");
     HM_RETURN_IF_ERROR(CheckFileExists(pose_path, "pose file"));
     HM_ASSIGN_OR_RETURN(entry.world_from_camera, ReadPoseFile(pose_path));

@@ -125,6 +125,12 @@ class ListedFrameSource final : public FrameSource {
     HM_ASSIGN_OR_RETURN(frame.color, ReadColorImage(entry.color_path));
     HM_RETURN_IF_ERROR(CheckSize(entry.color_path, frame.color.width(), frame.color.height(),
                                  sequence_.color_camera));
+    if (!entry.mask_path.empty()) {
+      HM_ASSIGN_OR_RETURN(Mask mask, ReadMaskPng(entry.mask_path));
+      HM_RETURN_IF_ERROR(
+          CheckSize(entry.mask_path, mask.width(), mask.height(), sequence_.color_camera));
+      frame.people_mask = std::move(mask);
+    }
     if (sequence_.has_depth && !entry.depth_path.empty()) {
       HM_ASSIGN_OR_RETURN(DepthImage depth, ReadDepthPng(entry.depth_path, sequence_.depth_scale));
       HM_RETURN_IF_ERROR(

@@ -21,6 +21,7 @@ struct FrameEntry {
   double timestamp_s = 0.0;
   std::filesystem::path color_path;
   std::filesystem::path depth_path;  // empty: no depth for this frame
+  std::filesystem::path mask_path;   // empty: no people mask
   Rigid3d world_from_camera;
 };
 

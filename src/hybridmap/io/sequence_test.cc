@@ -217,6 +217,27 @@ void MakeHandMadeHybridmap(const fs::path& dir, int n, const char* eol) {
   }
 }
 
+TEST(HybridmapSequence, PeopleMasksAreReadWhenPresent) {
+  TempDir dir;
+  MakeHandMadeHybridmap(dir.path(), 2, "\n");
+  Mask mask(8, 6, 0);
+  mask(3, 2) = kMaskOn;
+  ASSERT_TRUE(WriteMaskPng(dir / "frame-000001.mask.png", mask).ok());
+  auto source = OpenSequence(dir.path(), SequenceFormat::kHybridmap);
+  ASSERT_TRUE(source.ok()) << source.status().ToString();
+  EXPECT_FALSE((*source)->Read(0)->people_mask.has_value());
+  const StatusOr<Frame> f = (*source)->Read(1);
+  ASSERT_TRUE(f.ok());
+  ASSERT_TRUE(f->people_mask.has_value());
+  EXPECT_EQ(*f->people_mask, mask);
+  ASSERT_TRUE(WriteMaskPng(dir / "frame-000000.mask.png", Mask(4, 4, 0)).ok());
+  auto again = OpenSequence(dir.path(), SequenceFormat::kHybridmap);
+  ASSERT_TRUE(again.ok());
+  const StatusOr<Frame> bad = (*again)->Read(0);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("frame-000000.mask.png"), std::string::npos);
+}
+
 TEST(HybridmapSequence, PoseLineEndingsAndForcedLastRow) {
   for (const char* eol : {"\r", "\n", "\r\n"}) {
     TempDir dir;
