@@ -47,8 +47,11 @@ void AddSimCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--set", args->overrides, "override a key: --set room.furniture_count=8");
   cmd->add_flag("--quiet,-q", args->quiet, "no progress output");
   cmd->footer("Config keys (defaults):\n" + config::Describe(sim::SimOptions()));
-  cmd->callback([args, exit_code] {
-    sim::SimOptions options = args->options;
+  cmd->callback([cmd, args, exit_code] {
+    // Defaults, then --config, then --set, then the explicit flags.
+    sim::SimOptions options;
+    options.body_model_dir = args->options.body_model_dir;
+    options.mocap_dir = args->options.mocap_dir;
     if (!args->config_file.empty()) {
       if (Status s = config::LoadFile(args->config_file, &options); !s.ok()) {
         *exit_code = Fail(s);
@@ -61,6 +64,12 @@ void AddSimCommand(CLI::App& app, int* exit_code) {
         return;
       }
     }
+    const sim::SimOptions& flags = args->options;
+    if (cmd->count("--seed") > 0) options.seed = flags.seed;
+    if (cmd->count("--people") > 0) options.people = flags.people;
+    if (cmd->count("--frames") > 0) options.frames = flags.frames;
+    if (cmd->count("--trajectory") > 0) options.trajectory = flags.trajectory;
+    if (cmd->count("--fps") > 0) options.fps = flags.fps;
     if (!args->size.empty()) {
       int w = 0, h = 0;
       char tail = 0;
