@@ -67,10 +67,10 @@ TEST(DepthEstimatorTest, HololensSubsetDepthQuality) {
   RecordProperty("post_abs_rel", std::to_string(s.post.abs_rel));
   std::printf("hololens subset: raw abs-rel %.3f valid %.2f; post abs-rel %.3f valid %.2f\n",
               s.raw.abs_rel, s.raw.valid_fraction, s.post.abs_rel, s.post.valid_fraction);
-  EXPECT_LT(s.raw.abs_rel, 0.12);
-  EXPECT_GT(s.raw.valid_fraction, 0.4);
-  EXPECT_LT(s.post.abs_rel, 0.08);
-  EXPECT_GT(s.post.valid_fraction, 0.15);
+  EXPECT_LT(s.raw.abs_rel, 0.09);
+  EXPECT_GT(s.raw.valid_fraction, 0.5);
+  EXPECT_LT(s.post.abs_rel, 0.06);
+  EXPECT_GT(s.post.valid_fraction, 0.25);
 }
 
 TEST(DepthEstimatorTest, SyntheticRoomDepthAndReconstruction) {
@@ -92,7 +92,7 @@ TEST(DepthEstimatorTest, SyntheticRoomDepthAndReconstruction) {
   std::printf("synthetic: raw abs-rel %.3f valid %.2f; post abs-rel %.3f valid %.2f\n",
               s.raw.abs_rel, s.raw.valid_fraction, s.post.abs_rel, s.post.valid_fraction);
   EXPECT_GE(s.estimates, 14);
-  EXPECT_LT(s.post.abs_rel, 0.1);
+  EXPECT_LT(s.post.abs_rel, 0.05);
   EXPECT_GE(s.post.valid_fraction, 0.5);
   PointCloud est_cloud, true_cloud;
   est_cloud.points = estimated.ExtractMesh().vertices;
@@ -101,8 +101,8 @@ TEST(DepthEstimatorTest, SyntheticRoomDepthAndReconstruction) {
   ASSERT_TRUE(eval.ok()) << eval.status().ToString();
   std::printf("synthetic reconstruction: accuracy %.4f m (median %.4f), completeness %.4f m\n",
               eval->accuracy.mean_m, eval->accuracy.median_m, eval->completeness.mean_m);
-  EXPECT_LT(eval->accuracy.mean_m, 0.12);
-  EXPECT_LT(eval->accuracy.median_m, 0.05);
+  EXPECT_LT(eval->accuracy.mean_m, 0.08);
+  EXPECT_LT(eval->accuracy.median_m, 0.03);
   EXPECT_LT(eval->completeness.mean_m, 0.08);
 }
 

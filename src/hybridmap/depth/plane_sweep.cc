@@ -15,7 +15,8 @@ constexpr float kNoMatchCost = 1.0f;   // 1 - ZNCC for an uncorrelated (or unsee
 constexpr float kQuantScale = 100.0f;  // source costs are stored as uint8 cost * 100
 
 /// out = box sum over (2r + 1)^2 of `in` for pixels at least r from the border (others 0).
-void BoxSum(const float* in, float* tmp, float* out, int w, int h, int r) {
+void BoxSum(const float* __restrict in, float* __restrict tmp, float* __restrict out, int w, int h,
+            int r) {
   for (int y = r; y < h - r; ++y) {
     float* t = tmp + static_cast<size_t>(y) * w;
     const float* first = in + static_cast<size_t>(y - r) * w;
@@ -60,9 +61,8 @@ inline float PathStep(const float* c, const float* prev, float prev_min, float* 
 struct PlaneSweepStereo::GroupScratch {
   std::vector<float> warped, ww, rw, tmp, sum_w, sum_ww, sum_rw;
   std::vector<std::uint8_t> valid;
-  std::vector<float> source_cost;               // [source][pixel] for the current plane
-  std::vector<float> plane_cost;                // [plane in group][pixel]
-  std::vector<std::uint8_t> plane_source_cost;  // [source][plane in group][pixel]
+  std::vector<float> source_cost;  // [source][pixel] for the current plane
+  std::vector<float> plane_cost;   // [plane in group][pixel]
 };
 
 Status PlaneSweepOptions::Validate() const {
@@ -139,7 +139,6 @@ void PlaneSweepStereo::Resize(int width, int height, int num_sources) {
     g.valid.assign(n, 0);
     g.source_cost.assign(num_sources * n, 0.0f);
     g.plane_cost.assign(kGroupPlanes * n, 0.0f);
-    g.plane_source_cost.assign(consistency ? num_sources * kGroupPlanes * n : 0, 0);
   }
   a_.resize(num_sources);
   b_.resize(num_sources);
@@ -183,53 +182,84 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
           out[x] = top + fy * (bottom - top);
         }
       }
-      for (size_t i = 0; i < n; ++i) {
-        const float wv = g.warped[i];
-        g.ww[i] = wv * wv;
-        g.rw[i] = wv * ref[i];
+      {
+        const float* __restrict wp = g.warped.data();
+        const float* __restrict rp = ref;
+        float* __restrict ww = g.ww.data();
+        float* __restrict rw = g.rw.data();
+        for (size_t i = 0; i < n; ++i) {
+          ww[i] = wp[i] * wp[i];
+          rw[i] = wp[i] * rp[i];
+        }
       }
       BoxSum(g.warped.data(), g.tmp.data(), g.sum_w.data(), w, h, r);
       BoxSum(g.ww.data(), g.tmp.data(), g.sum_ww.data(), w, h, r);
       BoxSum(g.rw.data(), g.tmp.data(), g.sum_rw.data(), w, h, r);
-      float* cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-      for (size_t i = 0; i < n; ++i) {
-        const float mw = g.sum_w[i] * inv_area;
-        const float var_w = std::max(g.sum_ww[i] * inv_area - mw * mw, 0.0f);
-        const float cov = g.sum_rw[i] * inv_area - ref_mean_[i] * mw;
-        const float ncc = cov * ref_inv_std_[i] / std::sqrt(var_w + 1.0f);
-        const float c_val = std::clamp(1.0f - ncc, 0.0f, 2.0f);
-        cost[i] = g.valid[i] ? c_val : -1.0f;  // -1: the source does not see this pixel
+      {
+        float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
+        const float* __restrict sw = g.sum_w.data();
+        const float* __restrict sww = g.sum_ww.data();
+        const float* __restrict srw = g.sum_rw.data();
+        const float* __restrict mean = ref_mean_.data();
+        const float* __restrict inv_std = ref_inv_std_.data();
+        const std::uint8_t* __restrict valid = g.valid.data();
+        for (size_t i = 0; i < n; ++i) {
+          const float mw = sw[i] * inv_area;
+          const float var_w = std::max(sww[i] * inv_area - mw * mw, 0.0f);
+          const float cov = srw[i] * inv_area - mean[i] * mw;
+          const float ncc = cov * inv_std[i] / std::sqrt(var_w + 1.0f);
+          const float c_val = std::min(std::max(1.0f - ncc, 0.0f), 2.0f);
+          cost[i] = valid[i] != 0 ? c_val : -1.0f;  // -1: the source does not see this pixel
+        }
       }
     }
     // Combine the sources: mean of the best k costs among the sources that see the pixel.
     const int j = plane - first;
-    float* out = g.plane_cost.data() + static_cast<size_t>(j) * n;
-    for (size_t i = 0; i < n; ++i) {
-      float best[8];
-      int m = 0;
-      for (int s = 0; s < s_count && s < 8; ++s) {
-        const float c_val = g.source_cost[static_cast<size_t>(s) * n + i];
-        if (c_val < 0) continue;
-        int k = m++;
-        while (k > 0 && best[k - 1] > c_val) {
-          best[k] = best[k - 1];
-          --k;
+    float* __restrict out = g.plane_cost.data() + static_cast<size_t>(j) * n;
+    if (k_best >= s_count) {
+      // Every source counts: the mean over the sources that see the pixel (vectorisable).
+      float* __restrict sum = g.tmp.data();
+      float* __restrict count = g.ww.data();
+      std::fill(sum, sum + n, 0.0f);
+      std::fill(count, count + n, 0.0f);
+      for (int s = 0; s < s_count; ++s) {
+        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
+        for (size_t i = 0; i < n; ++i) {
+          const bool seen = cost[i] >= 0.0f;
+          sum[i] += seen ? cost[i] : 0.0f;
+          count[i] += seen ? 1.0f : 0.0f;
         }
-        best[k] = c_val;
       }
-      float sum = 0;
-      const int used = std::min(m, k_best);
-      for (int k = 0; k < used; ++k) sum += best[k];
-      out[i] = used > 0 ? sum / used : kNoMatchCost;
+      for (size_t i = 0; i < n; ++i)
+        out[i] = count[i] > 0.0f ? sum[i] / std::max(count[i], 1.0f) : kNoMatchCost;
+    } else {
+      for (size_t i = 0; i < n; ++i) {
+        float best[8];
+        int m = 0;
+        for (int s = 0; s < s_count && s < 8; ++s) {
+          const float c_val = g.source_cost[static_cast<size_t>(s) * n + i];
+          if (c_val < 0) continue;
+          int k = m++;
+          while (k > 0 && best[k - 1] > c_val) {
+            best[k] = best[k - 1];
+            --k;
+          }
+          best[k] = c_val;
+        }
+        float total = 0;
+        const int used = std::min(m, k_best);
+        for (int k = 0; k < used; ++k) total += best[k];
+        out[i] = used > 0 ? total / used : kNoMatchCost;
+      }
     }
     if (consistency) {
       for (int s = 0; s < s_count; ++s) {
-        const float* cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        std::uint8_t* q =
-            g.plane_source_cost.data() + (static_cast<size_t>(s) * kGroupPlanes + j) * n;
+        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
+        std::uint8_t* __restrict q =
+            source_cost_.data() + (static_cast<size_t>(s) * num_planes + plane) * n;
         for (size_t i = 0; i < n; ++i) {
-          q[i] = cost[i] < 0 ? 255
-                             : static_cast<std::uint8_t>(std::min(cost[i] * kQuantScale, 254.0f));
+          const float c_val = std::min(cost[i] * kQuantScale, 254.0f);
+          q[i] = cost[i] < 0 ? 255 : static_cast<std::uint8_t>(c_val);
         }
       }
     }
@@ -239,17 +269,6 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
   for (size_t i = 0; i < n; ++i) {
     float* dst = cost_.data() + i * num_planes + first;
     for (int j = 0; j < count; ++j) dst[j] = g.plane_cost[static_cast<size_t>(j) * n + i];
-  }
-  if (consistency) {
-    for (int s = 0; s < s_count; ++s) {
-      const std::uint8_t* src =
-          g.plane_source_cost.data() + static_cast<size_t>(s) * kGroupPlanes * n;
-      std::uint8_t* vol = source_cost_.data() + static_cast<size_t>(s) * n * num_planes;
-      for (size_t i = 0; i < n; ++i) {
-        std::uint8_t* dst = vol + i * num_planes + first;
-        for (int j = 0; j < count; ++j) dst[j] = src[static_cast<size_t>(j) * n + i];
-      }
-    }
   }
 }
 
@@ -354,7 +373,7 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
       if (need_views > 0) {
         int agree = 0;
         for (int s = 0; s < num_sources; ++s)
-          agree += source_cost_[(static_cast<size_t>(s) * n + i) * d + best] <= q_max;
+          agree += source_cost_[(static_cast<size_t>(s) * d + best) * n + i] <= q_max;
         if (agree < need_views) continue;
       }
       double offset = 0;

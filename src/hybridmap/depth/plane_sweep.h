@@ -22,7 +22,9 @@ namespace hybridmap {
 struct PlaneSweepOptions {
   /// Depth hypotheses, uniform in inverse depth over [min_depth_m, max_depth_m].
   int num_planes = 64;
-  double min_depth_m = 0.3;
+  /// 0.5 m rather than nearer: at 64 planes the step is then about a pixel of disparity for the
+  /// HoloLens baselines, and indoors hardly anything is seen nearer (measured: docs/evaluation.md).
+  double min_depth_m = 0.5;
   double max_depth_m = 5.0;
   /// ZNCC window: (2 r + 1)^2 pixels.
   int window_radius_px = 3;
@@ -38,7 +40,7 @@ struct PlaneSweepOptions {
   double max_matching_cost = 0.5;
   /// ... its aggregated cost beats every hypothesis more than one plane away by this margin
   /// (per path; 0 keeps all) ...
-  double min_margin = 0.02;
+  double min_margin = 0.1;
   /// ... at least this many sources (capped at their number) agree, each with a cost of at most
   /// consistency_max_cost at the chosen plane (0 = no consistency check) ...
   int min_consistent_views = 2;

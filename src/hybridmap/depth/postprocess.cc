@@ -52,6 +52,7 @@ PostProcessOptions PostProcessOptions::Original() {
   o.invalid_neighbours_are_edges = true;
   o.min_region_reference_pixels = 0;
   o.remove_small_regions = true;
+  o.median_valid_only = false;
   return o;
 }
 
@@ -174,7 +175,26 @@ Status RemoveSmallRegions(int window_px, double edge_threshold_m, int min_region
   return Status::Ok();
 }
 
-Status MedianFilter(int window_px, DepthImage* depth) {
+Status MedianFilter(int window_px, bool valid_only, DepthImage* depth) {
+  if (valid_only) {
+    const DepthImage in = *depth;
+    const int r = window_px / 2, w = in.width(), h = in.height();
+    float values[49];
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (in(x, y) <= 0.0f) continue;
+        int n = 0;
+        for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
+          const float* row = in.Row(yy);
+          for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx)
+            if (row[xx] > 0.0f) values[n++] = row[xx];
+        }
+        std::nth_element(values, values + n / 2, values + n);
+        (*depth)(x, y) = values[n / 2];
+      }
+    }
+    return Status::Ok();
+  }
   try {
     cv::Mat m(depth->height(), depth->width(), CV_32FC1, depth->data());
     cv::Mat out;
@@ -213,7 +233,9 @@ StatusOr<bool> DepthPostProcessor::Process(const Rigid3d& world_from_camera,
         options_.region_window_px, options_.region_edge_threshold_m,
         ScaledMinRegionPx(options_, depth->size()), options_.invalid_neighbours_are_edges, depth));
   }
-  if (options_.median) HM_RETURN_IF_ERROR(MedianFilter(options_.median_px, depth));
+  if (options_.median) {
+    HM_RETURN_IF_ERROR(MedianFilter(options_.median_px, options_.median_valid_only, depth));
+  }
   if (options_.temporal_filter && options_.temporal_previous == "filtered")
     previous_ = Previous{*depth, world_from_camera, camera};
   if (!keep) depth->Fill(0.0f);

@@ -48,6 +48,9 @@ struct PostProcessOptions {
   bool invalid_neighbours_are_edges = false;
   bool median = true;
   int median_px = 5;
+  /// The median of the valid neighbours only, and only at valid pixels (holes neither grow nor
+  /// shrink); off: OpenCV's medianBlur over all pixels, zeros included (the original code).
+  bool median_valid_only = true;
 
   template <typename V>
   void Visit(V& v) {
@@ -69,6 +72,8 @@ struct PostProcessOptions {
       "invalid neighbours make edges (the original's; shatters depth with holes)");
     v("median", median, "median filter");
     v("median_px", median_px, "median window: 3 or 5");
+    v("median_valid_only", median_valid_only,
+      "median of valid neighbours at valid pixels (off: the original's, zeros included)");
   }
   Status Validate() const;
 
@@ -94,7 +99,8 @@ int ScaledMinRegionPx(const PostProcessOptions& options, size_t pixels);
 /// Small-region removal (edge map, 8-connected components, min_region_px already scaled).
 Status RemoveSmallRegions(int window_px, double edge_threshold_m, int min_region_px,
                           bool invalid_neighbours_are_edges, DepthImage* depth);
-Status MedianFilter(int window_px, DepthImage* depth);
+/// `valid_only`: see PostProcessOptions::median_valid_only.
+Status MedianFilter(int window_px, bool valid_only, DepthImage* depth);
 
 /// Runs the enabled steps in order and keeps the temporal history. Not thread-safe.
 class DepthPostProcessor {

@@ -60,8 +60,14 @@ TEST(PostProcessTest, SmallRegionsAreRemovedAndHolesMatter) {
 TEST(PostProcessTest, MedianRemovesSpikesAndThresholdScales) {
   DepthImage d(20, 20, 2.0f);
   d(10, 10) = 3.0f;
-  ASSERT_TRUE(MedianFilter(5, &d).ok());
+  d(3, 3) = 0.0f;
+  DepthImage opencv = d;
+  ASSERT_TRUE(MedianFilter(5, true, &d).ok());
   EXPECT_FLOAT_EQ(d(10, 10), 2.0f);
+  EXPECT_EQ(d(3, 3), 0.0f) << "holes stay holes";
+  EXPECT_EQ(CountValid(d), 399u);
+  ASSERT_TRUE(MedianFilter(5, false, &opencv).ok());
+  EXPECT_FLOAT_EQ(opencv(10, 10), 2.0f);
   PostProcessOptions o;
   EXPECT_EQ(ScaledMinRegionPx(o, 640 * 480), 5000);
   EXPECT_EQ(ScaledMinRegionPx(o, 320 * 240), 1250);
