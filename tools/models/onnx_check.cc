@@ -6,8 +6,9 @@
 // INPUT.bin holds the model's single input (its shape and element type are read from the model;
 // int32 or float32, little-endian). REF_K.bin holds the float32 reference of output K. An
 // element passes when |onnx - ref| <= atol + rtol * |ref|. Prints the largest error of each
-// output (--dump DIR also writes every output K, as float32, to DIR/onnx_K.bin); exits 0 when all pass, 1 when one fails, 2 on a usage or runtime error.
-// A set-up tool (built by setup_models.sh with g++), not part of the library.
+// output (--dump DIR also writes every output K, as float32, to DIR/onnx_K.bin); exits 0 when all
+// pass, 1 when one fails, 2 on a usage or runtime error. A set-up tool (built by setup_models.sh
+// with g++), not part of the library.
 #include <onnxruntime_cxx_api.h>
 
 #include <algorithm>
@@ -79,8 +80,8 @@ int main(int argc, char** argv) {
     for (int64_t d : shape) count *= static_cast<size_t>(d);
     std::vector<char> input = ReadFile(files[1]);
     if (input.size() != count * 4) {
-      std::fprintf(stderr, "onnx_check: %s has %zu bytes, the model wants %zu\n",
-                   files[1].c_str(), input.size(), count * 4);
+      std::fprintf(stderr, "onnx_check: %s has %zu bytes, the model wants %zu\n", files[1].c_str(),
+                   input.size(), count * 4);
       return 2;
     }
     Ort::MemoryInfo memory = Ort::MemoryInfo::CreateCpu(OrtArenaAllocator, OrtMemTypeDefault);
@@ -102,9 +103,8 @@ int main(int argc, char** argv) {
       output_ptrs.push_back(output_names.back().get());
     }
     const char* input_ptr = input_name.get();
-    std::vector<Ort::Value> outputs =
-        session.Run(Ort::RunOptions{nullptr}, &input_ptr, &tensor, 1, output_ptrs.data(),
-                    output_ptrs.size());
+    std::vector<Ort::Value> outputs = session.Run(Ort::RunOptions{nullptr}, &input_ptr, &tensor, 1,
+                                                  output_ptrs.data(), output_ptrs.size());
     bool all_ok = true;
     if (!dump_dir.empty()) {
       for (size_t k = 0; k < num_outputs; ++k) {
@@ -132,9 +132,10 @@ int main(int argc, char** argv) {
         max_ref = std::max(max_ref, std::abs(static_cast<double>(ref[i])));
         if (!(err <= atol + rtol * std::abs(ref[i]))) ++bad;
       }
-      std::printf("onnx_check: %s output %zu (%s): %zu values, max |error| %.3g (max |ref| %.3g), "
-                  "%zu out of tolerance\n",
-                  files[0].c_str(), k, output_ptrs[k], n, max_abs, max_ref, bad);
+      std::printf(
+          "onnx_check: %s output %zu (%s): %zu values, max |error| %.3g (max |ref| %.3g), "
+          "%zu out of tolerance\n",
+          files[0].c_str(), k, output_ptrs[k], n, max_abs, max_ref, bad);
       all_ok = all_ok && bad == 0;
     }
     return all_ok ? 0 : 1;

@@ -1,0 +1,29 @@
+# People: keypoint sets, skeletons, ONNX Runtime models, skeleton detectors. Builds without
+# ONNX Runtime too (then the model backends return FailedPrecondition and the model tests skip).
+set(_people_private_deps ${OpenCV_LIBS})
+if(OnnxRuntime_FOUND)
+  list(APPEND _people_private_deps onnxruntime::onnxruntime)
+endif()
+
+hybridmap_module(people
+  SOURCES keypoint_set.cc onnx_model.cc movenet.cc skeleton_detector.cc
+  DEPS hybridmap::io hybridmap::core
+  PRIVATE_DEPS ${_people_private_deps})
+target_compile_definitions(hybridmap_people PRIVATE
+  HYBRIDMAP_HAVE_ONNXRUNTIME=$<BOOL:${OnnxRuntime_FOUND}>
+  HYBRIDMAP_DEFAULT_MODEL_DIR="${HYBRIDMAP_MODEL_DIR}")
+
+hybridmap_test(people_test
+  SOURCES keypoint_set_test.cc skeleton_detector_test.cc
+  DEPS hybridmap::people)
+
+# Model tests: need the converted models of tools/models/setup_models.sh (they skip, naming
+# the missing file, without them).
+hybridmap_test(people_model_test
+  SOURCES onnx_model_test.cc movenet_test.cc
+  DEPS hybridmap::people
+  LABELS model)
+
+hybridmap_benchmark(people_benchmark
+  SOURCES people_benchmark.cc
+  DEPS hybridmap::people)

@@ -1,0 +1,220 @@
+// MoveNet MultiPose on the synthetic people of data/people-sim-frames (rendered by hybridmap
+// sim, with ground truth): recall and precision of people, 2D keypoint error, and the world
+// placement on the floor. Label: model.
+#include "hybridmap/people/movenet.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/people/model_testing.h"
+#include "hybridmap/people/skeleton_detector.h"
+
+namespace hybridmap::people {
+namespace {
+
+const std::filesystem::path kData =
+    std::filesystem::path(HYBRIDMAP_SOURCE_DIR) / "data/people-sim-frames";
+
+// A ground-truth person counts when at least this many COCO keypoints are visible; people with
+// fewer are "ignored": detecting them is neither a hit nor a false positive.
+constexpr int kMinVisible = 10;
+
+struct TruthPerson {
+  std::vector<Eigen::Vector3d> world;
+  std::vector<Eigen::Vector2d> px;
+  std::vector<bool> visible;
+  int num_visible = 0;
+  double scale_px = 0;  // the larger side of the visible keypoints' box
+};
+
+struct TruthFrame {
+  std::filesystem::path image;
+  Rigid3d world_from_camera;
+  std::vector<TruthPerson> people;
+};
+
+struct Truth {
+  PinholeCamera camera;
+  std::vector<TruthFrame> frames;
+};
+
+Truth ReadTruth() {
+  std::ifstream in(kData / "people.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  Truth t;
+  const auto& c = j["camera"];
+  t.camera = {c["width"], c["height"], c["fx"], c["fy"], c["cx"], c["cy"]};
+  for (const auto& f : j["frames"]) {
+    TruthFrame frame;
+    frame.image = kData / f["image"].get<std::string>();
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r) {
+      for (int k = 0; k < 4; ++k) m(r, k) = f["world_from_camera"][r][k];
+    }
+    frame.world_from_camera = *Rigid3d::FromMatrix(m);
+    for (const auto& p : f["people"]) {
+      TruthPerson person;
+      Eigen::AlignedBox2d box;
+      for (int k = 0; k < coco17::kCount; ++k) {
+        person.world.emplace_back(p["coco17"][k][0], p["coco17"][k][1], p["coco17"][k][2]);
+        person.px.emplace_back(p["coco17_px"][k][0], p["coco17_px"][k][1]);
+        person.visible.push_back(p["coco17_visible"][k].get<bool>());
+        if (person.visible.back()) {
+          ++person.num_visible;
+          box.extend(person.px.back());
+        }
+      }
+      if (person.num_visible == 0) continue;
+      person.scale_px = box.sizes().maxCoeff();
+      frame.people.push_back(std::move(person));
+    }
+    t.frames.push_back(std::move(frame));
+  }
+  return t;
+}
+
+// Median distance (px) over the truth's visible keypoints, relative to the truth's scale.
+double MedianError(const Skeleton2d& d, const TruthPerson& t, std::vector<double>* errors) {
+  std::vector<double> e;
+  for (int k = 0; k < coco17::kCount; ++k) {
+    if (t.visible[k]) e.push_back((d.points_px[k] - t.px[k]).norm());
+  }
+  if (errors != nullptr) *errors = e;
+  std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+  return e[e.size() / 2] / std::max(t.scale_px, 1.0);
+}
+
+struct Scores {
+  int truth = 0, found = 0, detections = 0, false_positives = 0;
+  std::vector<double> errors_px;     // per visible keypoint of a found person
+  std::vector<double> errors_world;  // per keypoint of a found and placed person (m)
+  int pck_hits = 0;                  // keypoints within 10 % of the person's scale
+};
+
+// Greedy matching, best pairs first; a pair matches when the median keypoint error is under
+// 20 % of the person's scale.
+void Score(const std::vector<DetectedPerson>& detections, const TruthFrame& frame, Scores* s) {
+  struct Pair {
+    double error;
+    size_t d, t;
+  };
+  std::vector<Pair> pairs;
+  for (size_t d = 0; d < detections.size(); ++d) {
+    for (size_t t = 0; t < frame.people.size(); ++t) {
+      const double e = MedianError(detections[d].image, frame.people[t], nullptr);
+      if (e < 0.2) pairs.push_back({e, d, t});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(),
+            [](const Pair& a, const Pair& b) { return a.error < b.error; });
+  std::vector<bool> d_used(detections.size()), t_used(frame.people.size());
+  for (const Pair& p : pairs) {
+    if (d_used[p.d] || t_used[p.t]) continue;
+    d_used[p.d] = t_used[p.t] = true;
+    const TruthPerson& truth = frame.people[p.t];
+    if (truth.num_visible < kMinVisible) continue;  // an ignored person
+    ++s->found;
+    std::vector<double> e;
+    MedianError(detections[p.d].image, truth, &e);
+    for (double v : e) {
+      s->errors_px.push_back(v);
+      s->pck_hits += v < 0.1 * truth.scale_px;
+    }
+    if (detections[p.d].world) {
+      for (int k = 0; k < coco17::kCount; ++k) {
+        s->errors_world.push_back((detections[p.d].world->points_world[k] - truth.world[k]).norm());
+      }
+    }
+  }
+  for (const TruthPerson& t : frame.people) s->truth += t.num_visible >= kMinVisible;
+  s->detections += static_cast<int>(detections.size());
+  for (size_t d = 0; d < detections.size(); ++d) s->false_positives += !d_used[d];
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
+}
+
+double Mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0.0 : sum / v.size();
+}
+
+TEST(MoveNetTest, FindsTheSyntheticPeople) {
+  const std::filesystem::path model = DefaultModelDir() / "movenet-multipose-192x256.onnx";
+  if (const std::string why = testing::MissingModel(model); !why.empty()) GTEST_SKIP() << why;
+  SkeletonDetectorOptions options;
+  options.threads = 2;
+  auto detector = MakeSkeletonDetector(options);
+  ASSERT_TRUE(detector.ok()) << detector.status().ToString();
+  const Truth truth = ReadTruth();
+  ASSERT_EQ(truth.frames.size(), 10u);
+  Scores s;
+  for (const TruthFrame& frame : truth.frames) {
+    auto image = ReadColorImage(frame.image);
+    ASSERT_TRUE(image.ok()) << image.status().ToString();
+    DetectorFrame input;
+    input.color = &*image;
+    input.camera = truth.camera;
+    input.world_from_camera = frame.world_from_camera;
+    input.floor_known = true;
+    auto people = (*detector)->Detect(input);
+    ASSERT_TRUE(people.ok()) << people.status().ToString();
+    ASSERT_LE(people->size(), 6u);
+    for (const DetectedPerson& p : *people) {
+      ASSERT_EQ(p.image.points_px.size(), 17u);
+      EXPECT_GE(p.image.score, options.movenet.min_person_score);
+      EXPECT_GT(p.image.box_px.Area(), 0.0);
+    }
+    Score(*people, frame, &s);
+  }
+  const double recall = double(s.found) / s.truth;
+  const double precision = double(s.detections - s.false_positives) / std::max(s.detections, 1);
+  const double pck = double(s.pck_hits) / std::max<size_t>(s.errors_px.size(), 1);
+  std::printf(
+      "MoveNet MultiPose 256x192 on %zu synthetic frames: %d people (>= %d keypoints visible), "
+      "found %d (recall %.2f), %d detections, %d false (precision %.2f); 2D keypoint error "
+      "median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; floor placement error median "
+      "%.2f m, mean %.2f m (%zu keypoints)\n",
+      truth.frames.size(), s.truth, kMinVisible, s.found, recall, s.detections, s.false_positives,
+      precision, Percentile(s.errors_px, 0.5), Mean(s.errors_px), Percentile(s.errors_px, 0.9), pck,
+      Percentile(s.errors_world, 0.5), Mean(s.errors_world), s.errors_world.size());
+  RecordProperty("recall", std::to_string(recall));
+  RecordProperty("precision", std::to_string(precision));
+  RecordProperty("median_keypoint_error_px", std::to_string(Percentile(s.errors_px, 0.5)));
+  EXPECT_GE(recall, 0.75);
+  EXPECT_GE(precision, 0.9);
+  EXPECT_LE(Percentile(s.errors_px, 0.5), 14.0);
+  EXPECT_LE(Percentile(s.errors_world, 0.5), 0.4);
+}
+
+TEST(MoveNetTest, NoPeopleInAnEmptyImage) {
+  const std::filesystem::path dir = DefaultModelDir();
+  if (const std::string why = testing::MissingModel(dir / "movenet-multipose-256x256.onnx");
+      !why.empty()) {
+    GTEST_SKIP() << why;
+  }
+  auto net = MoveNetMultiPose::Create(dir, {}, {});
+  ASSERT_TRUE(net.ok()) << net.status().ToString();
+  ColorImage grey(480, 480, Rgb8{128, 128, 128});
+  auto people = (*net)->Detect(grey);
+  ASSERT_TRUE(people.ok()) << people.status().ToString();
+  EXPECT_TRUE(people->empty()) << people->size() << " people, best " << (*people)[0].score;
+  // A size that tools/models did not convert is a clear error naming the file.
+  MoveNetOptions big;
+  big.input_long_side_px = 320;
+  auto missing = MoveNetMultiPose::Create(dir, big, {});
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("movenet-multipose-320x320.onnx"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hybridmap::people

@@ -1,0 +1,42 @@
+#pragma once
+/// People as keypoints: 2D detections in an image and world-space 3D skeletons.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "hybridmap/people/keypoint_set.h"
+
+namespace hybridmap::people {
+
+/// An axis-aligned box in pixels (x right, y down; min inclusive, max exclusive).
+struct Box2d {
+  double min_x = 0, min_y = 0, max_x = 0, max_y = 0;
+  double width() const { return max_x - min_x; }
+  double height() const { return max_y - min_y; }
+  double Area() const { return width() > 0 && height() > 0 ? width() * height() : 0.0; }
+};
+
+/// Intersection over union of two boxes (0 when either is empty).
+double IoU(const Box2d& a, const Box2d& b);
+
+/// One person found in one image: keypoints in pixels of that image (OpenCV convention: pixel
+/// centres at integer coordinates), a confidence in [0, 1] per keypoint and for the person.
+struct Skeleton2d {
+  KeypointSetId keypoint_set = KeypointSetId::kCoco17;
+  std::vector<Eigen::Vector2d> points_px;
+  std::vector<float> scores;
+  Box2d box_px;
+  float score = 0.0f;
+};
+
+/// One person in the world: keypoints in metres in the world frame, a confidence in [0, 1]
+/// each (0 = not observed; the point is then a guess), and a track id that is stable across
+/// frames (-1 = not yet tracked).
+struct Skeleton {
+  KeypointSetId keypoint_set = KeypointSetId::kCoco17;
+  std::vector<Eigen::Vector3d> points_world;
+  std::vector<float> scores;
+  int track_id = -1;
+};
+
+}  // namespace hybridmap::people

@@ -1,0 +1,92 @@
+#pragma once
+/// SkeletonDetector: frame in, people out (2D keypoints in the image and, where the frame allows
+/// it, a world-space skeleton). One interface, one options struct with a `type`, one factory
+/// (DESIGN section 4); the factory is the only place that names the concrete detectors.
+///
+/// Types:
+///   "movenet"  MoveNet MultiPose (ONNX Runtime): up to 6 people, COCO-17. World placement of
+///              each person, when the frame has what it needs (in this order):
+///              - the floor (world z up, z = 0 the floor): the person stands on it at the point
+///                under the ankles, the body in the vertical plane through it facing the camera;
+///              - a depth image: the body at the median depth of its torso keypoints;
+///              otherwise `world` stays empty.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hybridmap/core/camera.h"
+#include "hybridmap/core/image.h"
+#include "hybridmap/core/transform.h"
+#include "hybridmap/people/movenet.h"
+#include "hybridmap/people/onnx_model.h"
+#include "hybridmap/people/skeleton.h"
+
+namespace hybridmap::people {
+
+/// What a detector sees of one frame. The pointers must outlive the Detect call.
+struct DetectorFrame {
+  const ColorImage* color = nullptr;  // RGB, required
+  PinholeCamera camera;               // of `color`
+  Rigid3d world_from_camera;
+  const DepthImage* depth = nullptr;  // metres, same size as `color`; optional
+  /// True when world z points up and z = 0 is the floor (the session metadata says so).
+  bool floor_known = false;
+};
+
+struct DetectedPerson {
+  Skeleton2d image;
+  std::optional<Skeleton> world;
+};
+
+class SkeletonDetector {
+ public:
+  virtual ~SkeletonDetector() = default;
+  /// The people in one frame, best first. Thread safety: see each implementation (the built-in
+  /// ones are thread-safe).
+  virtual StatusOr<std::vector<DetectedPerson>> Detect(const DetectorFrame& frame) const = 0;
+  virtual KeypointSetId keypoint_set() const = 0;
+};
+
+struct SkeletonDetectorOptions {
+  std::string type = "movenet";
+  /// Model folder; empty = DefaultModelDir() ($HYBRIDMAP_MODEL_DIR or the configured cache).
+  std::string model_dir;
+  /// Intra-op threads of each model session (of the 2 cores, the mapper needs the other).
+  int threads = 1;
+  /// Keypoints below this score do not count for the world placement.
+  double min_keypoint_score = 0.3;
+  MoveNetOptions movenet;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("type", type, "skeleton detector: movenet");
+    v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
+    v("threads", threads, "ONNX Runtime intra-op threads per model (1-16)");
+    v("min_keypoint_score", min_keypoint_score, "keypoints below do not place the person (0-1)");
+    v("movenet", movenet, "MoveNet MultiPose");
+  }
+  Status Validate() const;
+};
+
+/// Makes the detector `options.type`; InvalidArgument for an unknown type, NotFound naming the
+/// missing model file, FailedPrecondition when built without ONNX Runtime.
+StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
+    const SkeletonDetectorOptions& options);
+
+/// Places a 2D COCO-17 person in the world on the floor z = 0 (world z up): the mid-ankle (or
+/// one ankle) 8 cm above the floor (without ankles: the lowest confident keypoint on it), and
+/// every keypoint on the vertical plane through it facing the camera. Empty when no keypoint is
+/// confident or the ground point is behind the camera or beyond 20 m. Scores are copied.
+std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,
+                                     const Rigid3d& world_from_camera, double min_score);
+
+/// Places a 2D person at the median depth of its confident torso keypoints (shoulders, hips;
+/// all confident keypoints when none), each keypoint at that depth on its ray. Empty when no
+/// confident keypoint has depth.
+std::optional<Skeleton> PlaceAtDepth(const Skeleton2d& person, const PinholeCamera& camera,
+                                     const Rigid3d& world_from_camera, const DepthImage& depth,
+                                     double min_score);
+
+}  // namespace hybridmap::people
