@@ -6,6 +6,7 @@
 #include "hybridmap/depth/plane_sweep.h"
 #include "hybridmap/depth/postprocess.h"
 #include "hybridmap/depth/sgbm_stereo.h"
+#include "hybridmap/depth/textured_scene_testing.h"
 #include "hybridmap/io/sequence.h"
 
 namespace hybridmap {
@@ -58,12 +59,22 @@ BENCHMARK(BM_PlaneSweep)
     ->Args({2, 96})
     ->Unit(benchmark::kMillisecond);
 
+/// SGBM needs a sideways pair (the HoloLens pairs are mostly forward motion: not ready), so it
+/// runs on a synthetic one at the same size: 20 cm to the side in the textured room.
 void BM_Sgbm(benchmark::State& state) {
-  static Fixture fixture(270, 180);
+  const testing::TexturedScene scene = testing::DefaultTexturedScene();
+  const PinholeCamera cam = testing::TestCamera(270, 180);
+  const Eigen::Vector3d target(0, 1, 0.8);
+  const Frame a =
+      testing::RenderTexturedFrame(scene, cam, testing::LookAtPose({0, -1.8, 1.3}, target), 0);
+  const Frame b =
+      testing::RenderTexturedFrame(scene, cam, testing::LookAtPose({0.2, -1.8, 1.3}, target), 1);
+  const GreyImage ga = ToGrey(a.color, 270, 180), gb = ToGrey(b.color, 270, 180);
+  const StereoView va{&ga, cam, a.world_from_camera}, vb{&gb, cam, b.world_from_camera};
   SgbmStereo sgbm{SgbmOptions()};
   for (auto _ : state) {
-    auto d = sgbm.Compute(fixture.views[0], fixture.views[1]);
-    HM_CHECK(d.ok());
+    auto d = sgbm.Compute(va, vb);
+    HM_CHECK(d.ok() && d->has_value());
     benchmark::DoNotOptimize(d);
   }
 }
