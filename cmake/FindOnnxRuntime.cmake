@@ -51,6 +51,7 @@ else()
   if(NOT OnnxRuntime_LIBRARY)
     list(APPEND _hm_missing "libonnxruntime.so")
   endif()
+  string(REPLACE ";" ", " _hm_missing "${_hm_missing}")
   message(STATUS "ONNX Runtime not found (missing ${_hm_missing} under "
                  "'${HYBRIDMAP_ONNXRUNTIME_ROOT}' '${HYBRIDMAP_MODEL_DIR}/onnxruntime' or the "
                  "system): the people module builds without its model backends and the model "
@@ -65,6 +66,7 @@ foreach(_hm_model movenet-multipose-256x256 movenet-multipose-192x256 blazepose-
   endif()
 endforeach()
 if(_hm_models_missing)
+  string(REPLACE ";" ", " _hm_models_missing "${_hm_models_missing}")
   message(STATUS "People models: ${HYBRIDMAP_MODEL_DIR} lacks ${_hm_models_missing} (run "
                  "tools/models/setup_models.sh); the model tests will skip")
 else()

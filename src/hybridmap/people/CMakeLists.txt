@@ -6,7 +6,7 @@ if(OnnxRuntime_FOUND)
 endif()
 
 hybridmap_module(people
-  SOURCES keypoint_set.cc onnx_model.cc movenet.cc skeleton_detector.cc
+  SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc skeleton_detector.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE

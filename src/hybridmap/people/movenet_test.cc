@@ -91,14 +91,18 @@ double MedianError(const Skeleton2d& d, const TruthPerson& t, std::vector<double
 
 struct Scores {
   int truth = 0, found = 0, detections = 0, false_positives = 0;
-  std::vector<double> errors_px;     // per visible keypoint of a found person
-  std::vector<double> errors_world;  // per keypoint of a found and placed person (m)
-  int pck_hits = 0;                  // keypoints within 10 % of the person's scale
+  std::vector<double> errors_px;        // per visible keypoint of a found person
+  std::vector<double> errors_world;     // per keypoint of a found and placed person (m)
+  int pck_hits = 0;                     // keypoints within 10 % of the person's scale
+  int placed = 0;                       // found people with a world skeleton
+  int blazepose = 0;                    // ... of which BlazePose-33
+  std::vector<double> reprojection_px;  // world keypoints projected, against the truth
 };
 
 // Greedy matching, best pairs first; a pair matches when the median keypoint error is under
 // 20 % of the person's scale.
-void Score(const std::vector<DetectedPerson>& detections, const TruthFrame& frame, Scores* s) {
+void Score(const std::vector<DetectedPerson>& detections, const TruthFrame& frame,
+           const PinholeCamera& camera, Scores* s) {
   struct Pair {
     double error;
     size_t d, t;
@@ -125,10 +129,21 @@ void Score(const std::vector<DetectedPerson>& detections, const TruthFrame& fram
       s->errors_px.push_back(v);
       s->pck_hits += v < 0.1 * truth.scale_px;
     }
-    if (detections[p.d].world) {
+    if (const auto& world = detections[p.d].world) {
+      const bool blaze = world->keypoint_set == KeypointSetId::kBlazePose33;
       for (int k = 0; k < coco17::kCount; ++k) {
-        s->errors_world.push_back((detections[p.d].world->points_world[k] - truth.world[k]).norm());
+        const int j = blaze ? BlazePose33FromCoco17()[k] : k;
+        s->errors_world.push_back((world->points_world[j] - truth.world[k]).norm());
+        if (truth.visible[k]) {
+          const Eigen::Vector3d p_camera =
+              frame.world_from_camera.Inverse() * world->points_world[j];
+          if (p_camera.z() > 0.0) {
+            s->reprojection_px.push_back((camera.Project(p_camera) - truth.px[k]).norm());
+          }
+        }
       }
+      ++s->placed;
+      s->blazepose += blaze;
     }
   }
   for (const TruthPerson& t : frame.people) s->truth += t.num_visible >= kMinVisible;
@@ -148,52 +163,80 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : sum / v.size();
 }
 
-TEST(MoveNetTest, FindsTheSyntheticPeople) {
-  const std::filesystem::path model = DefaultModelDir() / "movenet-multipose-192x256.onnx";
-  if (const std::string why = testing::MissingModel(model); !why.empty()) GTEST_SKIP() << why;
+Scores RunOnFrames(const std::string& type) {
   SkeletonDetectorOptions options;
+  options.type = type;
   options.threads = 2;
   auto detector = MakeSkeletonDetector(options);
-  ASSERT_TRUE(detector.ok()) << detector.status().ToString();
-  const Truth truth = ReadTruth();
-  ASSERT_EQ(truth.frames.size(), 10u);
+  EXPECT_TRUE(detector.ok()) << detector.status().ToString();
   Scores s;
+  if (!detector.ok()) return s;
+  const Truth truth = ReadTruth();
+  EXPECT_EQ(truth.frames.size(), 10u);
   for (const TruthFrame& frame : truth.frames) {
     auto image = ReadColorImage(frame.image);
-    ASSERT_TRUE(image.ok()) << image.status().ToString();
+    EXPECT_TRUE(image.ok()) << image.status().ToString();
+    if (!image.ok()) return s;
     DetectorFrame input;
     input.color = &*image;
     input.camera = truth.camera;
     input.world_from_camera = frame.world_from_camera;
     input.floor_known = true;
     auto people = (*detector)->Detect(input);
-    ASSERT_TRUE(people.ok()) << people.status().ToString();
-    ASSERT_LE(people->size(), 6u);
+    EXPECT_TRUE(people.ok()) << people.status().ToString();
+    if (!people.ok()) return s;
+    EXPECT_LE(people->size(), 6u);
     for (const DetectedPerson& p : *people) {
-      ASSERT_EQ(p.image.points_px.size(), 17u);
+      EXPECT_EQ(p.image.points_px.size(), 17u);
       EXPECT_GE(p.image.score, options.movenet.min_person_score);
       EXPECT_GT(p.image.box_px.Area(), 0.0);
     }
-    Score(*people, frame, &s);
+    Score(*people, frame, truth.camera, &s);
   }
   const double recall = double(s.found) / s.truth;
   const double precision = double(s.detections - s.false_positives) / std::max(s.detections, 1);
   const double pck = double(s.pck_hits) / std::max<size_t>(s.errors_px.size(), 1);
   std::printf(
-      "MoveNet MultiPose 256x192 on %zu synthetic frames: %d people (>= %d keypoints visible), "
-      "found %d (recall %.2f), %d detections, %d false (precision %.2f); 2D keypoint error "
-      "median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; floor placement error median "
-      "%.2f m, mean %.2f m (%zu keypoints)\n",
-      truth.frames.size(), s.truth, kMinVisible, s.found, recall, s.detections, s.false_positives,
-      precision, Percentile(s.errors_px, 0.5), Mean(s.errors_px), Percentile(s.errors_px, 0.9), pck,
-      Percentile(s.errors_world, 0.5), Mean(s.errors_world), s.errors_world.size());
+      "%s (MoveNet MultiPose 256x192) on %zu synthetic frames: %d people (>= %d keypoints "
+      "visible), found %d (recall %.2f), %d detections, %d false (precision %.2f); 2D keypoint "
+      "error median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; world (floor known) "
+      "placed %d of %d (%d BlazePose), COCO-17 keypoint error median %.2f m, mean %.2f m, "
+      "reprojected median %.1f px\n",
+      type.c_str(), truth.frames.size(), s.truth, kMinVisible, s.found, recall, s.detections,
+      s.false_positives, precision, Percentile(s.errors_px, 0.5), Mean(s.errors_px),
+      Percentile(s.errors_px, 0.9), pck, s.placed, s.found, s.blazepose,
+      Percentile(s.errors_world, 0.5), Mean(s.errors_world), Percentile(s.reprojection_px, 0.5));
+  return s;
+}
+
+TEST(MoveNetTest, FindsTheSyntheticPeople) {
+  const std::filesystem::path model = DefaultModelDir() / "movenet-multipose-192x256.onnx";
+  if (const std::string why = testing::MissingModel(model); !why.empty()) GTEST_SKIP() << why;
+  const Scores s = RunOnFrames("movenet");
+  const double recall = double(s.found) / s.truth;
+  const double precision = double(s.detections - s.false_positives) / std::max(s.detections, 1);
   RecordProperty("recall", std::to_string(recall));
   RecordProperty("precision", std::to_string(precision));
   RecordProperty("median_keypoint_error_px", std::to_string(Percentile(s.errors_px, 0.5)));
   EXPECT_GE(recall, 0.75);
   EXPECT_GE(precision, 0.9);
   EXPECT_LE(Percentile(s.errors_px, 0.5), 14.0);
+  EXPECT_EQ(s.placed, s.found);
   EXPECT_LE(Percentile(s.errors_world, 0.5), 0.4);
+}
+
+TEST(MoveNetTest, BlazePoseLiftsTheSyntheticPeople) {
+  const std::filesystem::path dir = DefaultModelDir();
+  for (const char* name : {"movenet-multipose-192x256.onnx", "blazepose-full.onnx"}) {
+    if (const std::string why = testing::MissingModel(dir / name); !why.empty()) {
+      GTEST_SKIP() << why;
+    }
+  }
+  const Scores s = RunOnFrames("movenet_blazepose");
+  EXPECT_GE(double(s.found) / s.truth, 0.75);
+  EXPECT_EQ(s.placed, s.found);
+  EXPECT_LE(Percentile(s.errors_world, 0.5), 0.3);
+  EXPECT_GE(s.blazepose, s.found * 3 / 4);
 }
 
 TEST(MoveNetTest, NoPeopleInAnEmptyImage) {

@@ -18,8 +18,13 @@ Eigen::Vector3d RayWorld(const PinholeCamera& camera, const Rigid3d& world_from_
 
 class MoveNetDetector final : public SkeletonDetector {
  public:
-  MoveNetDetector(std::unique_ptr<MoveNetMultiPose> net, double min_keypoint_score)
-      : net_(std::move(net)), min_keypoint_score_(min_keypoint_score) {}
+  MoveNetDetector(std::unique_ptr<MoveNetMultiPose> net, std::unique_ptr<BlazePose> blazepose,
+                  const SkeletonDetectorOptions& options)
+      : net_(std::move(net)),
+        blazepose_(std::move(blazepose)),
+        min_keypoint_score_(options.min_keypoint_score),
+        blazepose_max_people_(options.blazepose_max_people),
+        blazepose_min_presence_(options.blazepose_min_presence) {}
 
   StatusOr<std::vector<DetectedPerson>> Detect(const DetectorFrame& frame) const override {
     if (frame.color == nullptr) return InvalidArgumentError("DetectorFrame without colour");
@@ -29,9 +34,20 @@ class MoveNetDetector final : public SkeletonDetector {
     }
     HM_ASSIGN_OR_RETURN(std::vector<Skeleton2d> people, net_->Detect(*frame.color));
     std::vector<DetectedPerson> out;
+    int lifted = 0;
     for (Skeleton2d& p : people) {
       DetectedPerson d;
-      if (frame.floor_known) {
+      if (blazepose_ != nullptr && lifted < blazepose_max_people_) {
+        if (const auto roi = RoiFromCoco17(p, min_keypoint_score_)) {
+          ++lifted;
+          HM_ASSIGN_OR_RETURN(BlazePoseResult pose, blazepose_->Run(*frame.color, *roi));
+          if (pose.presence >= blazepose_min_presence_) {
+            d.world = PlaceMetricSkeleton(pose, *roi, frame.camera, frame.world_from_camera,
+                                          frame.floor_known, min_keypoint_score_);
+          }
+        }
+      }
+      if (!d.world && frame.floor_known) {
         d.world = PlaceOnFloor(p, frame.camera, frame.world_from_camera, min_keypoint_score_);
       }
       if (!d.world && frame.depth != nullptr) {
@@ -43,18 +59,32 @@ class MoveNetDetector final : public SkeletonDetector {
     }
     return out;
   }
-  KeypointSetId keypoint_set() const override { return KeypointSetId::kCoco17; }
+  KeypointSetId keypoint_set() const override {
+    return blazepose_ != nullptr ? KeypointSetId::kBlazePose33 : KeypointSetId::kCoco17;
+  }
 
  private:
   std::unique_ptr<MoveNetMultiPose> net_;
+  std::unique_ptr<BlazePose> blazepose_;  // null for "movenet"
   double min_keypoint_score_;
+  int blazepose_max_people_;
+  double blazepose_min_presence_;
 };
 
 }  // namespace
 
 Status SkeletonDetectorOptions::Validate() const {
-  if (type != "movenet") {
-    return InvalidArgumentError("type: unknown skeleton detector '" + type + "' (known: movenet)");
+  if (type != "movenet" && type != "movenet_blazepose") {
+    return InvalidArgumentError("type: unknown skeleton detector '" + type +
+                                "' (known: movenet, movenet_blazepose)");
+  }
+  if (blazepose_max_people < 0 || blazepose_max_people > 6) {
+    return InvalidArgumentError("blazepose_max_people must be in [0, 6], got " +
+                                std::to_string(blazepose_max_people));
+  }
+  if (!(blazepose_min_presence >= 0.0 && blazepose_min_presence <= 1.0)) {
+    return InvalidArgumentError("blazepose_min_presence must be in [0, 1], got " +
+                                std::to_string(blazepose_min_presence));
   }
   if (threads < 1 || threads > 16) {
     return InvalidArgumentError("threads must be in [1, 16], got " + std::to_string(threads));
@@ -75,8 +105,12 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
   runtime.intra_op_threads = options.threads;
   HM_ASSIGN_OR_RETURN(std::unique_ptr<MoveNetMultiPose> net,
                       MoveNetMultiPose::Create(dir, options.movenet, runtime));
+  std::unique_ptr<BlazePose> blazepose;
+  if (options.type == "movenet_blazepose") {
+    HM_ASSIGN_OR_RETURN(blazepose, BlazePose::Create(dir, runtime));
+  }
   return std::unique_ptr<SkeletonDetector>(
-      new MoveNetDetector(std::move(net), options.min_keypoint_score));
+      new MoveNetDetector(std::move(net), std::move(blazepose), options));
 }
 
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,

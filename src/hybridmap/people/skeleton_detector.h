@@ -10,6 +10,11 @@
 ///                under the ankles, the body in the vertical plane through it facing the camera;
 ///              - a depth image: the body at the median depth of its torso keypoints;
 ///              otherwise `world` stays empty.
+///   "movenet_blazepose"  MoveNet MultiPose, then BlazePose GHUM full on each person's crop:
+///              `world` is BlazePose-33 from its metric landmarks, placed by a least-squares
+///              fit to the 2D keypoints and stood on the floor when it is known
+///              (PlaceMetricSkeleton); people BlazePose rejects fall back to the "movenet"
+///              placement (COCO-17). `image` stays MoveNet's COCO-17.
 
 #include <memory>
 #include <optional>
@@ -19,6 +24,7 @@
 #include "hybridmap/core/camera.h"
 #include "hybridmap/core/image.h"
 #include "hybridmap/core/transform.h"
+#include "hybridmap/people/blazepose.h"
 #include "hybridmap/people/movenet.h"
 #include "hybridmap/people/onnx_model.h"
 #include "hybridmap/people/skeleton.h"
@@ -46,6 +52,8 @@ class SkeletonDetector {
   /// The people in one frame, best first. Thread safety: see each implementation (the built-in
   /// ones are thread-safe).
   virtual StatusOr<std::vector<DetectedPerson>> Detect(const DetectorFrame& frame) const = 0;
+  /// The keypoint set of the world skeletons (each Skeleton also names its own: a fallback
+  /// placement may use another).
   virtual KeypointSetId keypoint_set() const = 0;
 };
 
@@ -58,14 +66,20 @@ struct SkeletonDetectorOptions {
   /// Keypoints below this score do not count for the world placement.
   double min_keypoint_score = 0.3;
   MoveNetOptions movenet;
+  /// movenet_blazepose: at most this many people (the best) get BlazePose, ~7 ms each.
+  int blazepose_max_people = 6;
+  /// movenet_blazepose: BlazePose results with a lower presence flag are not used.
+  double blazepose_min_presence = 0.5;
 
   template <typename V>
   void Visit(V& v) {
-    v("type", type, "skeleton detector: movenet");
+    v("type", type, "skeleton detector: movenet or movenet_blazepose");
     v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
     v("threads", threads, "ONNX Runtime intra-op threads per model (1-16)");
     v("min_keypoint_score", min_keypoint_score, "keypoints below do not place the person (0-1)");
     v("movenet", movenet, "MoveNet MultiPose");
+    v("blazepose_max_people", blazepose_max_people, "people per frame given BlazePose (0-6)");
+    v("blazepose_min_presence", blazepose_min_presence, "BlazePose presence needed (0-1)");
   }
   Status Validate() const;
 };

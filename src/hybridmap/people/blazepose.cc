@@ -1,0 +1,197 @@
+#include "hybridmap/people/blazepose.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "hybridmap/people/keypoint_set.h"
+
+namespace hybridmap::people {
+namespace {
+
+constexpr int kCropSide = 256;
+constexpr int kLandmarks = 39;  // 33 body keypoints + 6 auxiliary (ROI) points
+constexpr int kBodyKeypoints = 33;
+// BlazePose-33 indices of the foot points used to stand the person on the floor.
+constexpr int kFootPoints[] = {29, 30, 31, 32};  // heels, foot indices (toes)
+constexpr double kFootHeightM = 0.02;
+// Plausible range of the body-size correction that the floor may apply.
+constexpr double kMinScale = 0.7, kMaxScale = 1.5;
+
+double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+
+Eigen::Matrix2d Rotation2d(double rad) {
+  Eigen::Matrix2d r;
+  r << std::cos(rad), -std::sin(rad), std::sin(rad), std::cos(rad);
+  return r;
+}
+
+// Crop pixel (continuous, [0, 256)) to image pixel (OpenCV convention).
+Eigen::Vector2d CropToImage(const PersonRoi& roi, const Eigen::Vector2d& q) {
+  const double s = roi.side_px / kCropSide;
+  return roi.centre_px + s * Rotation2d(roi.rotation_rad) * (q - Eigen::Vector2d(128.0, 128.0));
+}
+
+}  // namespace
+
+std::optional<PersonRoi> RoiFromCoco17(const Skeleton2d& person, double min_score) {
+  if (person.keypoint_set != KeypointSetId::kCoco17 ||
+      static_cast<int>(person.points_px.size()) != coco17::kCount) {
+    return std::nullopt;
+  }
+  auto ok = [&](int k) { return person.scores[k] >= min_score; };
+  if (!ok(coco17::kLeftHip) || !ok(coco17::kRightHip) || !ok(coco17::kLeftShoulder) ||
+      !ok(coco17::kRightShoulder)) {
+    return std::nullopt;
+  }
+  const Eigen::Vector2d hip =
+      0.5 * (person.points_px[coco17::kLeftHip] + person.points_px[coco17::kRightHip]);
+  const Eigen::Vector2d shoulder =
+      0.5 * (person.points_px[coco17::kLeftShoulder] + person.points_px[coco17::kRightShoulder]);
+  double radius = 0.0;
+  for (int k = 0; k < coco17::kCount; ++k) {
+    if (ok(k)) radius = std::max(radius, (person.points_px[k] - hip).norm());
+  }
+  const Eigen::Vector2d up = shoulder - hip;
+  if (radius < 4.0 || up.norm() < 1.0) return std::nullopt;
+  PersonRoi roi;
+  roi.centre_px = hip;
+  roi.side_px = 2.5 * 1.15 * radius;
+  roi.rotation_rad = std::atan2(up.x(), -up.y());
+  return roi;
+}
+
+StatusOr<std::unique_ptr<BlazePose>> BlazePose::Create(const std::filesystem::path& model_dir,
+                                                       const OnnxModelOptions& runtime) {
+  HM_ASSIGN_OR_RETURN(std::unique_ptr<OnnxModel> model,
+                      OnnxModel::Load(model_dir / "blazepose-full.onnx", runtime));
+  const auto& in = model->inputs();
+  const auto& out = model->outputs();
+  auto output = [&](const char* name) {
+    return std::find_if(out.begin(), out.end(),
+                        [&](const TensorInfo& t) { return t.name == name; });
+  };
+  if (in.size() != 1 || in[0].type != TensorType::kFloat32 ||
+      in[0].shape != std::vector<std::int64_t>{1, kCropSide, kCropSide, 3} ||
+      output("landmarks") == out.end() || output("world_landmarks") == out.end() ||
+      output("poseflag") == out.end()) {
+    return InvalidArgumentError(model->path().string() +
+                                ": not the BlazePose landmark model of tools/models (want float "
+                                "[1,256,256,3] -> poseflag, landmarks, world_landmarks, ...)");
+  }
+  return std::unique_ptr<BlazePose>(new BlazePose(std::move(model)));
+}
+
+StatusOr<BlazePoseResult> BlazePose::Run(const ColorImage& image, const PersonRoi& roi) const {
+  if (image.empty() || !(roi.side_px > 0.0)) {
+    return InvalidArgumentError("BlazePose: empty image or region");
+  }
+  // Crop pixel centre q maps to image pixel centre p = centre + s R (q + 0.5 - 128).
+  const double s = roi.side_px / kCropSide;
+  const Eigen::Matrix2d sr = s * Rotation2d(roi.rotation_rad);
+  const Eigen::Vector2d t = roi.centre_px - sr * Eigen::Vector2d(127.5, 127.5);
+  const cv::Mat m =
+      (cv::Mat_<double>(2, 3) << sr(0, 0), sr(0, 1), t.x(), sr(1, 0), sr(1, 1), t.y());
+  const cv::Mat src(image.height(), image.width(), CV_8UC3, const_cast<Rgb8*>(image.data()));
+  cv::Mat crop;
+  cv::warpAffine(src, crop, m, cv::Size(kCropSide, kCropSide),
+                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT);
+  std::vector<float> input(static_cast<size_t>(kCropSide) * kCropSide * 3);
+  const std::uint8_t* bytes = crop.ptr<std::uint8_t>(0);  // continuous (freshly allocated)
+  for (size_t i = 0; i < input.size(); ++i) input[i] = bytes[i] * (1.0f / 255.0f);
+  const InputView view{TensorType::kFloat32, input.data(), {1, kCropSide, kCropSide, 3}};
+  HM_ASSIGN_OR_RETURN(std::vector<FloatTensor> outputs, model_->Run({&view, 1}));
+  const auto& names = model_->outputs();
+  auto get = [&](const char* name) -> const std::vector<float>& {
+    for (size_t k = 0; k < names.size(); ++k) {
+      if (names[k].name == name) return outputs[k].values;
+    }
+    return outputs[0].values;  // unreachable: Create checked the names
+  };
+  const std::vector<float>& landmarks = get("landmarks");
+  const std::vector<float>& world = get("world_landmarks");
+  const std::vector<float>& flag = get("poseflag");
+  if (landmarks.size() != kLandmarks * 5 || world.size() != kLandmarks * 3 || flag.empty()) {
+    return InternalError(model_->path().string() + ": unexpected output sizes");
+  }
+  BlazePoseResult r;
+  r.presence = std::clamp(flag[0], 0.0f, 1.0f);
+  r.image.keypoint_set = KeypointSetId::kBlazePose33;
+  r.image.score = r.presence;
+  Eigen::AlignedBox2d box;
+  for (int k = 0; k < kBodyKeypoints; ++k) {
+    const float* l = landmarks.data() + 5 * k;
+    const Eigen::Vector2d p = CropToImage(roi, {l[0], l[1]});
+    r.image.points_px.push_back(p);
+    r.image.scores.push_back(static_cast<float>(Sigmoid(l[3])));
+    box.extend(p);
+    r.metric.emplace_back(world[3 * k], world[3 * k + 1], world[3 * k + 2]);
+  }
+  r.image.box_px = {box.min().x(), box.min().y(), box.max().x(), box.max().y()};
+  return r;
+}
+
+std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const PersonRoi& roi,
+                                            const PinholeCamera& camera,
+                                            const Rigid3d& world_from_camera, bool floor_known,
+                                            double min_score) {
+  const int n = static_cast<int>(pose.metric.size());
+  if (n != kBodyKeypoints || static_cast<int>(pose.image.points_px.size()) != n) {
+    return std::nullopt;
+  }
+  // Orientation: the crop's in-plane rotation, then the turn from the optical axis onto the
+  // ray through the crop centre (the model sees every person as if on the optical axis).
+  const Eigen::Matrix3d r_crop =
+      Eigen::AngleAxisd(roi.rotation_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d ray = camera.Unproject(roi.centre_px.x(), roi.centre_px.y(), 1.0);
+  const Eigen::Matrix3d r_ray =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), ray).toRotationMatrix();
+  std::vector<Eigen::Vector3d> a(n);
+  for (int k = 0; k < n; ++k) a[k] = r_ray * r_crop * pose.metric[k];
+
+  // Translation t minimising the weighted reprojection error, linearised: for each keypoint
+  // with normalised coordinates (x, y): t_x - x t_z = x a_z - a_x and t_y - y t_z = y a_z - a_y.
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  int used = 0;
+  for (int k = 0; k < n; ++k) {
+    const double w = pose.image.scores[k];
+    if (w < min_score) continue;
+    ++used;
+    const double x = (pose.image.points_px[k].x() - camera.cx) / camera.fx;
+    const double y = (pose.image.points_px[k].y() - camera.cy) / camera.fy;
+    const Eigen::Vector3d rx(1, 0, -x), ry(0, 1, -y);
+    ata += w * (rx * rx.transpose() + ry * ry.transpose());
+    atb += w * (rx * (x * a[k].z() - a[k].x()) + ry * (y * a[k].z() - a[k].y()));
+  }
+  if (used < 4) return std::nullopt;
+  Eigen::Vector3d t = ata.ldlt().solve(atb);
+  if (!t.allFinite() || t.z() < 0.2) return std::nullopt;
+
+  const Eigen::Matrix3d r_wc = world_from_camera.RotationMatrix();
+  const Eigen::Vector3d c = world_from_camera.translation();
+  double scale = 1.0;
+  if (floor_known) {
+    // Scale the person about the camera centre (which keeps every projection) until the
+    // lowest foot point stands on the floor: this fixes the metric body size, which BlazePose
+    // gets too small, and with it the depth.
+    int lowest = kFootPoints[0];
+    for (int k : kFootPoints) {
+      if ((r_wc * (a[k] + t)).z() < (r_wc * (a[lowest] + t)).z()) lowest = k;
+    }
+    const double drop = (r_wc * (a[lowest] + t)).z();  // foot height relative to the camera
+    if (drop < -1e-6) {
+      const double lambda = (kFootHeightM - c.z()) / drop;
+      if (lambda > kMinScale && lambda < kMaxScale) scale = lambda;
+    }
+  }
+  Skeleton s;
+  s.keypoint_set = KeypointSetId::kBlazePose33;
+  s.scores = pose.image.scores;
+  for (int k = 0; k < n; ++k) s.points_world.push_back(world_from_camera * (scale * (a[k] + t)));
+  return s;
+}
+
+}  // namespace hybridmap::people
