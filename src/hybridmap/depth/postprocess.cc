@@ -21,6 +21,13 @@ Status PostProcessOptions::Validate() const {
     return InvalidArgumentError("postprocess.temporal_previous = '" + temporal_previous +
                                 "' must be raw or filtered");
   }
+  if (temporal_frames < 1 || temporal_frames > 16 || temporal_min_consistent < 1 ||
+      temporal_min_consistent > temporal_frames) {
+    return InvalidArgumentError(fmt::format(
+        "postprocess.temporal_frames = {} must be in [1, 16] and temporal_min_consistent = {} in "
+        "[1, temporal_frames]",
+        temporal_frames, temporal_min_consistent));
+  }
   if (!(max_depth_m > 0))
     return InvalidArgumentError(
         fmt::format("postprocess.max_depth_m = {} must be > 0", max_depth_m));
@@ -91,33 +98,43 @@ void TruncateDepth(double max_depth_m, DepthImage* depth) {
     if (depth->data()[i] > m) depth->data()[i] = 0.0f;
 }
 
-size_t FilterTemporalInconsistencies(const DepthImage& previous, const Rigid3d& world_from_previous,
-                                     const Rigid3d& world_from_current, const PinholeCamera& camera,
-                                     double max_distance_m, DepthImage* depth) {
+void CountTemporalConsistency(const DepthImage& previous, const Rigid3d& world_from_previous,
+                              const Rigid3d& world_from_current, const PinholeCamera& camera,
+                              double max_distance_m, const DepthImage& depth,
+                              std::vector<std::uint8_t>* counts) {
   const Rigid3d previous_from_current = world_from_previous.Inverse() * world_from_current;
   const Eigen::Matrix3d r = previous_from_current.RotationMatrix();
   const Eigen::Vector3d t = previous_from_current.translation();
   const double max_sq = max_distance_m * max_distance_m;
-  size_t removed = 0;
-  for (int y = 0; y < depth->height(); ++y) {
-    float* row = depth->Row(y);
-    for (int x = 0; x < depth->width(); ++x) {
+  counts->resize(depth.size(), 0);
+  for (int y = 0; y < depth.height(); ++y) {
+    const float* row = depth.Row(y);
+    std::uint8_t* count = counts->data() + static_cast<size_t>(y) * depth.width();
+    for (int x = 0; x < depth.width(); ++x) {
       if (row[x] <= 0.0f) continue;
       // Distances are the same in the previous camera's frame as in the world frame.
       const Eigen::Vector3d p = r * camera.Unproject(x, y, row[x]) + t;
-      bool keep = false;
-      if (p.z() > 0) {
-        const Eigen::Vector2d uv = camera.Project(p);
-        const int u = static_cast<int>(std::lround(uv.x())),
-                  v = static_cast<int>(std::lround(uv.y()));
-        if (previous.Contains(u, v) && previous(u, v) > 0.0f) {
-          keep = (camera.Unproject(u, v, previous(u, v)) - p).squaredNorm() <= max_sq;
-        }
-      }
-      if (!keep) {
-        row[x] = 0.0f;
-        ++removed;
-      }
+      if (p.z() <= 0) continue;
+      const Eigen::Vector2d uv = camera.Project(p);
+      const int u = static_cast<int>(std::lround(uv.x()));
+      const int v = static_cast<int>(std::lround(uv.y()));
+      if (!previous.Contains(u, v) || !(previous(u, v) > 0.0f)) continue;
+      if ((camera.Unproject(u, v, previous(u, v)) - p).squaredNorm() <= max_sq) ++count[x];
+    }
+  }
+}
+
+size_t FilterTemporalInconsistencies(const DepthImage& previous, const Rigid3d& world_from_previous,
+                                     const Rigid3d& world_from_current, const PinholeCamera& camera,
+                                     double max_distance_m, DepthImage* depth) {
+  std::vector<std::uint8_t> counts(depth->size(), 0);
+  CountTemporalConsistency(previous, world_from_previous, world_from_current, camera,
+                           max_distance_m, *depth, &counts);
+  size_t removed = 0;
+  for (size_t i = 0; i < depth->size(); ++i) {
+    if (depth->data()[i] > 0.0f && counts[i] == 0) {
+      depth->data()[i] = 0.0f;
+      ++removed;
     }
   }
   return removed;
@@ -206,6 +223,11 @@ Status MedianFilter(int window_px, bool valid_only, DepthImage* depth) {
   return Status::Ok();
 }
 
+void DepthPostProcessor::PushHistory(Previous&& previous) {
+  history_.push_back(std::move(previous));
+  while (static_cast<int>(history_.size()) > options_.temporal_frames) history_.pop_front();
+}
+
 StatusOr<bool> DepthPostProcessor::Process(const Rigid3d& world_from_camera,
                                            const PinholeCamera& camera, DepthImage* depth) {
   if (options_.border_px > 0) ZeroBorder(options_.border_px, depth);
@@ -213,15 +235,22 @@ StatusOr<bool> DepthPostProcessor::Process(const Rigid3d& world_from_camera,
   if (options_.temporal_filter) {
     std::optional<Previous> raw;
     if (options_.temporal_previous == "raw") raw = Previous{*depth, world_from_camera, camera};
-    if (previous_.has_value() && previous_->depth.width() == depth->width() &&
-        previous_->depth.height() == depth->height()) {
-      FilterTemporalInconsistencies(previous_->depth, previous_->world_from_camera,
-                                    world_from_camera, camera, options_.temporal_max_distance_m,
-                                    depth);
+    int compared = 0;
+    counts_.assign(depth->size(), 0);
+    for (const Previous& p : history_) {
+      if (p.depth.width() != depth->width() || p.depth.height() != depth->height()) continue;
+      CountTemporalConsistency(p.depth, p.world_from_camera, world_from_camera, camera,
+                               options_.temporal_max_distance_m, *depth, &counts_);
+      ++compared;
+    }
+    if (compared > 0) {
+      const int need = std::min(options_.temporal_min_consistent, compared);
+      for (size_t i = 0; i < depth->size(); ++i)
+        if (counts_[i] < need) depth->data()[i] = 0.0f;
     } else if (options_.temporal_drop_first) {
       keep = false;
     }
-    if (raw.has_value()) previous_ = std::move(raw);
+    if (raw.has_value()) PushHistory(std::move(*raw));
   }
   if (options_.truncate) TruncateDepth(options_.max_depth_m, depth);
   if (options_.min_valid_fraction > 0 &&
@@ -237,7 +266,7 @@ StatusOr<bool> DepthPostProcessor::Process(const Rigid3d& world_from_camera,
     HM_RETURN_IF_ERROR(MedianFilter(options_.median_px, options_.median_valid_only, depth));
   }
   if (options_.temporal_filter && options_.temporal_previous == "filtered")
-    previous_ = Previous{*depth, world_from_camera, camera};
+    PushHistory(Previous{*depth, world_from_camera, camera});
   if (!keep) depth->Fill(0.0f);
   return keep;
 }

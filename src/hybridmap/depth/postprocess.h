@@ -13,8 +13,11 @@
 /// "Previous depth" is the previous frame's *raw* estimate (as the original code, `temporal_
 /// previous = raw`) or its post-processed result (`filtered`).
 
+#include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "hybridmap/core/camera.h"
 #include "hybridmap/core/image.h"
@@ -31,6 +34,11 @@ struct PostProcessOptions {
   std::string temporal_previous = "raw";
   /// The original code returns nothing for the first estimate (it only starts the history).
   bool temporal_drop_first = false;
+  /// Generalisation: compare with the last `temporal_frames` previous depths and keep a pixel
+  /// consistent with at least `temporal_min_consistent` of them (capped at the history's size).
+  /// 1 and 1: the paper's filter.
+  int temporal_frames = 1;
+  int temporal_min_consistent = 1;
   bool truncate = true;
   double max_depth_m = 4.0;
   double min_valid_fraction = 0.0;
@@ -59,6 +67,9 @@ struct PostProcessOptions {
     v("temporal_max_distance_m", temporal_max_distance_m, "world-space distance allowed (m)");
     v("temporal_previous", temporal_previous, "previous depth: raw (the original's) or filtered");
     v("temporal_drop_first", temporal_drop_first, "no output for the first frame (original)");
+    v("temporal_frames", temporal_frames, "previous depths compared with (1 = the paper's)");
+    v("temporal_min_consistent", temporal_min_consistent,
+      "keep pixels consistent with at least this many of them");
     v("truncate", truncate, "drop depth beyond max_depth_m");
     v("max_depth_m", max_depth_m, "truncation depth (m)");
     v("min_valid_fraction", min_valid_fraction, "drop the whole image below this valid fraction");
@@ -91,6 +102,11 @@ void ZeroBorder(int border_px, DepthImage* depth);
 void TruncateDepth(double max_depth_m, DepthImage* depth);
 /// Keeps pixels consistent with `previous` (taken at `world_from_previous` with `camera`; same
 /// size as `depth`). Returns the number of pixels removed.
+/// Adds 1 to `counts` (one per pixel of `depth`) where the pixel is consistent with `previous`.
+void CountTemporalConsistency(const DepthImage& previous, const Rigid3d& world_from_previous,
+                              const Rigid3d& world_from_current, const PinholeCamera& camera,
+                              double max_distance_m, const DepthImage& depth,
+                              std::vector<std::uint8_t>* counts);
 size_t FilterTemporalInconsistencies(const DepthImage& previous, const Rigid3d& world_from_previous,
                                      const Rigid3d& world_from_current, const PinholeCamera& camera,
                                      double max_distance_m, DepthImage* depth);
@@ -111,7 +127,7 @@ class DepthPostProcessor {
   /// the image is dropped entirely (first frame with temporal_drop_first, or too few valid).
   StatusOr<bool> Process(const Rigid3d& world_from_camera, const PinholeCamera& camera,
                          DepthImage* depth);
-  void Reset() { previous_.reset(); }
+  void Reset() { history_.clear(); }
   const PostProcessOptions& options() const { return options_; }
 
  private:
@@ -120,8 +136,11 @@ class DepthPostProcessor {
     Rigid3d world_from_camera;
     PinholeCamera camera;
   };
+  void PushHistory(Previous&& previous);
+
   PostProcessOptions options_;
-  std::optional<Previous> previous_;
+  std::deque<Previous> history_;  // newest last
+  std::vector<std::uint8_t> counts_;
 };
 
 }  // namespace hybridmap

@@ -38,6 +38,29 @@ TEST(PostProcessTest, TemporalFilterKeepsConsistentAndDropsInconsistentDepth) {
     for (int y = 20; y < 40; ++y) EXPECT_EQ(wrong(x, y), 0.0f) << x << "," << y;
 }
 
+TEST(PostProcessTest, MultiFrameTemporalFilterNeedsEnoughAgreement) {
+  const PinholeCamera cam = testing::TestCamera(60, 40);
+  PostProcessOptions o = PostProcessOptions::None();
+  o.temporal_filter = true;
+  o.temporal_frames = 3;
+  o.temporal_min_consistent = 2;
+  DepthPostProcessor p(o);
+  // Three frames at 2 m, then one where the left half agrees with only the last of them.
+  for (int i = 0; i < 3; ++i) {
+    DepthImage d(60, 40, 2.0f);
+    if (i < 2)
+      for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 30; ++x) d(x, y) = 3.0f;
+    ASSERT_TRUE(p.Process(Rigid3d::Identity(), cam, &d).ok());
+  }
+  DepthImage d(60, 40, 2.0f);
+  ASSERT_TRUE(p.Process(Rigid3d::Identity(), cam, &d).ok());
+  EXPECT_EQ(d(10, 20), 0.0f) << "consistent with 1 of 3 previous depths only";
+  EXPECT_EQ(d(45, 20), 2.0f) << "consistent with all 3";
+  o.temporal_min_consistent = 4;
+  EXPECT_NE(o.Validate().message().find("temporal_min_consistent"), std::string::npos);
+}
+
 TEST(PostProcessTest, SmallRegionsAreRemovedAndHolesMatter) {
   DepthImage d(60, 60, 2.0f);
   for (int y = 5; y < 10; ++y)
