@@ -60,7 +60,7 @@ else()
 endif()
 
 set(_hm_models_missing "")
-foreach(_hm_model movenet-multipose-256x256 movenet-multipose-192x256 blazepose-full)
+foreach(_hm_model movenet-multipose-256x256 movenet-multipose-192x256 blazepose-full-landmarks)
   if(NOT EXISTS "${HYBRIDMAP_MODEL_DIR}/${_hm_model}.onnx")
     list(APPEND _hm_models_missing "${_hm_model}.onnx")
   endif()

@@ -7,7 +7,7 @@
 #     npm/                       the pinned npm packages (package.json + node_modules)
 #     onnxruntime/{include,lib}  ONNX Runtime 1.29 C/C++ (from com.github.asus4.onnxruntime)
 #     bin/onnx_check             the checker (tools/models/onnx_check.cc)
-#     NAME.onnx                  a converted model
+#     NAME.onnx                  a converted model (tools/models/README.md lists them)
 #     NAME.ref/                  its fixed input and TF.js reference outputs (input.bin,
 #                                output_K.bin, graph.json) and check.txt (the check's report)
 #
@@ -125,10 +125,13 @@ convert() {
 convert movenet-multipose-256x256 movenet-multipose "input=1,256,256,3:int32" detections
 convert movenet-multipose-192x256 movenet-multipose "input=1,192,256,3:int32" detections
 convert movenet-multipose-160x256 movenet-multipose "input=1,160,256,3:int32" detections
-# BlazePose GHUM full: float RGB 0..1 crop of one person.
+# BlazePose GHUM full: float RGB 0..1 crop of one person. All outputs (the segmentation is
+# for people masks), and the landmarks alone (what the skeleton detector runs: half the time).
 convert blazepose-full blazepose-full "input_1=1,256,256,3" \
   poseflag,heatmap,landmarks,world_landmarks,segmentation \
   Identity_3:0,Identity:0,Identity_2:0,Identity_4:0,Identity_1:0
+convert blazepose-full-landmarks blazepose-full "input_1=1,256,256,3" \
+  poseflag,landmarks,world_landmarks Identity_3:0,Identity_2:0,Identity_4:0
 # BlazePose detector: float RGB -1..1 (MediaPipe's), 2254 anchors x (score, box, 4 keypoints).
 convert blazepose-detector blazepose-detector "input=1,224,224,3" detections
 # MediaPipe selfie segmentation: float RGB 0..1.

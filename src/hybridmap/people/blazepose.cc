@@ -66,7 +66,7 @@ std::optional<PersonRoi> RoiFromCoco17(const Skeleton2d& person, double min_scor
 StatusOr<std::unique_ptr<BlazePose>> BlazePose::Create(const std::filesystem::path& model_dir,
                                                        const OnnxModelOptions& runtime) {
   HM_ASSIGN_OR_RETURN(std::unique_ptr<OnnxModel> model,
-                      OnnxModel::Load(model_dir / "blazepose-full.onnx", runtime));
+                      OnnxModel::Load(model_dir / "blazepose-full-landmarks.onnx", runtime));
   const auto& in = model->inputs();
   const auto& out = model->outputs();
   auto output = [&](const char* name) {

@@ -227,7 +227,7 @@ TEST(MoveNetTest, FindsTheSyntheticPeople) {
 
 TEST(MoveNetTest, BlazePoseLiftsTheSyntheticPeople) {
   const std::filesystem::path dir = DefaultModelDir();
-  for (const char* name : {"movenet-multipose-192x256.onnx", "blazepose-full.onnx"}) {
+  for (const char* name : {"movenet-multipose-192x256.onnx", "blazepose-full-landmarks.onnx"}) {
     if (const std::string why = testing::MissingModel(dir / name); !why.empty()) {
       GTEST_SKIP() << why;
     }

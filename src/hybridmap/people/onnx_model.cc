@@ -97,8 +97,9 @@ StatusOr<std::unique_ptr<OnnxModel>> OnnxModel::Load(const std::filesystem::path
     session_options.SetInterOpNumThreads(1);
     session_options.SetExecutionMode(ExecutionMode::ORT_SEQUENTIAL);
     session_options.SetGraphOptimizationLevel(GraphOptimizationLevel::ORT_ENABLE_ALL);
-    // The calling thread does not spin waiting for work between runs (2 cores are shared).
-    session_options.AddConfigEntry("session.intra_op.allow_spinning", "0");
+    // By default pool threads do not spin waiting for work (the 2 cores are shared).
+    session_options.AddConfigEntry("session.intra_op.allow_spinning",
+                                   options.allow_spinning ? "1" : "0");
     impl.session = Ort::Session(impl.env, path.c_str(), session_options);
     Ort::AllocatorWithDefaultOptions allocator;
     for (size_t i = 0; i < impl.session.GetInputCount(); ++i) {

@@ -27,10 +27,14 @@ std::filesystem::path DefaultModelDir();
 struct OnnxModelOptions {
   /// Intra-op threads of the session (ONNX Runtime's own pool); never all cores by default.
   int intra_op_threads = 1;
+  /// Let idle pool threads spin between parallel sections: faster with 2 threads (about 20 %)
+  /// but burns the cores that other workers need, so off by default.
+  bool allow_spinning = false;
 
   template <typename V>
   void Visit(V& v) {
     v("intra_op_threads", intra_op_threads, "ONNX Runtime intra-op threads (1-16)");
+    v("allow_spinning", allow_spinning, "idle ONNX Runtime threads spin (faster, costs CPU)");
   }
   Status Validate() const;
 };

@@ -63,7 +63,8 @@ TEST_P(ConvertedModelTest, MatchesTfjsReference) {
 INSTANTIATE_TEST_SUITE_P(People, ConvertedModelTest,
                          ::testing::Values("movenet-multipose-256x256", "movenet-multipose-192x256",
                                            "movenet-multipose-160x256", "blazepose-full",
-                                           "blazepose-detector", "selfie-segmentation"),
+                                           "blazepose-full-landmarks", "blazepose-detector",
+                                           "selfie-segmentation"),
                          [](const auto& info) {
                            std::string name = info.param;
                            for (char& c : name) c = std::isalnum(c) ? c : '_';

@@ -1,12 +1,14 @@
 // Time per people model on this machine: each converted model (tools/models/setup_models.sh)
 // at 1 and 2 intra-op threads on its fixed reference input, and the whole MoveNet detection
-// (letterbox + model + decoding) on a 640x480 frame of data/people-sim-frames.
+// (letterbox + model + decoding) and the whole detectors (with BlazePose per person and the
+// world placement) on a 640x480 frame of data/people-sim-frames with 3 people (2 found).
 //   build/bench/people_benchmark --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/people/model_testing.h"
 #include "hybridmap/people/movenet.h"
+#include "hybridmap/people/skeleton_detector.h"
 
 namespace hybridmap::people {
 namespace {
@@ -67,6 +69,11 @@ BENCHMARK_CAPTURE(BM_Model, blazepose_full, "blazepose-full")
     ->Arg(2)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Model, blazepose_full_landmarks, "blazepose-full-landmarks")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK_CAPTURE(BM_Model, blazepose_detector, "blazepose-detector")
     ->Arg(1)
     ->Arg(2)
@@ -89,7 +96,7 @@ void BM_MoveNetDetect(benchmark::State& state) {
   runtime.intra_op_threads = static_cast<int>(state.range(0));
   auto net = MoveNetMultiPose::Create(dir, {}, runtime);
   auto image = ReadColorImage(std::filesystem::path(HYBRIDMAP_SOURCE_DIR) /
-                              "data/people-sim-frames/frame-000034.jpg");
+                              "data/people-sim-frames/frame-000035.jpg");
   if (!net.ok() || !image.ok()) {
     state.SkipWithError("cannot load MoveNet or the test frame");
     return;
@@ -106,6 +113,49 @@ void BM_MoveNetDetect(benchmark::State& state) {
   state.counters["people"] = static_cast<double>(people);
 }
 BENCHMARK(BM_MoveNetDetect)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_SkeletonDetector(benchmark::State& state, const char* type) {
+  SkeletonDetectorOptions options;
+  options.type = type;
+  options.threads = static_cast<int>(state.range(0));
+  auto detector = MakeSkeletonDetector(options);
+  auto image = ReadColorImage(std::filesystem::path(HYBRIDMAP_SOURCE_DIR) /
+                              "data/people-sim-frames/frame-000035.jpg");
+  if (!detector.ok() || !image.ok()) {
+    state.SkipWithError(detector.ok() ? "cannot read the test frame"
+                                      : detector.status().ToString().c_str());
+    return;
+  }
+  DetectorFrame frame;
+  frame.color = &*image;
+  frame.camera = {640, 480, 614.11, 612.68, 306.43, 233.99};
+  frame.floor_known = true;
+  Eigen::Matrix3d r;  // looking along world +y, level, 1.5 m above the floor
+  r.col(0) = Eigen::Vector3d(1, 0, 0);
+  r.col(1) = Eigen::Vector3d(0, 0, -1);
+  r.col(2) = Eigen::Vector3d(0, 1, 0);
+  frame.world_from_camera = Rigid3d(r, Eigen::Vector3d(0, 0, 1.5));
+  size_t people = 0;
+  for (auto _ : state) {
+    auto out = (*detector)->Detect(frame);
+    if (!out.ok()) {
+      state.SkipWithError(out.status().ToString().c_str());
+      return;
+    }
+    people = out->size();
+  }
+  state.counters["people"] = static_cast<double>(people);
+}
+BENCHMARK_CAPTURE(BM_SkeletonDetector, movenet, "movenet")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_SkeletonDetector, movenet_blazepose, "movenet_blazepose")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace hybridmap::people
