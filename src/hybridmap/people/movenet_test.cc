@@ -163,7 +163,7 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : sum / v.size();
 }
 
-Scores RunOnFrames(const std::string& type) {
+Scores RunOnFrames(const std::string& type, bool floor_known = true) {
   SkeletonDetectorOptions options;
   options.type = type;
   options.threads = 2;
@@ -181,7 +181,7 @@ Scores RunOnFrames(const std::string& type) {
     input.color = &*image;
     input.camera = truth.camera;
     input.world_from_camera = frame.world_from_camera;
-    input.floor_known = true;
+    input.floor_known = floor_known;
     auto people = (*detector)->Detect(input);
     EXPECT_TRUE(people.ok()) << people.status().ToString();
     if (!people.ok()) return s;
@@ -199,13 +199,14 @@ Scores RunOnFrames(const std::string& type) {
   std::printf(
       "%s (MoveNet MultiPose 256x192) on %zu synthetic frames: %d people (>= %d keypoints "
       "visible), found %d (recall %.2f), %d detections, %d false (precision %.2f); 2D keypoint "
-      "error median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; world (floor known) "
+      "error median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; world (floor %s) "
       "placed %d of %d (%d BlazePose), COCO-17 keypoint error median %.2f m, mean %.2f m, "
       "reprojected median %.1f px\n",
       type.c_str(), truth.frames.size(), s.truth, kMinVisible, s.found, recall, s.detections,
       s.false_positives, precision, Percentile(s.errors_px, 0.5), Mean(s.errors_px),
-      Percentile(s.errors_px, 0.9), pck, s.placed, s.found, s.blazepose,
-      Percentile(s.errors_world, 0.5), Mean(s.errors_world), Percentile(s.reprojection_px, 0.5));
+      Percentile(s.errors_px, 0.9), pck, floor_known ? "known" : "unknown", s.placed, s.found,
+      s.blazepose, Percentile(s.errors_world, 0.5), Mean(s.errors_world),
+      Percentile(s.reprojection_px, 0.5));
   return s;
 }
 
@@ -237,6 +238,19 @@ TEST(MoveNetTest, BlazePoseLiftsTheSyntheticPeople) {
   EXPECT_EQ(s.placed, s.found);
   EXPECT_LE(Percentile(s.errors_world, 0.5), 0.3);
   EXPECT_GE(s.blazepose, s.found * 3 / 4);
+}
+
+TEST(MoveNetTest, BlazePoseWithoutTheFloor) {
+  const std::filesystem::path dir = DefaultModelDir();
+  for (const char* name : {"movenet-multipose-192x256.onnx", "blazepose-full-landmarks.onnx"}) {
+    if (const std::string why = testing::MissingModel(dir / name); !why.empty()) {
+      GTEST_SKIP() << why;
+    }
+  }
+  // The least-squares translation alone: BlazePose's too-small bodies land too near.
+  const Scores s = RunOnFrames("movenet_blazepose", /*floor_known=*/false);
+  EXPECT_EQ(s.placed, s.blazepose);  // without the floor only BlazePose places people
+  EXPECT_LE(Percentile(s.errors_world, 0.5), 0.6);
 }
 
 TEST(MoveNetTest, NoPeopleInAnEmptyImage) {
