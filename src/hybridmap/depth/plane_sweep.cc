@@ -232,6 +232,16 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
       }
       for (size_t i = 0; i < n; ++i)
         out[i] = count[i] > 0.0f ? sum[i] / std::max(count[i], 1.0f) : kNoMatchCost;
+    } else if (k_best == 1) {
+      // The best source alone: the minimum over the sources that see the pixel (vectorisable).
+      constexpr float kUnseen = 1e9f;
+      std::fill(out, out + n, kUnseen);
+      for (int s = 0; s < s_count; ++s) {
+        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
+        for (size_t i = 0; i < n; ++i)
+          out[i] = std::min(out[i], cost[i] >= 0.0f ? cost[i] : kUnseen);
+      }
+      for (size_t i = 0; i < n; ++i) out[i] = out[i] < kUnseen ? out[i] : kNoMatchCost;
     } else {
       for (size_t i = 0; i < n; ++i) {
         float best[8];

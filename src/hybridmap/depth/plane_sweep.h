@@ -29,7 +29,9 @@ struct PlaneSweepOptions {
   /// ZNCC window: (2 r + 1)^2 pixels.
   int window_radius_px = 3;
   /// Per plane and pixel, the cost is the mean of the best k source costs (occlusion robust).
-  int best_k_sources = 2;
+  /// 1 (the best source alone) measured better than 2 on the HoloLens sequence: same accuracy,
+  /// completeness 0.129 -> 0.115 m (docs/evaluation.md).
+  int best_k_sources = 1;
   /// Semi-global aggregation: 0 (off) or 4 paths; penalties on the 1 - ZNCC scale.
   int sgm_paths = 4;
   double sgm_p1 = 0.3;
@@ -43,7 +45,10 @@ struct PlaneSweepOptions {
   double min_margin = 0.1;
   /// ... at least this many sources (capped at their number) agree, each with a cost of at most
   /// consistency_max_cost at the chosen plane (0 = no consistency check) ...
-  int min_consistent_views = 2;
+  /// (Default 1: with best_k_sources 1 the best source must agree, which max_matching_cost
+  /// already implies; 2 makes both sources agree: accuracy 0.075 -> 0.071 m, completeness
+  /// 0.115 -> 0.132 m on the HoloLens sequence.)
+  int min_consistent_views = 1;
   double consistency_max_cost = 0.7;
   /// ... and the reference window is textured: its grey standard deviation is at least this.
   double min_texture_std = 2.0;
