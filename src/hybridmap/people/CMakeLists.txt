@@ -20,7 +20,7 @@ hybridmap_test(people_test
 # Model tests: need the converted models of tools/models/setup_models.sh (they skip, naming
 # the missing file, without them).
 hybridmap_test(people_model_test
-  SOURCES onnx_model_test.cc movenet_test.cc
+  SOURCES onnx_model_test.cc movenet_test.cc skeleton_detector_conformance_test.cc
   DEPS hybridmap::people
   LABELS model)
 

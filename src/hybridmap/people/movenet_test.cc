@@ -222,7 +222,7 @@ TEST(MoveNetTest, FindsTheSyntheticPeople) {
   EXPECT_GE(recall, 0.75);
   EXPECT_GE(precision, 0.9);
   EXPECT_LE(Percentile(s.errors_px, 0.5), 14.0);
-  EXPECT_EQ(s.placed, s.found);
+  EXPECT_GE(s.placed, s.found * 3 / 4);  // people without an ankle in view are not placed
   EXPECT_LE(Percentile(s.errors_world, 0.5), 0.4);
 }
 
@@ -235,7 +235,7 @@ TEST(MoveNetTest, BlazePoseLiftsTheSyntheticPeople) {
   }
   const Scores s = RunOnFrames("movenet_blazepose");
   EXPECT_GE(double(s.found) / s.truth, 0.75);
-  EXPECT_EQ(s.placed, s.found);
+  EXPECT_GE(s.placed, s.found * 3 / 4);  // people without an ankle in view are not placed
   EXPECT_LE(Percentile(s.errors_world, 0.5), 0.3);
   EXPECT_GE(s.blazepose, s.found * 3 / 4);
 }

@@ -127,14 +127,7 @@ std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCame
     foot_px = person.points_px[ok(coco17::kLeftAnkle) ? coco17::kLeftAnkle : coco17::kRightAnkle];
     foot_height_m = kAnkleHeightM;
   } else {
-    int lowest = -1;
-    for (int k = 0; k < n; ++k) {
-      if (ok(k) && (lowest < 0 || person.points_px[k].y() > person.points_px[lowest].y())) {
-        lowest = k;
-      }
-    }
-    if (lowest < 0) return std::nullopt;
-    foot_px = person.points_px[lowest];
+    return std::nullopt;  // without a foot in view the floor says nothing about the depth
   }
   const Eigen::Vector3d c = world_from_camera.translation();
   const Eigen::Vector3d ray = RayWorld(camera, world_from_camera, foot_px);

@@ -90,9 +90,9 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
     const SkeletonDetectorOptions& options);
 
 /// Places a 2D COCO-17 person in the world on the floor z = 0 (world z up): the mid-ankle (or
-/// one ankle) 8 cm above the floor (without ankles: the lowest confident keypoint on it), and
-/// every keypoint on the vertical plane through it facing the camera. Empty when no keypoint is
-/// confident or the ground point is behind the camera or beyond 20 m. Scores are copied.
+/// the one confident ankle) 8 cm above the floor, and every keypoint on the vertical plane
+/// through it facing the camera. Empty without a confident ankle, or when the ankle's ray does
+/// not reach the floor ahead within 20 m. Scores are copied.
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,
                                      const Rigid3d& world_from_camera, double min_score);
 
