@@ -9,3 +9,8 @@ hybridmap_test(run_app_test
   LABELS integration)
 target_compile_definitions(run_app_test PRIVATE HYBRIDMAP_BINARY="$<TARGET_FILE:hybridmap>")
 add_dependencies(run_app_test hybridmap)
+
+hybridmap_test(depopulation_test
+  SOURCES depopulation_test.cc
+  DEPS hybridmap::server hybridmap::sim hybridmap::eval
+  LABELS integration)

@@ -16,6 +16,7 @@
 #include "hybridmap/depth/depth_metrics.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
+#include "hybridmap/mapping/depopulate.h"
 
 namespace hybridmap {
 
@@ -41,6 +42,10 @@ Status RunConfig::Validate() const {
   }
   if (first_frame < 0)
     return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
+  if (people_masks != "none" && people_masks != "sequence") {
+    return InvalidArgumentError("people_masks = '" + people_masks +
+                                "' is not one of none, sequence");
+  }
   if (depth != "sensor" && depth != "mvs" && depth != "auto") {
     return InvalidArgumentError("depth = '" + depth +
                                 "' is not a depth source (sensor, mvs, auto)");
@@ -177,6 +182,17 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       frame->depth.reset();
       depth_camera = frame->depth_camera;
     }
+    if (depth.has_value() && config.people_masks == "sequence") {
+      if (!frame->people_mask.has_value()) {
+        return FailedPreconditionError(
+            fmt::format("people_masks = sequence, but frame {} of '{}' has no people mask "
+                        "(frame-{:06d}.mask.png)",
+                        frame->index, source.name(), frame->index));
+      }
+      ScopedTimer t(&stats, "depopulate");
+      HM_ASSIGN_OR_RETURN(const size_t removed, DepopulateDepth(*frame->people_mask, &*depth));
+      result.depopulated_pixels += removed;
+    }
     if (depth.has_value() && postprocess) {
       ScopedTimer t(&stats, "depth_postprocess");
       HM_ASSIGN_OR_RETURN(const bool kept,
@@ -255,6 +271,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["frames"] = result.frames;
   metrics["frames_integrated"] = result.frames_integrated;
   metrics["frames_without_depth"] = result.frames_without_depth;
+  metrics["people_masks"] = config.people_masks;
+  metrics["depopulated_pixels"] = result.depopulated_pixels;
   metrics["wall_time_s"] = result.wall_time_s;
   metrics["fusion_time_s"] = fusion_time_s;
   metrics["fusion_fps"] = result.frames / std::max(fusion_time_s, 1e-9);

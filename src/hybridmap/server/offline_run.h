@@ -52,6 +52,10 @@ struct RunConfig {
   /// Write the depth that is fused, per frame, as depth/frame-NNNNNN.depth.png (16-bit mm) and
   /// depth/camera.txt (its intrinsics), for `hybridmap eval-depth`.
   bool write_depth = false;
+  /// People masks used to depopulate depth before post-processing and fusion: "none", or
+  /// "sequence" (the masks the sequence ships, frame-%06d.mask.png: the ground truth of
+  /// synthetic sequences, i.e. a perfect masker, for evaluation).
+  std::string people_masks = "none";
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -66,6 +70,7 @@ struct RunConfig {
     v("postprocess", postprocess, "post-processing of estimated depth");
     v("postprocess_sensor_depth", postprocess_sensor_depth, "post-process sensor depth too");
     v("write_depth", write_depth, "write the fused depth images into depth/");
+    v("people_masks", people_masks, "depopulate depth with people masks: none or sequence");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -82,6 +87,8 @@ struct RunResult {
   int frames = 0;
   int frames_integrated = 0;
   int frames_without_depth = 0;
+  /// Valid depth pixels removed by people masks.
+  size_t depopulated_pixels = 0;
   /// "sensor" or "mvs": what `depth` resolved to.
   std::string depth_source;
   double wall_time_s = 0;
