@@ -58,6 +58,11 @@ Status ServeConfig::Validate() const {
         fmt::format("max_message_mb = {} must be in 1..1024", max_message_mb));
   }
   if (output_dir.empty()) return InvalidArgumentError("output_dir is empty");
+  if (depth != "auto" && depth != "sensor") {
+    return InvalidArgumentError("depth = '" + depth + "' is not one of auto, sensor");
+  }
+  HM_RETURN_IF_ERROR(mvs.Validate());
+  HM_RETURN_IF_ERROR(postprocess.Validate());
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
 }
@@ -106,6 +111,10 @@ class Session {
         sink_(std::move(sink)),
         queue_(static_cast<size_t>(config.queue_capacity), strategy,
                static_cast<std::uint64_t>(config.seed)),
+        use_mvs_(config.depth == "auto"),
+        mvs_options_(config.mvs),
+        mvs_threads_(config.mapping_threads),
+        postprocessor_(config.postprocess),
         started_(Clock::now()) {
     worker_ = std::thread([this] { WorkerLoop(); });
   }
@@ -145,6 +154,7 @@ class Session {
     s.received = received_;
     s.rejected = rejected_;
     s.fused = fused_;
+    s.without_depth = without_depth_;
     s.queue = queue_.counters();
     Clock::time_point end = Clock::now();
     {
@@ -180,10 +190,31 @@ class Session {
                       frame.status().ToString());
         continue;
       }
+      std::optional<DepthImage> depth;
+      PinholeCamera depth_camera;
       if (frame->depth) {
+        depth = std::move(frame->depth);
+        depth_camera = frame->depth_camera;
+      } else if (use_mvs_) {
+        StatusOr<std::optional<DepthImage>> estimated = EstimateDepth(*frame, &depth_camera);
+        if (!estimated.ok()) {
+          rejected_++;
+          if (rejected_log.Allow()) {
+            HM_LOG_WARN("session {}: no depth for frame {}: {}", id_, frame->index,
+                        estimated.status().ToString());
+          }
+          continue;
+        }
+        depth = std::move(*estimated);
+      }
+      if (!depth) {
+        without_depth_++;
+        continue;
+      }
+      {
         MapInput in;
-        in.depth = &*frame->depth;
-        in.depth_camera = frame->depth_camera;
+        in.depth = &*depth;
+        in.depth_camera = depth_camera;
         in.color = &frame->color;
         in.color_camera = frame->color_camera;
         in.world_from_camera = frame->world_from_camera;
@@ -201,13 +232,35 @@ class Session {
     }
   }
 
+  /// Multi-view stereo against this session's keyframes, then the paper's post-processing;
+  /// empty while there is no suitable keyframe yet.
+  StatusOr<std::optional<DepthImage>> EstimateDepth(const Frame& frame, PinholeCamera* camera) {
+    if (estimator_ == nullptr) {
+      mvs_pool_ = std::make_unique<ThreadPool>(mvs_threads_);
+      HM_ASSIGN_OR_RETURN(estimator_, MakeDepthEstimator(mvs_options_, mvs_pool_.get()));
+    }
+    HM_ASSIGN_OR_RETURN(std::optional<DepthEstimate> estimate, estimator_->Estimate(frame));
+    if (!estimate) return std::optional<DepthImage>();
+    *camera = estimate->camera;
+    HM_ASSIGN_OR_RETURN(const bool kept,
+                        postprocessor_.Process(frame.world_from_camera, *camera, &estimate->depth));
+    if (!kept) return std::optional<DepthImage>();
+    return std::optional<DepthImage>(std::move(estimate->depth));
+  }
+
   const std::uint64_t id_;
   const std::string client_, protocol_;
   const net::SessionCalibration calibration_;
   const std::shared_ptr<MapSink> sink_;
   PooledQueue<QueuedFrame> queue_;
+  const bool use_mvs_;
+  const DepthEstimatorOptions mvs_options_;
+  const int mvs_threads_;
+  std::unique_ptr<ThreadPool> mvs_pool_;       // worker thread only
+  std::unique_ptr<DepthEstimator> estimator_;  // worker thread only
+  DepthPostProcessor postprocessor_;           // worker thread only
   const Clock::time_point started_;
-  std::atomic<std::uint64_t> received_{0}, rejected_{0}, fused_{0};
+  std::atomic<std::uint64_t> received_{0}, rejected_{0}, fused_{0}, without_depth_{0};
   std::atomic<bool> saved_{false};
   StageStats latency_;
   mutable std::mutex finish_mutex_;

@@ -23,6 +23,8 @@
 #include <thread>
 #include <vector>
 
+#include "hybridmap/depth/depth_estimator.h"
+#include "hybridmap/depth/postprocess.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/tcp.h"
@@ -58,6 +60,12 @@ struct ServeConfig {
   int mapping_threads = 2;
   int max_clients = 16;
   int max_message_mb = 64;
+  /// Depth of each frame: "auto" (the client's sensor depth when the frame has it, otherwise
+  /// multi-view stereo against the session's keyframes) or "sensor" (frames without depth are
+  /// counted but not fused).
+  std::string depth = "auto";
+  DepthEstimatorOptions mvs;
+  PostProcessOptions postprocess;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -80,6 +88,9 @@ struct ServeConfig {
     v("mapping_threads", mapping_threads, "fusion thread budget per map set");
     v("max_clients", max_clients, "connections accepted at once");
     v("max_message_mb", max_message_mb, "largest message accepted (MiB)");
+    v("depth", depth, "auto (sensor depth, else multi-view stereo) or sensor");
+    v("mvs", mvs, "multi-view stereo for frames without depth");
+    v("postprocess", postprocess, "post-processing of estimated depth");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -94,6 +105,7 @@ struct SessionStats {
   std::uint64_t received = 0;  // frames decoded off the wire
   std::uint64_t rejected = 0;  // frames whose images could not be decoded
   std::uint64_t fused = 0;
+  std::uint64_t without_depth = 0;  // decoded, but no depth to fuse (sensor mode, MVS not ready)
   PooledQueueCounters queue;
   double input_fps = 0;
   double mapping_hz = 0;

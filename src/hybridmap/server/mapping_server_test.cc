@@ -98,6 +98,28 @@ TEST(MappingServerTest, NativeReplayInWaitModeGivesTheSameMeshAsTheOfflineRun) {
   fs::remove_all(served);
 }
 
+TEST(MappingServerTest, MonocularClientsAreMappedWithMultiViewStereo) {
+  const auto source = Source();
+  const fs::path out = TempDir("mono");
+  auto server = MappingServer::Start(TestConfig(out));
+  ASSERT_TRUE(server.ok());
+  ReplayOptions options;
+  options.port = (*server)->native_port();
+  options.send_depth = false;
+  options.max_frames = 14;
+  auto result = Replay(*source, options);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ(result->server_received, 14u);
+  EXPECT_GE(result->server_fused, 8u) << "all but the first frames get an MVS depth";
+  const SessionStats s = (*server)->Sessions().at(0);
+  EXPECT_EQ(s.received, s.fused + s.without_depth + s.rejected);
+  auto mesh = ReadPlyMesh(fs::path(s.output_dir) / "mesh.ply");
+  ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
+  EXPECT_GT(mesh->triangles.size(), 1000u);
+  (*server)->Shutdown();
+  fs::remove_all(out);
+}
+
 TEST(MappingServerTest, OriginalProtocolClientsStreamUnchanged) {
   const auto source = Source();
   const fs::path out = TempDir("legacy");
@@ -292,7 +314,8 @@ TEST(MappingServerTest, SoakSeveralClientsLoseNothingInWaitModeAndCountEveryDrop
       }
     }
     for (const SessionStats& s : (*server)->Sessions()) {
-      EXPECT_EQ(s.received, s.fused + s.queue.discarded + s.queue.replaced + s.rejected)
+      EXPECT_EQ(s.received,
+                s.fused + s.without_depth + s.queue.discarded + s.queue.replaced + s.rejected)
           << "every frame accounted for";
     }
     (*server)->Shutdown();
