@@ -5,11 +5,12 @@ their ground truth, to data/people-sim-frames/ (see its README.md for the exact 
 usage: make_people_test_frames.py SIM_DIR OUT_DIR FRAME [FRAME ...]
 
 Writes frame-NNNNNN.jpg (the colour frame, JPEG quality 95, via OpenCV's imwrite run by
-JPEG_TOOL) and people.json: the colour camera, and per frame its world_from_camera (4x4,
+JPEG_TOOL), frame-NNNNNN.depth.png (the sequence's depth, copied) and people.json: the colour camera, and per frame its world_from_camera (4x4,
 row-major), and per person the COCO-17 world keypoints (m), pixels and visibility.
 """
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -36,8 +37,10 @@ def main(argv):
             people.append({"id": p["id"], "coco17": p["coco17"], "coco17_px": p["coco17_px"],
                            "coco17_visible": p["coco17_visible"],
                            "mask_pixels": p["mask_pixels"]})
-        result["frames"].append({"index": i, "image": stem + ".jpg",
+        result["frames"].append({"index": i, "image": stem + ".jpg", "depth": stem + ".depth.png",
                                  "world_from_camera": pose, "people": people})
+        shutil.copyfile(os.path.join(sim, stem + ".depth.png"),
+                        os.path.join(out, stem + ".depth.png"))
         if tool:
             subprocess.run([tool, os.path.join(sim, stem + ".color.png"),
                             os.path.join(out, stem + ".jpg")], check=True)

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "hybridmap/people/keypoint_set.h"
 
@@ -136,7 +137,7 @@ StatusOr<BlazePoseResult> BlazePose::Run(const ColorImage& image, const PersonRo
 std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const PersonRoi& roi,
                                             const PinholeCamera& camera,
                                             const Rigid3d& world_from_camera, bool floor_known,
-                                            double min_score) {
+                                            const DepthImage* depth, double min_score) {
   const int n = static_cast<int>(pose.metric.size());
   if (n != kBodyKeypoints || static_cast<int>(pose.image.points_px.size()) != n) {
     return std::nullopt;
@@ -172,11 +173,28 @@ std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const P
 
   const Eigen::Matrix3d r_wc = world_from_camera.RotationMatrix();
   const Eigen::Vector3d c = world_from_camera.translation();
-  double scale = 1.0;
-  if (floor_known) {
-    // Scale the person about the camera centre (which keeps every projection) until the
-    // lowest foot point stands on the floor: this fixes the metric body size, which BlazePose
-    // gets too small, and with it the depth.
+  // Scale the person about the camera centre (which keeps every projection): BlazePose's
+  // metric bodies are too small, and so too near. The depth image measures this person, so it
+  // is preferred; the floor relies on the model's feet.
+  double scale = 0.0;
+  if (depth != nullptr) {
+    std::vector<double> ratios;
+    for (int k : {11, 12, 23, 24}) {  // shoulders, hips
+      if (pose.image.scores[k] < min_score) continue;
+      const int x = static_cast<int>(std::lround(pose.image.points_px[k].x()));
+      const int y = static_cast<int>(std::lround(pose.image.points_px[k].y()));
+      const double z = (a[k] + t).z();
+      if (!depth->Contains(x, y) || (*depth)(x, y) <= 0.0f || z <= 0.1) continue;
+      ratios.push_back(((*depth)(x, y) + kTorsoSurfaceM) / z);
+    }
+    if (!ratios.empty()) {
+      std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+      const double lambda = ratios[ratios.size() / 2];
+      if (lambda > kMinScale && lambda < kMaxScale) scale = lambda;
+    }
+  }
+  if (scale == 0.0 && floor_known) {
+    // The lowest foot point on the floor.
     int lowest = kFootPoints[0];
     for (int k : kFootPoints) {
       if ((r_wc * (a[k] + t)).z() < (r_wc * (a[lowest] + t)).z()) lowest = k;
@@ -187,6 +205,7 @@ std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const P
       if (lambda > kMinScale && lambda < kMaxScale) scale = lambda;
     }
   }
+  if (scale == 0.0) scale = 1.0;
   Skeleton s;
   s.keypoint_set = KeypointSetId::kBlazePose33;
   s.scores = pose.image.scores;

@@ -56,14 +56,21 @@ class BlazePose {
 /// Places BlazePose's metric landmarks in the world: they are turned by the crop's rotation and
 /// by the rotation that takes the optical axis onto the ray through the crop centre, then
 /// translated by the least-squares fit of their projections to the 2D keypoints (a PnP with
-/// known structure, weighted by visibility). With `floor_known` (world z up, z = 0 the floor)
-/// the person is then scaled about the camera centre, which keeps every projection, so that
-/// the lowest foot point (heels, toes) stands 2 cm above the floor (a scale in [0.7, 1.5],
-/// else none): BlazePose's metric bodies are too small, and the floor fixes size and depth. Empty
+/// known structure, weighted by visibility). The person is then scaled about the camera
+/// centre, which keeps every projection (BlazePose's metric bodies are too small, so the fit
+/// puts them too near), by the first of these that gives a scale in [0.7, 1.5]:
+/// - with a depth image (metres, the image's size): the median over the confident torso
+///   keypoints (shoulders, hips) of the scale that puts them kTorsoSurfaceM behind the depth
+///   measured at their pixels;
+/// - with `floor_known` (world z up, z = 0 the floor): the scale that stands the lowest foot
+///   point (heels, toes) 2 cm above the floor. Empty
 /// when fewer than 4 keypoints reach `min_score` or the fit puts the person behind the camera.
 std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const PersonRoi& roi,
                                             const PinholeCamera& camera,
                                             const Rigid3d& world_from_camera, bool floor_known,
-                                            double min_score);
+                                            const DepthImage* depth, double min_score);
+
+/// How far a torso joint lies behind the body surface seen at its pixel (m).
+inline constexpr double kTorsoSurfaceM = 0.1;
 
 }  // namespace hybridmap::people

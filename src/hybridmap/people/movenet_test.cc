@@ -34,6 +34,7 @@ struct TruthPerson {
 
 struct TruthFrame {
   std::filesystem::path image;
+  std::filesystem::path depth;
   Rigid3d world_from_camera;
   std::vector<TruthPerson> people;
 };
@@ -52,6 +53,7 @@ Truth ReadTruth() {
   for (const auto& f : j["frames"]) {
     TruthFrame frame;
     frame.image = kData / f["image"].get<std::string>();
+    frame.depth = kData / f["depth"].get<std::string>();
     Eigen::Matrix4d m;
     for (int r = 0; r < 4; ++r) {
       for (int k = 0; k < 4; ++k) m(r, k) = f["world_from_camera"][r][k];
@@ -163,7 +165,7 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : sum / v.size();
 }
 
-Scores RunOnFrames(const std::string& type, bool floor_known = true) {
+Scores RunOnFrames(const std::string& type, bool floor_known = true, bool use_depth = false) {
   SkeletonDetectorOptions options;
   options.type = type;
   options.threads = 2;
@@ -182,6 +184,14 @@ Scores RunOnFrames(const std::string& type, bool floor_known = true) {
     input.camera = truth.camera;
     input.world_from_camera = frame.world_from_camera;
     input.floor_known = floor_known;
+    DepthImage depth;
+    if (use_depth) {
+      auto read = ReadDepthPng(frame.depth);
+      EXPECT_TRUE(read.ok()) << read.status().ToString();
+      if (!read.ok()) return s;
+      depth = std::move(read).value();
+      input.depth = &depth;
+    }
     auto people = (*detector)->Detect(input);
     EXPECT_TRUE(people.ok()) << people.status().ToString();
     if (!people.ok()) return s;
@@ -199,14 +209,14 @@ Scores RunOnFrames(const std::string& type, bool floor_known = true) {
   std::printf(
       "%s (MoveNet MultiPose 256x192) on %zu synthetic frames: %d people (>= %d keypoints "
       "visible), found %d (recall %.2f), %d detections, %d false (precision %.2f); 2D keypoint "
-      "error median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; world (floor %s) "
+      "error median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; world (floor %s%s) "
       "placed %d of %d (%d BlazePose), COCO-17 keypoint error median %.2f m, mean %.2f m, "
       "reprojected median %.1f px\n",
       type.c_str(), truth.frames.size(), s.truth, kMinVisible, s.found, recall, s.detections,
       s.false_positives, precision, Percentile(s.errors_px, 0.5), Mean(s.errors_px),
-      Percentile(s.errors_px, 0.9), pck, floor_known ? "known" : "unknown", s.placed, s.found,
-      s.blazepose, Percentile(s.errors_world, 0.5), Mean(s.errors_world),
-      Percentile(s.reprojection_px, 0.5));
+      Percentile(s.errors_px, 0.9), pck, floor_known ? "known" : "unknown",
+      use_depth ? ", depth image" : "", s.placed, s.found, s.blazepose,
+      Percentile(s.errors_world, 0.5), Mean(s.errors_world), Percentile(s.reprojection_px, 0.5));
   return s;
 }
 
@@ -251,6 +261,22 @@ TEST(MoveNetTest, BlazePoseWithoutTheFloor) {
   const Scores s = RunOnFrames("movenet_blazepose", /*floor_known=*/false);
   EXPECT_EQ(s.placed, s.blazepose);  // without the floor only BlazePose places people
   EXPECT_LE(Percentile(s.errors_world, 0.5), 0.6);
+}
+
+TEST(MoveNetTest, PlacementWithTheDepthImage) {
+  const std::filesystem::path dir = DefaultModelDir();
+  for (const char* name : {"movenet-multipose-192x256.onnx", "blazepose-full-landmarks.onnx"}) {
+    if (const std::string why = testing::MissingModel(dir / name); !why.empty()) {
+      GTEST_SKIP() << why;
+    }
+  }
+  const Scores s = RunOnFrames("movenet_blazepose", /*floor_known=*/false, /*use_depth=*/true);
+  EXPECT_GE(s.placed, s.found * 3 / 4);
+  EXPECT_LE(Percentile(s.errors_world, 0.5), 0.2);
+  const Scores both = RunOnFrames("movenet_blazepose", /*floor_known=*/true, /*use_depth=*/true);
+  EXPECT_LE(Percentile(both.errors_world, 0.5), 0.2);
+  const Scores coco = RunOnFrames("movenet", /*floor_known=*/false, /*use_depth=*/true);
+  EXPECT_LE(Percentile(coco.errors_world, 0.5), 0.3);
 }
 
 TEST(MoveNetTest, NoPeopleInAnEmptyImage) {

@@ -43,16 +43,16 @@ class MoveNetDetector final : public SkeletonDetector {
           HM_ASSIGN_OR_RETURN(BlazePoseResult pose, blazepose_->Run(*frame.color, *roi));
           if (pose.presence >= blazepose_min_presence_) {
             d.world = PlaceMetricSkeleton(pose, *roi, frame.camera, frame.world_from_camera,
-                                          frame.floor_known, min_keypoint_score_);
+                                          frame.floor_known, frame.depth, min_keypoint_score_);
           }
         }
-      }
-      if (!d.world && frame.floor_known) {
-        d.world = PlaceOnFloor(p, frame.camera, frame.world_from_camera, min_keypoint_score_);
       }
       if (!d.world && frame.depth != nullptr) {
         d.world = PlaceAtDepth(p, frame.camera, frame.world_from_camera, *frame.depth,
                                min_keypoint_score_);
+      }
+      if (!d.world && frame.floor_known) {
+        d.world = PlaceOnFloor(p, frame.camera, frame.world_from_camera, min_keypoint_score_);
       }
       d.image = std::move(p);
       out.push_back(std::move(d));
@@ -174,7 +174,7 @@ std::optional<Skeleton> PlaceAtDepth(const Skeleton2d& person, const PinholeCame
   std::vector<float>& use = torso.empty() ? all : torso;
   if (use.empty()) return std::nullopt;
   std::nth_element(use.begin(), use.begin() + use.size() / 2, use.end());
-  const double z = use[use.size() / 2];
+  const double z = use[use.size() / 2] + (torso.empty() ? 0.0 : kTorsoSurfaceM);
   Skeleton s;
   s.keypoint_set = person.keypoint_set;
   s.scores = person.scores;

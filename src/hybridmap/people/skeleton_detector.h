@@ -5,16 +5,17 @@
 ///
 /// Types:
 ///   "movenet"  MoveNet MultiPose (ONNX Runtime): up to 6 people, COCO-17. World placement of
-///              each person, when the frame has what it needs (in this order):
-///              - the floor (world z up, z = 0 the floor): the person stands on it at the point
-///                under the ankles, the body in the vertical plane through it facing the camera;
-///              - a depth image: the body at the median depth of its torso keypoints;
+///              each person, the first that the frame allows:
+///              - a depth image: the body at the median depth of its torso keypoints, plus
+///                kTorsoSurfaceM (PlaceAtDepth);
+///              - the floor (world z up, z = 0 the floor) and an ankle in view: the person
+///                stands there, the body in the vertical plane facing the camera (PlaceOnFloor);
 ///              otherwise `world` stays empty.
-///   "movenet_blazepose"  MoveNet MultiPose, then BlazePose GHUM full on each person's crop:
-///              `world` is BlazePose-33 from its metric landmarks, placed by a least-squares
-///              fit to the 2D keypoints and stood on the floor when it is known
-///              (PlaceMetricSkeleton); people BlazePose rejects fall back to the "movenet"
-///              placement (COCO-17). `image` stays MoveNet's COCO-17.
+///   "movenet_blazepose"  MoveNet MultiPose, then BlazePose GHUM full on the crop of each person
+///              with confident hips and shoulders: `world` is BlazePose-33 from its metric
+///              landmarks, placed by a least-squares fit to the 2D keypoints and scaled to the
+///              depth image or else the floor (PlaceMetricSkeleton); other people fall back to
+///              the "movenet" placement (COCO-17). `image` stays MoveNet's COCO-17.
 
 #include <memory>
 #include <optional>
@@ -96,8 +97,9 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,
                                      const Rigid3d& world_from_camera, double min_score);
 
-/// Places a 2D person at the median depth of its confident torso keypoints (shoulders, hips;
-/// all confident keypoints when none), each keypoint at that depth on its ray. Empty when no
+/// Places a 2D person at the median depth of its confident torso keypoints (shoulders, hips)
+/// plus kTorsoSurfaceM (the joints lie behind the surface seen), or without them at the median
+/// depth of all confident keypoints; each keypoint at that depth on its ray. Empty when no
 /// confident keypoint has depth.
 std::optional<Skeleton> PlaceAtDepth(const Skeleton2d& person, const PinholeCamera& camera,
                                      const Rigid3d& world_from_camera, const DepthImage& depth,

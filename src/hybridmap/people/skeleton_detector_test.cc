@@ -159,7 +159,8 @@ TEST(PlacementTest, AtDepthUsesTheTorsoDepth) {
   const Rigid3d world_from_camera = LevelCamera();
   const auto truth = StandingPerson(0.0, 3.0);  // all keypoints 3 m from the camera
   const Skeleton2d seen = Project(truth, world_from_camera);
-  DepthImage depth(640, 480, 3.0f);
+  // The torso's surface is seen kTorsoSurfaceM in front of its joints.
+  DepthImage depth(640, 480, static_cast<float>(3.0 - kTorsoSurfaceM));
   auto placed = PlaceAtDepth(seen, Camera(), world_from_camera, depth, 0.3);
   ASSERT_TRUE(placed.has_value());
   for (size_t k = 0; k < truth.size(); ++k) {
