@@ -4,7 +4,7 @@
 // lossless one (wait).
 //
 //   build/hybridmap sim --output out/bench-sim --frames 300 --people 3 -q
-//   build/bench/server_bench --input out/bench-sim [--fps 30] [--frames N]
+//   build/bench/server_bench --input out/bench-sim [--fps 30] [--frames N] [--no-depth]
 
 #include <cstdio>
 #include <cstdlib>
@@ -21,16 +21,28 @@ int main(int argc, char** argv) {
   std::string input = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset";
   double fps = 30;
   int frames = 0;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  bool depth = true;
+  for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
+    if (a == "--no-depth") {
+      depth = false;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr,
+                   "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth]\n");
+      return 2;
+    }
+    ++i;
     if (a == "--input") {
-      input = argv[i + 1];
+      input = argv[i];
     } else if (a == "--fps") {
-      fps = std::atof(argv[i + 1]);
+      fps = std::atof(argv[i]);
     } else if (a == "--frames") {
-      frames = std::atoi(argv[i + 1]);
+      frames = std::atoi(argv[i]);
     } else {
-      std::fprintf(stderr, "usage: server_bench [--input DIR] [--fps F] [--frames N]\n");
+      std::fprintf(stderr,
+                   "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth]\n");
       return 2;
     }
   }
@@ -40,12 +52,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", source.status().ToString().c_str());
     return 1;
   }
-  std::printf("server bench: %s (%d frames), replayed at %.0f fps over loopback, native protocol with depth\n",
-              (*source)->name().c_str(), frames > 0 ? std::min(frames, (*source)->size()) : (*source)->size(), fps);
-  std::printf("| queue strategy | frames sent | input fps | mapping Hz | fused | dropped | mean latency ms | p95 latency ms |\n");
+  std::printf(
+      "server bench: %s (%d frames), replayed at %.0f fps over loopback, native protocol, %s\n",
+      (*source)->name().c_str(),
+      frames > 0 ? std::min(frames, (*source)->size()) : (*source)->size(), fps,
+      depth ? "with sensor depth" : "colour only (the server runs multi-view stereo)");
+  std::printf(
+      "| queue strategy | frames sent | input fps | mapping Hz | fused | dropped | mean latency ms "
+      "| p95 latency ms |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (const std::string strategy : {"replace_random", "wait"}) {
-    const auto out = std::filesystem::temp_directory_path() / ("hybridmap_server_bench_" + strategy);
+    const auto out =
+        std::filesystem::temp_directory_path() / ("hybridmap_server_bench_" + strategy);
     std::filesystem::remove_all(out);
     hm::ServeConfig config;
     config.native_port = 0;
@@ -62,6 +80,7 @@ int main(int argc, char** argv) {
     options.rate = "fps";
     options.fps = fps;
     options.max_frames = frames;
+    options.send_depth = depth;
     auto result = hm::Replay(**source, options);
     if (!result.ok()) {
       std::fprintf(stderr, "%s\n", result.status().ToString().c_str());
@@ -69,10 +88,11 @@ int main(int argc, char** argv) {
     }
     const hm::SessionStats s = (*server)->Sessions().at(0);
     (*server)->Shutdown();
-    std::printf("| %s | %d | %.1f | %.1f | %llu | %llu | %.0f | %.0f |\n", strategy.c_str(), result->frames_sent,
-                result->frames_sent / result->elapsed_s, s.mapping_hz, static_cast<unsigned long long>(s.fused),
-                static_cast<unsigned long long>(s.queue.discarded + s.queue.replaced), s.mean_latency_ms,
-                s.p95_latency_ms);
+    std::printf("| %s | %d | %.1f | %.1f | %llu | %llu | %.0f | %.0f |\n", strategy.c_str(),
+                result->frames_sent, result->frames_sent / result->elapsed_s, s.mapping_hz,
+                static_cast<unsigned long long>(s.fused),
+                static_cast<unsigned long long>(s.queue.discarded + s.queue.replaced),
+                s.mean_latency_ms, s.p95_latency_ms);
     std::fflush(stdout);
     std::filesystem::remove_all(out);
   }
