@@ -140,10 +140,11 @@ convert() {
 }
 
 # MoveNet MultiPose Lightning (COCO-17, up to 6 people): int32 RGB 0..255; one file per input
-# size (H x W, multiples of 32): square, and 4:3 / 16:9 landscape letterboxes at 256 wide.
-convert movenet-multipose-256x256 movenet-multipose "input=1,256,256,3:int32" detections
-convert movenet-multipose-192x256 movenet-multipose "input=1,192,256,3:int32" detections
-convert movenet-multipose-160x256 movenet-multipose "input=1,160,256,3:int32" detections
+# size (H x W, multiples of 32): square, and the 4:3 and 16:9 letterboxes at 256 on the long
+# side, landscape and portrait.
+for size in 256x256 192x256 160x256 256x192 256x160; do
+  convert "movenet-multipose-$size" movenet-multipose "input=1,${size/x/,},3:int32" detections
+done
 # BlazePose GHUM full: float RGB 0..1 crop of one person. All outputs (the segmentation is
 # for people masks), and the landmarks alone (what the skeleton detector runs: half the time).
 convert blazepose-full blazepose-full "input_1=1,256,256,3" \

@@ -3,9 +3,10 @@
 /// converted by tools/models): up to 6 people per image, COCO-17 keypoints and a box each.
 ///
 /// The image is scaled so that its long side is `input_long_side_px` (256) and letterboxed
-/// (black, centred) to the next multiples of 32, the sizes that tools/models converts:
-/// 256x256, 256x192 (4:3) and 256x160 (16:10, 16:9). Model files are
-/// `movenet-multipose-{H}x{W}.onnx` in the model folder.
+/// (black, centred) to the next multiples of 32. Model files are
+/// `movenet-multipose-{H}x{W}.onnx` in the model folder; tools/models converts 256x256 and, for
+/// 4:3 and 16:9 (16:10) images, 192x256 and 160x256 (landscape), 256x192 and 256x160
+/// (portrait).
 
 #include <filesystem>
 #include <memory>

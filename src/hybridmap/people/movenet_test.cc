@@ -279,6 +279,48 @@ TEST(MoveNetTest, PlacementWithTheDepthImage) {
   EXPECT_LE(Percentile(coco.errors_world, 0.5), 0.3);
 }
 
+TEST(MoveNetTest, PortraitCropsFindTheSamePeople) {
+  // A 300x480 portrait window of a landscape frame (letterboxed to 160x256 with side borders)
+  // gives the same keypoints as the whole frame, shifted by the window's offset.
+  const std::filesystem::path dir = DefaultModelDir();
+  for (const char* name : {"movenet-multipose-192x256.onnx", "movenet-multipose-256x160.onnx"}) {
+    if (const std::string why = testing::MissingModel(dir / name); !why.empty()) {
+      GTEST_SKIP() << why;
+    }
+  }
+  auto net = MoveNetMultiPose::Create(dir, {}, {});
+  ASSERT_TRUE(net.ok()) << net.status().ToString();
+  auto image = ReadColorImage(kData / "frame-000039.jpg");
+  ASSERT_TRUE(image.ok()) << image.status().ToString();
+  auto whole = (*net)->Detect(*image);
+  ASSERT_TRUE(whole.ok()) << whole.status().ToString();
+  ASSERT_FALSE(whole->empty());
+  const Skeleton2d& best = whole->front();
+  const double cx = 0.5 * (best.box_px.min_x + best.box_px.max_x);
+  const int x0 = std::clamp(static_cast<int>(cx) - 150, 0, image->width() - 300);
+  ColorImage window(300, image->height());
+  for (int y = 0; y < window.height(); ++y) {
+    for (int x = 0; x < window.width(); ++x) window(x, y) = (*image)(x + x0, y);
+  }
+  auto part = (*net)->Detect(window);
+  ASSERT_TRUE(part.ok()) << part.status().ToString();
+  ASSERT_FALSE(part->empty());
+  // The window's detection nearest to the whole frame's best person.
+  double best_error = 1e9;
+  for (const Skeleton2d& p : *part) {
+    std::vector<double> e;
+    for (int k = 0; k < coco17::kCount; ++k) {
+      if (best.scores[k] > 0.5 && p.scores[k] > 0.5) {
+        e.push_back((p.points_px[k] + Eigen::Vector2d(x0, 0) - best.points_px[k]).norm());
+      }
+    }
+    if (e.size() < 5) continue;
+    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+    best_error = std::min(best_error, e[e.size() / 2]);
+  }
+  EXPECT_LT(best_error, 12.0) << "median keypoint shift (px)";
+}
+
 TEST(MoveNetTest, NoPeopleInAnEmptyImage) {
   const std::filesystem::path dir = DefaultModelDir();
   if (const std::string why = testing::MissingModel(dir / "movenet-multipose-256x256.onnx");

@@ -62,7 +62,8 @@ TEST_P(ConvertedModelTest, MatchesTfjsReference) {
 
 INSTANTIATE_TEST_SUITE_P(People, ConvertedModelTest,
                          ::testing::Values("movenet-multipose-256x256", "movenet-multipose-192x256",
-                                           "movenet-multipose-160x256", "blazepose-full",
+                                           "movenet-multipose-160x256", "movenet-multipose-256x192",
+                                           "movenet-multipose-256x160", "blazepose-full",
                                            "blazepose-full-landmarks", "blazepose-detector",
                                            "selfie-segmentation"),
                          [](const auto& info) {
