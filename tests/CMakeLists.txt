@@ -14,3 +14,8 @@ hybridmap_test(depopulation_test
   SOURCES depopulation_test.cc
   DEPS hybridmap::server hybridmap::sim hybridmap::eval
   LABELS integration)
+
+hybridmap_test(people_masker_test
+  SOURCES people_masker_test.cc
+  DEPS hybridmap::people hybridmap::sim hybridmap::eval
+  LABELS integration)

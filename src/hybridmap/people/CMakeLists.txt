@@ -7,6 +7,7 @@ endif()
 
 hybridmap_module(people
   SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc skeleton_detector.cc tracker.cc
+          people_masker.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE
@@ -14,7 +15,7 @@ target_compile_definitions(hybridmap_people PRIVATE
   HYBRIDMAP_DEFAULT_MODEL_DIR="${HYBRIDMAP_MODEL_DIR}")
 
 hybridmap_test(people_test
-  SOURCES keypoint_set_test.cc skeleton_detector_test.cc tracker_test.cc
+  SOURCES keypoint_set_test.cc skeleton_detector_test.cc tracker_test.cc people_masker_test.cc
   DEPS hybridmap::people)
 
 # Model tests: need the converted models of tools/models/setup_models.sh (they skip, naming
