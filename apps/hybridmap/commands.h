@@ -14,6 +14,7 @@ int Fail(const Status& status);
 void AddRunCommand(CLI::App& app, int* exit_code);
 void AddEvalReconstructionCommand(CLI::App& app, int* exit_code);
 void AddEvalDepthCommand(CLI::App& app, int* exit_code);
+void AddEvalMasksCommand(CLI::App& app, int* exit_code);
 void AddSimCommand(CLI::App& app, int* exit_code);
 void AddServeCommand(CLI::App& app, int* exit_code);
 void AddReplayCommand(CLI::App& app, int* exit_code);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.h"
+#include "hybridmap/eval/mask_files.h"
 #include "hybridmap/eval/reconstruction_files.h"
 
 namespace hybridmap {
@@ -43,6 +44,28 @@ void AddEvalReconstructionCommand(CLI::App& app, int* exit_code) {
       }
       std::fclose(f);
     }
+    *exit_code = 0;
+  });
+}
+
+void AddEvalMasksCommand(CLI::App& app, int* exit_code) {
+  auto* cmd = app.add_subcommand("eval-masks",
+                                 "IoU, F1 and coverage of people masks against ground truth, per "
+                                 "frame then averaged (JSON on stdout)");
+  auto truth = std::make_shared<std::string>();
+  auto estimate = std::make_shared<std::string>();
+  cmd->add_option("--truth,-t", *truth,
+                  "folder with the ground-truth frame-NNNNNN.mask.png (a sim sequence)")
+      ->required();
+  cmd->add_option("--estimate,-e", *estimate, "folder with the estimated masks of the same names")
+      ->required();
+  cmd->callback([truth, estimate, exit_code] {
+    StatusOr<MaskFilesResult> r = EvaluateMaskFolders(*truth, *estimate);
+    if (!r.ok()) {
+      *exit_code = Fail(r.status());
+      return;
+    }
+    std::cout << ToJson(*r) << std::endl;
     *exit_code = 0;
   });
 }

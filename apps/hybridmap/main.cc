@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   hybridmap::AddRunCommand(app, &exit_code);
   hybridmap::AddEvalReconstructionCommand(app, &exit_code);
   hybridmap::AddEvalDepthCommand(app, &exit_code);
+  hybridmap::AddEvalMasksCommand(app, &exit_code);
   hybridmap::AddSimCommand(app, &exit_code);
   hybridmap::AddServeCommand(app, &exit_code);
   hybridmap::AddReplayCommand(app, &exit_code);

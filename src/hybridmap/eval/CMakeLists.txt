@@ -1,5 +1,5 @@
 hybridmap_module(eval
-  SOURCES reconstruction.cc reconstruction_files.cc mask_metrics.cc
+  SOURCES reconstruction.cc reconstruction_files.cc mask_metrics.cc mask_files.cc
   DEPS hybridmap::io hybridmap::core nanoflann::nanoflann nlohmann_json::nlohmann_json)
 
 hybridmap_test(eval_test

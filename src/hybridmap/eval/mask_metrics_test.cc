@@ -30,3 +30,39 @@ TEST(MaskMetricsTest, HandComputedCases) {
 
 }  // namespace
 }  // namespace hybridmap
+
+#include <filesystem>
+
+#include "hybridmap/eval/mask_files.h"
+#include "hybridmap/io/image_io.h"
+
+namespace hybridmap {
+namespace {
+
+TEST(MaskFilesTest, FoldersAreComparedFrameByFrame) {
+  namespace fs = std::filesystem;
+  const fs::path root =
+      fs::temp_directory_path() / ("hybridmap_mask_files_test_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "truth");
+  fs::create_directories(root / "estimate");
+  Mask truth(4, 1, 0), estimate(4, 1, 0);
+  truth(0, 0) = truth(1, 0) = kMaskOn;
+  estimate(1, 0) = kMaskOn;
+  ASSERT_TRUE(WriteMaskPng(root / "truth" / "frame-000000.mask.png", truth).ok());
+  ASSERT_TRUE(WriteMaskPng(root / "truth" / "frame-000001.mask.png", truth).ok());
+  ASSERT_TRUE(WriteMaskPng(root / "estimate" / "frame-000000.mask.png", estimate).ok());
+  auto r = EvaluateMaskFolders((root / "truth").string(), (root / "estimate").string());
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->frames, 2u);
+  EXPECT_EQ(r->missing, 1u);
+  EXPECT_DOUBLE_EQ(r->mean.coverage, 0.25);  // (0.5 + 0) / 2
+  EXPECT_NE(ToJson(*r).find("\"coverage\""), std::string::npos);
+  EXPECT_FALSE(
+      EvaluateMaskFolders((root / "estimate" / "x").string(), (root / "truth").string()).ok());
+  EXPECT_FALSE(EvaluateMaskFolders((root / "estimate").string() + "/..", "/nonexistent").ok());
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace hybridmap
