@@ -19,3 +19,8 @@ hybridmap_test(people_masker_test
   SOURCES people_masker_test.cc
   DEPS hybridmap::people hybridmap::sim hybridmap::eval
   LABELS integration)
+
+hybridmap_test(run_people_test
+  SOURCES run_people_test.cc
+  DEPS hybridmap::server hybridmap::sim hybridmap::eval
+  LABELS "integration;model")

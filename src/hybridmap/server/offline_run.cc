@@ -17,6 +17,7 @@
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/mapping/depopulate.h"
+#include "hybridmap/people/keypoint_set.h"
 
 namespace hybridmap {
 
@@ -31,6 +32,16 @@ Status PictureOptions::Validate() const {
   return Status::Ok();
 }
 
+Status PeopleRunOptions::Validate() const {
+  if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose") {
+    return InvalidArgumentError("people.detector = '" + detector +
+                                "' is not one of none, movenet, movenet_blazepose");
+  }
+  HM_RETURN_IF_ERROR(detection.Validate());
+  HM_RETURN_IF_ERROR(tracking.Validate());
+  return bounding_volumes.Validate();
+}
+
 Status RunConfig::Validate() const {
   if (threads < 1 || threads > 256) {
     return InvalidArgumentError(fmt::format("threads = {} must be in [1, 256]", threads));
@@ -42,10 +53,15 @@ Status RunConfig::Validate() const {
   }
   if (first_frame < 0)
     return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
-  if (people_masks != "none" && people_masks != "sequence") {
+  if (people_masks != "none" && people_masks != "sequence" && people_masks != "skeletons") {
     return InvalidArgumentError("people_masks = '" + people_masks +
-                                "' is not one of none, sequence");
+                                "' is not one of none, skeletons, sequence");
   }
+  if (people_masks == "skeletons" && people.detector == "none") {
+    return InvalidArgumentError(
+        "people_masks = skeletons needs a skeleton detector (people.detector)");
+  }
+  HM_RETURN_IF_ERROR(people.Validate());
   if (depth != "sensor" && depth != "mvs" && depth != "auto") {
     return InvalidArgumentError("depth = '" + depth +
                                 "' is not a depth source (sensor, mvs, auto)");
@@ -134,6 +150,19 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     HM_ASSIGN_OR_RETURN(estimator, MakeDepthEstimator(config.mvs, &pool));
   }
   DepthPostProcessor postprocessor(config.postprocess);
+  std::unique_ptr<people::SkeletonDetector> detector;
+  std::optional<people::SkeletonTracker> tracker;
+  std::ofstream skeletons_file;
+  if (config.people.detector != "none") {
+    people::SkeletonDetectorOptions detection = config.people.detection;
+    detection.type = config.people.detector;
+    HM_ASSIGN_OR_RETURN(detector, people::MakeSkeletonDetector(detection));
+    tracker.emplace(config.people.tracking);
+    skeletons_file.open(output_dir / "skeletons.jsonl");
+    if (!skeletons_file)
+      return IoError("cannot write '" + (output_dir / "skeletons.jsonl").string() + "'");
+  }
+  const people::BoundingVolumeMasker masker(config.people.bounding_volumes);
   const bool postprocess = use_mvs || config.postprocess_sensor_depth;
   // Depth quality against the sequence's own depth, when it has some and depth is estimated.
   DepthMetricsAccumulator raw_metrics, fused_metrics;
@@ -181,6 +210,53 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       depth = std::move(frame->depth);
       frame->depth.reset();
       depth_camera = frame->depth_camera;
+    }
+    std::vector<people::Skeleton> skeletons;
+    if (detector != nullptr) {
+      ScopedTimer t(&stats, "skeletons");
+      people::DetectorFrame in;
+      in.color = &frame->color;
+      in.camera = frame->color_camera;
+      in.world_from_camera = frame->world_from_camera;
+      in.floor_known = config.people.floor_known;
+      if (depth.has_value() && depth->width() == frame->color.width() &&
+          depth->height() == frame->color.height()) {
+        in.depth = &*depth;
+      }
+      HM_ASSIGN_OR_RETURN(std::vector<people::DetectedPerson> found, detector->Detect(in));
+      for (people::DetectedPerson& p : found) {
+        if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
+      }
+      tracker->Update(frame->timestamp_s, &skeletons);
+      result.skeletons += skeletons.size();
+      nlohmann::json line = {{"frame", frame->index}, {"timestamp_s", frame->timestamp_s}};
+      nlohmann::json list = nlohmann::json::array();
+      for (const people::Skeleton& s : skeletons) {
+        nlohmann::json points = nlohmann::json::array();
+        for (size_t k = 0; k < s.points_world.size(); ++k) {
+          const Eigen::Vector3d& q = s.points_world[k];
+          points.push_back({q.x(), q.y(), q.z(), k < s.scores.size() ? s.scores[k] : 1.0f});
+        }
+        list.push_back({{"track_id", s.track_id},
+                        {"keypoint_set", std::string(people::GetKeypointSet(s.keypoint_set).name)},
+                        {"keypoints", points}});
+        result.tracks = std::max(result.tracks, s.track_id + 1);
+      }
+      line["people"] = list;
+      skeletons_file << line.dump() << "\n";
+    }
+    if (config.people_masks == "skeletons") {
+      ScopedTimer t(&stats, "depopulate");
+      HM_ASSIGN_OR_RETURN(const Mask mask, masker.MakeMask(*frame, skeletons));
+      if (config.people.write_masks) {
+        std::filesystem::create_directories(output_dir / "masks", ec);
+        HM_RETURN_IF_ERROR(WriteMaskPng(
+            output_dir / "masks" / fmt::format("frame-{:06d}.mask.png", frame->index), mask));
+      }
+      if (depth.has_value()) {
+        HM_ASSIGN_OR_RETURN(const size_t removed, DepopulateDepth(mask, &*depth));
+        result.depopulated_pixels += removed;
+      }
     }
     if (depth.has_value() && config.people_masks == "sequence") {
       if (!frame->people_mask.has_value()) {
@@ -265,6 +341,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   result.wall_time_s = wall.ElapsedS();
   result.depth_source = use_mvs ? "mvs" : "sensor";
   if (config.write_depth) result.outputs.emplace_back("depth/");
+  if (detector != nullptr) result.outputs.emplace_back("skeletons.jsonl");
 
   nlohmann::json metrics;
   metrics["input"] = source.name();
@@ -273,6 +350,9 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["frames_without_depth"] = result.frames_without_depth;
   metrics["people_masks"] = config.people_masks;
   metrics["depopulated_pixels"] = result.depopulated_pixels;
+  metrics["people_detector"] = config.people.detector;
+  metrics["skeletons"] = result.skeletons;
+  metrics["tracks"] = result.tracks;
   metrics["wall_time_s"] = result.wall_time_s;
   metrics["fusion_time_s"] = fusion_time_s;
   metrics["fusion_fps"] = result.frames / std::max(fusion_time_s, 1e-9);

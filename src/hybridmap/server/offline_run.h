@@ -13,6 +13,9 @@
 #include "hybridmap/depth/postprocess.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/mapping/map_set.h"
+#include "hybridmap/people/people_masker.h"
+#include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/people/tracker.h"
 
 namespace hybridmap {
 
@@ -31,6 +34,31 @@ struct PictureOptions {
 };
 
 /// Everything `hybridmap run` can be configured with (YAML file and --set key=value).
+/// The people half of a run: detection, tracking, and the skeletons' bounding volumes as masks.
+struct PeopleRunOptions {
+  /// "none", "movenet" or "movenet_blazepose" (see people::SkeletonDetectorOptions).
+  std::string detector = "none";
+  /// World z points up and z = 0 is the floor (as in `sim` sequences): lets the detector stand
+  /// people on the floor when there is no depth.
+  bool floor_known = false;
+  people::SkeletonDetectorOptions detection;
+  people::SkeletonTrackerOptions tracking;
+  people::BoundingVolumeOptions bounding_volumes;
+  /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
+  bool write_masks = false;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("detector", detector, "skeleton detector: none, movenet or movenet_blazepose");
+    v("floor_known", floor_known, "world z up and z = 0 the floor (sim sequences)");
+    v("detection", detection, "skeleton detector options");
+    v("tracking", tracking, "skeleton tracker options");
+    v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");
+    v("write_masks", write_masks, "write the people masks into masks/");
+  }
+  Status Validate() const;
+};
+
 struct RunConfig {
   /// Thread budget for fusion and meshing.
   int threads = 2;
@@ -52,10 +80,12 @@ struct RunConfig {
   /// Write the depth that is fused, per frame, as depth/frame-NNNNNN.depth.png (16-bit mm) and
   /// depth/camera.txt (its intrinsics), for `hybridmap eval-depth`.
   bool write_depth = false;
-  /// People masks used to depopulate depth before post-processing and fusion: "none", or
+  /// People masks used to depopulate depth before post-processing and fusion: "none",
+  /// "skeletons" (bounding volumes of the detected skeletons; needs people.detector), or
   /// "sequence" (the masks the sequence ships, frame-%06d.mask.png: the ground truth of
   /// synthetic sequences, i.e. a perfect masker, for evaluation).
   std::string people_masks = "none";
+  PeopleRunOptions people;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -70,7 +100,9 @@ struct RunConfig {
     v("postprocess", postprocess, "post-processing of estimated depth");
     v("postprocess_sensor_depth", postprocess_sensor_depth, "post-process sensor depth too");
     v("write_depth", write_depth, "write the fused depth images into depth/");
-    v("people_masks", people_masks, "depopulate depth with people masks: none or sequence");
+    v("people_masks", people_masks,
+      "depopulate depth with people masks: none, skeletons or sequence");
+    v("people", people, "skeleton detection and tracking (skeletons.jsonl)");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -89,6 +121,9 @@ struct RunResult {
   int frames_without_depth = 0;
   /// Valid depth pixels removed by people masks.
   size_t depopulated_pixels = 0;
+  /// Skeletons detected (summed over frames) and tracks started.
+  size_t skeletons = 0;
+  int tracks = 0;
   /// "sensor" or "mvs": what `depth` resolved to.
   std::string depth_source;
   double wall_time_s = 0;

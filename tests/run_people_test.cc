@@ -1,0 +1,84 @@
+// `run` with skeleton detection on a synthetic populated sequence: skeletons.jsonl has a line
+// per frame with tracked world-space skeletons, and people_masks=skeletons depopulates the depth
+// with the detected skeletons' bounding volumes. Needs the converted models (scripts/setup);
+// skips, naming what is missing, without them.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "hybridmap/eval/mask_files.h"
+#include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/server/offline_run.h"
+#include "hybridmap/sim/simulator.h"
+
+namespace hybridmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
+  people::SkeletonDetectorOptions detection;
+  auto probe = people::MakeSkeletonDetector(detection);
+  if (!probe.ok()) GTEST_SKIP() << "no skeleton detector: " << probe.status().ToString();
+
+  const fs::path root =
+      fs::temp_directory_path() / ("hybridmap_run_people_test_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  sim::SimOptions sim;
+  sim.frames = 24;
+  sim.people = 2;
+  sim.width = 480;
+  sim.height = 360;
+  sim.trajectory = "orbit";
+  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
+  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+  ASSERT_TRUE(sim::WriteSimSequence(sim, root / "seq").ok());
+  auto source = OpenSequence(root / "seq");
+  ASSERT_TRUE(source.ok());
+
+  RunConfig run;
+  run.maps.use_octree = false;
+  run.picture.width_px = 160;
+  run.picture.height_px = 120;
+  run.people.detector = "movenet";
+  run.people.floor_known = true;
+  run.people.write_masks = true;
+  run.people_masks = "skeletons";
+  auto result = RunOffline(**source, run, root / "out");
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_GT(result->skeletons, 5u);
+  EXPECT_GE(result->tracks, 1);
+  EXPECT_GT(result->depopulated_pixels, 1000u);
+
+  std::ifstream file(root / "out" / "skeletons.jsonl");
+  std::string line;
+  int lines = 0, people_seen = 0;
+  while (std::getline(file, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    ASSERT_TRUE(j.contains("frame") && j.contains("timestamp_s") && j.contains("people"));
+    for (const auto& p : j["people"]) {
+      ++people_seen;
+      EXPECT_GE(p["track_id"].get<int>(), 0);
+      EXPECT_EQ(p["keypoint_set"], "coco17");
+      ASSERT_EQ(p["keypoints"].size(), 17u);
+      EXPECT_EQ(p["keypoints"][0].size(), 4u) << "x, y, z, score";
+    }
+    ++lines;
+  }
+  EXPECT_EQ(lines, 24);
+  EXPECT_EQ(static_cast<size_t>(people_seen), result->skeletons);
+
+  auto masks = EvaluateMaskFolders((root / "seq").string(), (root / "out" / "masks").string());
+  ASSERT_TRUE(masks.ok()) << masks.status().ToString();
+  std::printf(
+      "bounding volumes of MoveNet skeletons placed on the floor: coverage %.3f, IoU %.3f\n",
+      masks->mean.coverage, masks->mean.iou);
+  EXPECT_GT(masks->mean.coverage, 0.3);
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace hybridmap
