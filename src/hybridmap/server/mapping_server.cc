@@ -412,6 +412,26 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
 
 namespace {
 
+/// A session's figures as JSON (metrics.json, server_stats.json and the Stats channel).
+nlohmann::json SessionJson(const SessionStats& s) {
+  return {{"id", s.id},
+          {"client", s.client},
+          {"protocol", s.protocol},
+          {"received", s.received},
+          {"fused", s.fused},
+          {"without_depth", s.without_depth},
+          {"rejected", s.rejected},
+          {"dropped_new", s.queue.discarded},
+          {"dropped_queued", s.queue.replaced},
+          {"queued", s.queue.queued},
+          {"input_fps", s.input_fps},
+          {"mapping_hz", s.mapping_hz},
+          {"mean_latency_ms", s.mean_latency_ms},
+          {"p95_latency_ms", s.p95_latency_ms},
+          {"finished", s.finished},
+          {"output_dir", s.output_dir}};
+}
+
 Status SaveSink(MapSink& sink, const PictureOptions& picture,
                 const std::vector<SessionStats>& sessions) {
   std::lock_guard<std::mutex> lock(sink.mutex);
@@ -432,15 +452,7 @@ Status SaveSink(MapSink& sink, const PictureOptions& picture,
   metrics["timings_ms"] = timings;
   nlohmann::json list = nlohmann::json::array();
   for (const SessionStats& s : sessions) {
-    list.push_back({{"id", s.id},
-                    {"client", s.client},
-                    {"protocol", s.protocol},
-                    {"received", s.received},
-                    {"fused", s.fused},
-                    {"rejected", s.rejected},
-                    {"dropped_new", s.queue.discarded},
-                    {"dropped_queued", s.queue.replaced},
-                    {"mean_latency_ms", s.mean_latency_ms}});
+    list.push_back(SessionJson(s));
   }
   metrics["sessions"] = list;
   return WriteJsonFile(sink.directory / "metrics.json", metrics);
@@ -664,16 +676,7 @@ Status MappingServer::Publish(
   if (channels & native::kChannelStats) {
     nlohmann::json j = nlohmann::json::array();
     for (const SessionStats& s : Sessions()) {
-      j.push_back({{"id", s.id},
-                   {"client", s.client},
-                   {"received", s.received},
-                   {"fused", s.fused},
-                   {"input_fps", s.input_fps},
-                   {"mapping_hz", s.mapping_hz},
-                   {"dropped", s.queue.discarded + s.queue.replaced},
-                   {"queued", s.queue.queued},
-                   {"mean_latency_ms", s.mean_latency_ms},
-                   {"finished", s.finished}});
+      j.push_back(SessionJson(s));
     }
     HM_RETURN_IF_ERROR(send(native::MessageType::kStats, native::EncodeText(j.dump())));
   }
@@ -837,19 +840,7 @@ void MappingServer::Shutdown() {
       HM_LOG_ERROR("saving at shutdown failed: {}", st.ToString());
     nlohmann::json j = nlohmann::json::array();
     for (const SessionStats& s : Sessions()) {
-      j.push_back({{"id", s.id},
-                   {"client", s.client},
-                   {"protocol", s.protocol},
-                   {"received", s.received},
-                   {"fused", s.fused},
-                   {"rejected", s.rejected},
-                   {"dropped_new", s.queue.discarded},
-                   {"dropped_queued", s.queue.replaced},
-                   {"input_fps", s.input_fps},
-                   {"mapping_hz", s.mapping_hz},
-                   {"mean_latency_ms", s.mean_latency_ms},
-                   {"p95_latency_ms", s.p95_latency_ms},
-                   {"output_dir", s.output_dir}});
+      j.push_back(SessionJson(s));
     }
     nlohmann::json stats = {{"sessions", j},
                             {"connections_closed_for_errors", closed_for_errors_.load()}};
