@@ -5,6 +5,7 @@
 //
 //   build/hybridmap sim --output out/bench-sim --frames 300 --people 3 -q
 //   build/bench/server_bench --input out/bench-sim [--fps 30] [--frames N] [--no-depth]
+//   [--skeletons]
 
 #include <cstdio>
 #include <cstdlib>
@@ -22,15 +23,21 @@ int main(int argc, char** argv) {
   double fps = 30;
   int frames = 0;
   bool depth = true;
+  bool skeletons = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--no-depth") {
       depth = false;
       continue;
     }
+    if (a == "--skeletons") {
+      skeletons = true;
+      continue;
+    }
     if (i + 1 >= argc) {
-      std::fprintf(stderr,
-                   "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth]\n");
+      std::fprintf(
+          stderr,
+          "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth] [--skeletons]\n");
       return 2;
     }
     ++i;
@@ -41,8 +48,9 @@ int main(int argc, char** argv) {
     } else if (a == "--frames") {
       frames = std::atoi(argv[i]);
     } else {
-      std::fprintf(stderr,
-                   "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth]\n");
+      std::fprintf(
+          stderr,
+          "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth] [--skeletons]\n");
       return 2;
     }
   }
@@ -59,8 +67,8 @@ int main(int argc, char** argv) {
       depth ? "with sensor depth" : "colour only (the server runs multi-view stereo)");
   std::printf(
       "| queue strategy | frames sent | input fps | mapping Hz | fused | dropped | mean latency ms "
-      "| p95 latency ms |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+      "| p95 latency ms | skeleton Hz |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string strategy : {"replace_random", "wait"}) {
     const auto out =
         std::filesystem::temp_directory_path() / ("hybridmap_server_bench_" + strategy);
@@ -70,6 +78,7 @@ int main(int argc, char** argv) {
     config.legacy_port = -1;
     config.output_dir = out.string();
     config.pool_full_strategy = strategy;
+    if (skeletons) config.skeleton_detector = "movenet";
     auto server = hm::MappingServer::Start(config);
     if (!server.ok()) {
       std::fprintf(stderr, "%s\n", server.status().ToString().c_str());
@@ -81,6 +90,7 @@ int main(int argc, char** argv) {
     options.fps = fps;
     options.max_frames = frames;
     options.send_depth = depth;
+    options.gravity_aligned = true;
     auto result = hm::Replay(**source, options);
     if (!result.ok()) {
       std::fprintf(stderr, "%s\n", result.status().ToString().c_str());
@@ -88,11 +98,11 @@ int main(int argc, char** argv) {
     }
     const hm::SessionStats s = (*server)->Sessions().at(0);
     (*server)->Shutdown();
-    std::printf("| %s | %d | %.1f | %.1f | %llu | %llu | %.0f | %.0f |\n", strategy.c_str(),
+    std::printf("| %s | %d | %.1f | %.1f | %llu | %llu | %.0f | %.0f | %.1f |\n", strategy.c_str(),
                 result->frames_sent, result->frames_sent / result->elapsed_s, s.mapping_hz,
                 static_cast<unsigned long long>(s.fused),
                 static_cast<unsigned long long>(s.queue.discarded + s.queue.replaced),
-                s.mean_latency_ms, s.p95_latency_ms);
+                s.mean_latency_ms, s.p95_latency_ms, s.skeleton_hz);
     std::fflush(stdout);
     std::filesystem::remove_all(out);
   }

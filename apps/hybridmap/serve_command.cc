@@ -131,6 +131,8 @@ void AddReplayCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--fps", options->fps, "frames per second with --rate fps")
       ->capture_default_str();
   cmd->add_flag("--no-depth", *no_depth, "send colour and poses only (a monocular client)");
+  cmd->add_flag("--gravity-aligned", options->gravity_aligned,
+                "the sequence's world z is up and z = 0 the floor (sim sequences)");
   cmd->add_option("--first", options->first_frame, "first frame position")->capture_default_str();
   cmd->add_option("--frames", options->max_frames, "at most this many frames (0 = all)")
       ->capture_default_str();

@@ -139,6 +139,7 @@ StatusOr<ReplayResult> Replay(const FrameSource& source, const ReplayOptions& op
     hello.access_token = options.access_token;
     hello.calibration = calibration;
     hello.max_in_flight = static_cast<std::uint16_t>(options.max_in_flight);
+    hello.gravity_aligned = options.gravity_aligned;
     HM_ASSIGN_OR_RETURN(native_client,
                         NativeClient::Connect(options.host, options.port, hello, timeout));
     result.session_id = native_client->session_id();

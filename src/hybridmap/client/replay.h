@@ -22,6 +22,8 @@ struct ReplayOptions {
   std::string rate = "acked";
   double fps = 30.0;
   bool send_depth = true;
+  /// Tell the server world z is up and z = 0 the floor (as in `sim` sequences).
+  bool gravity_aligned = false;
   int first_frame = 0;
   int max_frames = 0;  // 0 = all
   int frame_stride = 1;

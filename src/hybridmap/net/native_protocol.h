@@ -34,6 +34,7 @@ enum class MessageType : std::uint16_t {
   kSaveAck = 10,     // server -> client: where they went
   kMapUpdate = 11,   // server -> subscriber: mesh of the session's map
   kStats = 12,       // server -> subscriber: statistics as JSON text
+  kSkeletons = 13,   // server -> subscriber: a session's latest world-space skeletons, JSON text
 };
 bool IsKnownType(std::uint16_t type);
 

@@ -8,7 +8,7 @@ hybridmap_test(server_test
 
 hybridmap_test(mapping_server_test
   SOURCES mapping_server_test.cc
-  DEPS hybridmap::server hybridmap::client
+  DEPS hybridmap::server hybridmap::client hybridmap::sim
   LABELS integration)
 
 # The queue's tests again under ThreadSanitizer (the queue is header-only, so the whole of it is

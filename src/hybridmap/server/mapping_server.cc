@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/core/config.h"
@@ -12,6 +13,7 @@
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/net/legacy_protocol.h"
 #include "hybridmap/net/wire_frame.h"
+#include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
 
 namespace hybridmap {
@@ -63,6 +65,13 @@ Status ServeConfig::Validate() const {
   }
   HM_RETURN_IF_ERROR(mvs.Validate());
   HM_RETURN_IF_ERROR(postprocess.Validate());
+  if (skeleton_detector != "none" && skeleton_detector != "movenet" &&
+      skeleton_detector != "movenet_blazepose") {
+    return InvalidArgumentError("skeleton_detector = '" + skeleton_detector +
+                                "' is not one of none, movenet, movenet_blazepose");
+  }
+  HM_RETURN_IF_ERROR(detection.Validate());
+  HM_RETURN_IF_ERROR(tracking.Validate());
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
 }
@@ -103,7 +112,7 @@ class Session {
  public:
   Session(std::uint64_t id, std::string client, std::string protocol,
           net::SessionCalibration calibration, const ServeConfig& config, PoolFullStrategy strategy,
-          std::shared_ptr<MapSink> sink)
+          std::shared_ptr<MapSink> sink, const people::SkeletonDetector* detector, bool floor_known)
       : id_(id),
         client_(std::move(client)),
         protocol_(std::move(protocol)),
@@ -115,8 +124,21 @@ class Session {
         mvs_options_(config.mvs),
         mvs_threads_(config.mapping_threads),
         postprocessor_(config.postprocess),
+        detector_(detector),
+        floor_known_(floor_known),
+        tracker_(config.tracking),
         started_(Clock::now()) {
     worker_ = std::thread([this] { WorkerLoop(); });
+    if (detector_ != nullptr) {
+      const std::filesystem::path path =
+          sink_->directory /
+          (config.shared_map ? fmt::format("skeletons-session-{}.jsonl", id) : "skeletons.jsonl");
+      std::error_code ec;
+      std::filesystem::create_directories(sink_->directory, ec);
+      skeletons_file_.open(path);
+      if (!skeletons_file_) HM_LOG_ERROR("session {}: cannot write {}", id, path.string());
+      skeleton_worker_ = std::thread([this] { SkeletonLoop(); });
+    }
   }
   ~Session() { Finish(); }
 
@@ -129,7 +151,22 @@ class Session {
     if (!handle) return native::FrameResult::kDropped;
     CopyInto(wire, &handle.element()->wire);
     handle.element()->received = Clock::now();
+    if (detector_ != nullptr) {
+      // The live slot keeps only the newest frame; the skeleton worker never sees one twice.
+      {
+        std::lock_guard<std::mutex> lock(latest_mutex_);
+        CopyInto(wire, &latest_);
+        ++latest_sequence_;
+      }
+      latest_cv_.notify_one();
+    }
     return native::FrameResult::kQueued;
+  }
+
+  /// The newest skeleton result as JSON (empty before the first).
+  std::string LatestSkeletonsJson() const {
+    std::lock_guard<std::mutex> lock(latest_mutex_);
+    return latest_skeletons_json_;
   }
 
   void MarkSaved() { saved_ = true; }
@@ -140,8 +177,14 @@ class Session {
   /// No more frames: the worker fuses what is queued, then stops. Idempotent.
   void Finish() {
     queue_.Shutdown();
+    {
+      std::lock_guard<std::mutex> lock(latest_mutex_);
+      stop_skeletons_ = true;
+    }
+    latest_cv_.notify_all();
     std::lock_guard<std::mutex> lock(finish_mutex_);
     if (worker_.joinable()) worker_.join();
+    if (skeleton_worker_.joinable()) skeleton_worker_.join();
     if (!finished_) finished_at_ = Clock::now();
     finished_ = true;
   }
@@ -155,6 +198,8 @@ class Session {
     s.rejected = rejected_;
     s.fused = fused_;
     s.without_depth = without_depth_;
+    s.skeleton_frames = skeleton_frames_;
+    s.skeletons = skeletons_found_;
     s.queue = queue_.counters();
     Clock::time_point end = Clock::now();
     {
@@ -164,6 +209,7 @@ class Session {
     const double elapsed = std::chrono::duration<double>(end - started_).count();
     s.input_fps = s.received / std::max(elapsed, 1e-9);
     s.mapping_hz = s.fused / std::max(elapsed, 1e-9);
+    s.skeleton_hz = s.skeleton_frames / std::max(elapsed, 1e-9);
     const auto summaries = latency_.Summaries();
     if (const auto it = summaries.find("latency"); it != summaries.end()) {
       s.mean_latency_ms = it->second.mean_ms;
@@ -232,6 +278,64 @@ class Session {
     }
   }
 
+  void SkeletonLoop() {
+    std::uint64_t seen = 0;
+    WireFrame wire;
+    RateLimiter error_log(std::chrono::seconds(2));
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(latest_mutex_);
+        latest_cv_.wait(lock, [&] { return stop_skeletons_ || latest_sequence_ != seen; });
+        if (stop_skeletons_) return;
+        seen = latest_sequence_;
+        std::swap(wire, latest_);
+      }
+      StatusOr<Frame> frame = DecodeWireFrame(wire, calibration_);
+      if (!frame.ok()) continue;
+      people::DetectorFrame in;
+      in.color = &frame->color;
+      in.camera = frame->color_camera;
+      in.world_from_camera = frame->world_from_camera;
+      in.floor_known = floor_known_;
+      if (frame->depth && frame->depth->width() == frame->color.width() &&
+          frame->depth->height() == frame->color.height()) {
+        in.depth = &*frame->depth;
+      }
+      StatusOr<std::vector<people::DetectedPerson>> found = detector_->Detect(in);
+      if (!found.ok()) {
+        if (error_log.Allow())
+          HM_LOG_WARN("session {}: skeleton detection failed: {}", id_, found.status().ToString());
+        continue;
+      }
+      std::vector<people::Skeleton> skeletons;
+      for (people::DetectedPerson& p : *found) {
+        if (p.world) skeletons.push_back(std::move(*p.world));
+      }
+      tracker_.Update(frame->timestamp_s, &skeletons);
+      nlohmann::json list = nlohmann::json::array();
+      for (const people::Skeleton& sk : skeletons) {
+        nlohmann::json points = nlohmann::json::array();
+        for (size_t k = 0; k < sk.points_world.size(); ++k) {
+          const Eigen::Vector3d& q = sk.points_world[k];
+          points.push_back({q.x(), q.y(), q.z(), k < sk.scores.size() ? sk.scores[k] : 1.0f});
+        }
+        list.push_back({{"track_id", sk.track_id},
+                        {"keypoint_set", std::string(people::GetKeypointSet(sk.keypoint_set).name)},
+                        {"keypoints", points}});
+      }
+      const nlohmann::json line = {{"session", id_},
+                                   {"frame", frame->index},
+                                   {"timestamp_s", frame->timestamp_s},
+                                   {"people", list}};
+      const std::string text = line.dump();
+      if (skeletons_file_) skeletons_file_ << text << "\n" << std::flush;
+      skeleton_frames_++;
+      skeletons_found_ += skeletons.size();
+      std::lock_guard<std::mutex> lock(latest_mutex_);
+      latest_skeletons_json_ = text;
+    }
+  }
+
   /// Multi-view stereo against this session's keyframes, then the paper's post-processing;
   /// empty while there is no suitable keyframe yet.
   StatusOr<std::optional<DepthImage>> EstimateDepth(const Frame& frame, PinholeCamera* camera) {
@@ -256,9 +360,21 @@ class Session {
   const bool use_mvs_;
   const DepthEstimatorOptions mvs_options_;
   const int mvs_threads_;
-  std::unique_ptr<ThreadPool> mvs_pool_;       // worker thread only
-  std::unique_ptr<DepthEstimator> estimator_;  // worker thread only
-  DepthPostProcessor postprocessor_;           // worker thread only
+  std::unique_ptr<ThreadPool> mvs_pool_;            // worker thread only
+  std::unique_ptr<DepthEstimator> estimator_;       // worker thread only
+  DepthPostProcessor postprocessor_;                // worker thread only
+  const people::SkeletonDetector* const detector_;  // null: no live skeletons
+  const bool floor_known_;
+  people::SkeletonTracker tracker_;  // skeleton worker only
+  std::ofstream skeletons_file_;     // skeleton worker only (after construction)
+  mutable std::mutex latest_mutex_;
+  std::condition_variable latest_cv_;
+  WireFrame latest_;                   // guarded by latest_mutex_
+  std::uint64_t latest_sequence_ = 0;  // guarded by latest_mutex_
+  bool stop_skeletons_ = false;        // guarded by latest_mutex_
+  std::string latest_skeletons_json_;  // guarded by latest_mutex_
+  std::atomic<std::uint64_t> skeleton_frames_{0}, skeletons_found_{0};
+  std::thread skeleton_worker_;
   const Clock::time_point started_;
   std::atomic<std::uint64_t> received_{0}, rejected_{0}, fused_{0}, without_depth_{0};
   std::atomic<bool> saved_{false};
@@ -289,6 +405,11 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
   HM_RETURN_IF_ERROR(config::WriteFile(
       (std::filesystem::path(config.output_dir) / "config.yaml").string(), config));
   auto server = std::unique_ptr<MappingServer>(new MappingServer(config));
+  if (config.skeleton_detector != "none") {
+    people::SkeletonDetectorOptions detection = config.detection;
+    detection.type = config.skeleton_detector;
+    HM_ASSIGN_OR_RETURN(server->detector_, people::MakeSkeletonDetector(detection));
+  }
   if (config.native_port >= 0) {
     HM_ASSIGN_OR_RETURN(server->native_listener_,
                         net::TcpListener::Listen(config.listen_address, config.native_port));
@@ -386,7 +507,8 @@ void MappingServer::ReapConnections(bool all) {
 
 std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
                                                     const std::string& protocol,
-                                                    const net::SessionCalibration& calibration) {
+                                                    const net::SessionCalibration& calibration,
+                                                    bool gravity_aligned) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (stopping_) return nullptr;
   const std::uint64_t id = next_session_id_++;
@@ -400,8 +522,8 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
     HM_CHECK(maps.ok()) << maps.status().ToString();  // options were validated at start
     sink->maps = std::move(*maps);
   }
-  auto session =
-      std::make_shared<Session>(id, client, protocol, calibration, config_, strategy_, sink);
+  auto session = std::make_shared<Session>(id, client, protocol, calibration, config_, strategy_,
+                                           sink, detector_.get(), gravity_aligned);
   sessions_[id] = session;
   HM_LOG_INFO(
       "session {} opened for {} ({}), colour {}{}", id, client, protocol,
@@ -426,6 +548,9 @@ nlohmann::json SessionJson(const SessionStats& s) {
           {"queued", s.queue.queued},
           {"input_fps", s.input_fps},
           {"mapping_hz", s.mapping_hz},
+          {"skeleton_frames", s.skeleton_frames},
+          {"skeletons", s.skeletons},
+          {"skeleton_hz", s.skeleton_hz},
           {"mean_latency_ms", s.mean_latency_ms},
           {"p95_latency_ms", s.p95_latency_ms},
           {"finished", s.finished},
@@ -571,7 +696,7 @@ void MappingServer::ServeNative(Connection* c) {
             break;
           }
           session = OpenSession(hello->client_name.empty() ? tcp.peer() : hello->client_name,
-                                "native", hello->calibration);
+                                "native", hello->calibration, hello->gravity_aligned);
           if (session == nullptr) {
             (void)send(native::MessageType::kError,
                        native::EncodeError({native::ErrorCode::kServerShuttingDown,
@@ -640,9 +765,8 @@ void MappingServer::ServeNative(Connection* c) {
             open = false;
             break;
           }
-          if (*ch & native::kChannelSkeletons) {
-            HM_LOG_WARN("{} subscribed to skeletons, which this server does not detect yet",
-                        tcp.peer());
+          if ((*ch & native::kChannelSkeletons) && detector_ == nullptr) {
+            HM_LOG_WARN("{} subscribed to skeletons, but skeleton_detector is none", tcp.peer());
           }
           channels = *ch;
           next_stats = Clock::now();
@@ -679,6 +803,18 @@ Status MappingServer::Publish(
       j.push_back(SessionJson(s));
     }
     HM_RETURN_IF_ERROR(send(native::MessageType::kStats, native::EncodeText(j.dump())));
+  }
+  if (channels & native::kChannelSkeletons) {
+    std::vector<std::shared_ptr<Session>> sessions;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      for (const auto& [id, session] : sessions_) sessions.push_back(session);
+    }
+    for (const auto& session : sessions) {
+      const std::string json = session->LatestSkeletonsJson();
+      if (!json.empty())
+        HM_RETURN_IF_ERROR(send(native::MessageType::kSkeletons, native::EncodeText(json)));
+    }
   }
   if (channels & native::kChannelMesh) {
     std::vector<std::pair<std::string, std::shared_ptr<MapSink>>> sinks;
@@ -724,7 +860,7 @@ void MappingServer::ServeLegacy(Connection* c) {
     LogClientError(*c, calibration.status());
     return;
   }
-  std::shared_ptr<Session> session = OpenSession(tcp.peer(), "original", *calibration);
+  std::shared_ptr<Session> session = OpenSession(tcp.peer(), "original", *calibration, false);
   if (session == nullptr) return;
   const auto ack = legacy::EncodeAck();
   Status status = tcp.WriteAll(ack, write_timeout);

@@ -8,7 +8,8 @@
 /// fused: nothing queued is dropped at the end.
 ///
 /// Threads: one accept thread per protocol, one thread per connection (reading, acking), one
-/// mapping worker per session, one statistics thread. They share state only through the pooled
+/// mapping worker and (with a skeleton detector) one live skeleton worker per session, one
+/// statistics thread. They share state only through the pooled
 /// queues, the map sinks (mutex) and the session table (mutex).
 
 #include <atomic>
@@ -28,6 +29,8 @@
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/tcp.h"
+#include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/people/tracker.h"
 #include "hybridmap/server/offline_run.h"
 #include "hybridmap/server/pooled_queue.h"
 
@@ -66,6 +69,12 @@ struct ServeConfig {
   std::string depth = "auto";
   DepthEstimatorOptions mvs;
   PostProcessOptions postprocess;
+  /// Live skeletons: "none", "movenet" or "movenet_blazepose". A skeleton worker per session
+  /// takes the newest frame (never the same frame twice), detects, tracks and writes
+  /// skeletons.jsonl; subscribers of the skeleton channel get every result.
+  std::string skeleton_detector = "none";
+  people::SkeletonDetectorOptions detection;
+  people::SkeletonTrackerOptions tracking;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -91,6 +100,9 @@ struct ServeConfig {
     v("depth", depth, "auto (sensor depth, else multi-view stereo) or sensor");
     v("mvs", mvs, "multi-view stereo for frames without depth");
     v("postprocess", postprocess, "post-processing of estimated depth");
+    v("skeleton_detector", skeleton_detector, "live skeletons: none, movenet or movenet_blazepose");
+    v("detection", detection, "skeleton detector options");
+    v("tracking", tracking, "skeleton tracker options");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -109,6 +121,9 @@ struct SessionStats {
   PooledQueueCounters queue;
   double input_fps = 0;
   double mapping_hz = 0;
+  std::uint64_t skeleton_frames = 0;  // frames the skeleton worker detected people in
+  std::uint64_t skeletons = 0;        // skeletons found, summed over those frames
+  double skeleton_hz = 0;
   double mean_latency_ms = 0;  // receipt to fused
   double p95_latency_ms = 0;
   bool finished = false;  // the worker has fused everything queued
@@ -146,7 +161,8 @@ class MappingServer {
   void ServeNative(Connection* c);
   void ServeLegacy(Connection* c);
   std::shared_ptr<Session> OpenSession(const std::string& client, const std::string& protocol,
-                                       const net::SessionCalibration& calibration);
+                                       const net::SessionCalibration& calibration,
+                                       bool gravity_aligned);
   void CloseSession(const std::shared_ptr<Session>& session);
   void StatsLoop();
   /// Sends the subscribed channels' updates (statistics; meshes of maps that changed since
@@ -161,6 +177,7 @@ class MappingServer {
   PoolFullStrategy strategy_ = PoolFullStrategy::kReplaceRandom;
   net::ProtocolLimits limits_;
   std::unique_ptr<net::TcpListener> native_listener_, legacy_listener_;
+  std::unique_ptr<people::SkeletonDetector> detector_;  // shared by sessions; thread-safe
   std::vector<std::thread> accept_threads_;
   std::thread stats_thread_;
 

@@ -6,12 +6,17 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "hybridmap/client/replay.h"
 #include "hybridmap/io/gltf.h"
 #include "hybridmap/io/ply.h"
 #include "hybridmap/net/wire_frame.h"
+#include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/sim/simulator.h"
 
 namespace hybridmap {
 namespace {
@@ -407,6 +412,85 @@ TEST(MappingServerTest, SubscribersReceiveStatisticsAndMeshUpdates) {
   ASSERT_TRUE(mesh.ok()) << mesh.status().ToString();
   EXPECT_GT(mesh->triangles.size(), 1000u);
   (*server)->Shutdown();
+  fs::remove_all(out);
+}
+
+TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
+  if (!people::MakeSkeletonDetector(people::SkeletonDetectorOptions()).ok()) {
+    GTEST_SKIP() << "no skeleton detector (models not set up)";
+  }
+  const fs::path out = TempDir("skeletons");
+  sim::SimOptions sim;
+  sim.frames = 24;
+  sim.people = 2;
+  sim.width = 480;
+  sim.height = 360;
+  sim.trajectory = "orbit";
+  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
+  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+  ASSERT_TRUE(sim::WriteSimSequence(sim, out / "seq").ok());
+  auto source = OpenSequence(out / "seq");
+  ASSERT_TRUE(source.ok());
+  ServeConfig config = TestConfig(out / "serve");
+  config.skeleton_detector = "movenet";
+  config.stats_interval_s = 0.1;
+  config.maps.use_octree = false;
+  auto server = MappingServer::Start(config);
+  ASSERT_TRUE(server.ok()) << server.status().ToString();
+  auto viewer =
+      net::TcpConnection::Connect("127.0.0.1", (*server)->native_port(), milliseconds(2000));
+  ASSERT_TRUE(viewer.ok());
+  ASSERT_TRUE(
+      (*viewer)
+          ->WriteAll(native::EncodeMessage(native::MessageType::kSubscribe,
+                                           native::EncodeSubscribe(native::kChannelSkeletons)),
+                     milliseconds(1000))
+          .ok());
+  ReplayOptions options;
+  options.port = (*server)->native_port();
+  options.rate = "fps";
+  options.fps = 15;
+  options.gravity_aligned = true;
+  auto result = Replay(**source, options);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  // The viewer got skeleton messages while the client streamed.
+  native::MessageFramer framer{net::ProtocolLimits()};
+  std::vector<std::uint8_t> buf(1 << 16);
+  int skeleton_messages = 0;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (skeleton_messages == 0 && std::chrono::steady_clock::now() < until) {
+    auto n = (*viewer)->ReadSome(buf, milliseconds(2000));
+    if (!n.ok()) break;
+    framer.Feed(std::span(buf).first(*n));
+    for (;;) {
+      auto m = framer.Next();
+      ASSERT_TRUE(m.ok());
+      if (!m->has_value()) break;
+      if ((*m)->type == native::MessageType::kSkeletons) ++skeleton_messages;
+    }
+  }
+  EXPECT_GT(skeleton_messages, 0);
+  const SessionStats s = (*server)->Sessions().at(0);
+  (*server)->Shutdown();
+  EXPECT_GT(s.skeleton_frames, 5u);
+  EXPECT_GT(s.skeletons, 0u);
+  EXPECT_LE(s.skeleton_frames, s.received) << "never the same frame twice";
+  std::ifstream file(fs::path(s.output_dir) / "skeletons.jsonl");
+  std::string line;
+  std::set<int> tracks;
+  size_t lines = 0;
+  while (std::getline(file, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    for (const auto& p : j["people"]) tracks.insert(p["track_id"].get<int>());
+    ++lines;
+  }
+  EXPECT_EQ(lines, s.skeleton_frames);
+  EXPECT_GE(tracks.size(), 1u);
+  EXPECT_FALSE(tracks.count(-1));
+  std::printf("live skeletons: %llu of %llu frames detected, %llu skeletons, %zu tracks, %.1f Hz\n",
+              static_cast<unsigned long long>(s.skeleton_frames),
+              static_cast<unsigned long long>(s.received),
+              static_cast<unsigned long long>(s.skeletons), tracks.size(), s.skeleton_hz);
   fs::remove_all(out);
 }
 
