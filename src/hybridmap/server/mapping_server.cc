@@ -15,6 +15,7 @@
 #include "hybridmap/net/wire_frame.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
+#include "hybridmap/server/skeleton_output.h"
 
 namespace hybridmap {
 
@@ -312,21 +313,10 @@ class Session {
         if (p.world) skeletons.push_back(std::move(*p.world));
       }
       tracker_.Update(frame->timestamp_s, &skeletons);
-      nlohmann::json list = nlohmann::json::array();
-      for (const people::Skeleton& sk : skeletons) {
-        nlohmann::json points = nlohmann::json::array();
-        for (size_t k = 0; k < sk.points_world.size(); ++k) {
-          const Eigen::Vector3d& q = sk.points_world[k];
-          points.push_back({q.x(), q.y(), q.z(), k < sk.scores.size() ? sk.scores[k] : 1.0f});
-        }
-        list.push_back({{"track_id", sk.track_id},
-                        {"keypoint_set", std::string(people::GetKeypointSet(sk.keypoint_set).name)},
-                        {"keypoints", points}});
-      }
       const nlohmann::json line = {{"session", id_},
                                    {"frame", frame->index},
                                    {"timestamp_s", frame->timestamp_s},
-                                   {"people", list}};
+                                   {"people", SkeletonsJson(skeletons)}};
       const std::string text = line.dump();
       if (skeletons_file_) skeletons_file_ << text << "\n" << std::flush;
       skeleton_frames_++;

@@ -19,6 +19,7 @@
 #include "hybridmap/mapping/depopulate.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
+#include "hybridmap/server/skeleton_output.h"
 
 namespace hybridmap {
 
@@ -188,20 +189,11 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       }
       tracker->Update(frame->timestamp_s, &skeletons);
       result.skeletons += skeletons.size();
-      nlohmann::json line = {{"frame", frame->index}, {"timestamp_s", frame->timestamp_s}};
-      nlohmann::json list = nlohmann::json::array();
-      for (const people::Skeleton& s : skeletons) {
-        nlohmann::json points = nlohmann::json::array();
-        for (size_t k = 0; k < s.points_world.size(); ++k) {
-          const Eigen::Vector3d& q = s.points_world[k];
-          points.push_back({q.x(), q.y(), q.z(), k < s.scores.size() ? s.scores[k] : 1.0f});
-        }
-        list.push_back({{"track_id", s.track_id},
-                        {"keypoint_set", std::string(people::GetKeypointSet(s.keypoint_set).name)},
-                        {"keypoints", points}});
+      for (const people::Skeleton& s : skeletons)
         result.tracks = std::max(result.tracks, s.track_id + 1);
-      }
-      line["people"] = list;
+      const nlohmann::json line = {{"frame", frame->index},
+                                   {"timestamp_s", frame->timestamp_s},
+                                   {"people", SkeletonsJson(skeletons)}};
       skeletons_file << line.dump() << "\n";
     }
     if (config.people_masks == "skeletons") {
