@@ -11,6 +11,7 @@
 #include "hybridmap/core/timing.h"
 #include "hybridmap/io/gltf.h"
 #include "hybridmap/io/json_io.h"
+#include "hybridmap/mapping/depopulate.h"
 #include "hybridmap/net/legacy_protocol.h"
 #include "hybridmap/net/wire_frame.h"
 #include "hybridmap/people/keypoint_set.h"
@@ -73,6 +74,14 @@ Status ServeConfig::Validate() const {
   }
   HM_RETURN_IF_ERROR(detection.Validate());
   HM_RETURN_IF_ERROR(tracking.Validate());
+  if (people_masks != "none" && people_masks != "skeletons") {
+    return InvalidArgumentError("people_masks = '" + people_masks +
+                                "' is not one of none, skeletons");
+  }
+  if (people_masks == "skeletons" && skeleton_detector == "none") {
+    return InvalidArgumentError("people_masks = skeletons needs a skeleton_detector");
+  }
+  HM_RETURN_IF_ERROR(bounding_volumes.Validate());
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
 }
@@ -127,6 +136,8 @@ class Session {
         postprocessor_(config.postprocess),
         detector_(detector),
         floor_known_(floor_known),
+        mask_people_(detector != nullptr && config.people_masks == "skeletons"),
+        masker_(config.bounding_volumes),
         tracker_(config.tracking),
         started_(Clock::now()) {
     worker_ = std::thread([this] { WorkerLoop(); });
@@ -200,6 +211,7 @@ class Session {
     s.fused = fused_;
     s.without_depth = without_depth_;
     s.skeleton_frames = skeleton_frames_;
+    s.depopulated_pixels = depopulated_;
     s.skeletons = skeletons_found_;
     s.queue = queue_.counters();
     Clock::time_point end = Clock::now();
@@ -257,6 +269,31 @@ class Session {
       if (!depth) {
         without_depth_++;
         continue;
+      }
+      if (mask_people_) {
+        // The people of this very frame, masked out before fusion (the live worker's result may
+        // belong to a newer frame).
+        people::DetectorFrame in;
+        in.color = &frame->color;
+        in.camera = frame->color_camera;
+        in.world_from_camera = frame->world_from_camera;
+        in.floor_known = floor_known_;
+        if (depth->width() == frame->color.width() && depth->height() == frame->color.height())
+          in.depth = &*depth;
+        StatusOr<std::vector<people::DetectedPerson>> found = detector_->Detect(in);
+        if (found.ok()) {
+          std::vector<people::Skeleton> skeletons;
+          for (people::DetectedPerson& p : *found) {
+            if (p.world) skeletons.push_back(std::move(*p.world));
+          }
+          StatusOr<Mask> mask = masker_.MakeMask(*frame, skeletons);
+          if (mask.ok()) {
+            StatusOr<size_t> removed = DepopulateDepth(*mask, &*depth);
+            if (removed.ok()) depopulated_ += *removed;
+          }
+        } else if (rejected_log.Allow()) {
+          HM_LOG_WARN("session {}: people detection failed: {}", id_, found.status().ToString());
+        }
       }
       {
         MapInput in;
@@ -355,6 +392,9 @@ class Session {
   DepthPostProcessor postprocessor_;                // worker thread only
   const people::SkeletonDetector* const detector_;  // null: no live skeletons
   const bool floor_known_;
+  const bool mask_people_;
+  const people::BoundingVolumeMasker masker_;
+  std::atomic<std::uint64_t> depopulated_{0};
   people::SkeletonTracker tracker_;  // skeleton worker only
   std::ofstream skeletons_file_;     // skeleton worker only (after construction)
   mutable std::mutex latest_mutex_;
@@ -538,6 +578,7 @@ nlohmann::json SessionJson(const SessionStats& s) {
           {"queued", s.queue.queued},
           {"input_fps", s.input_fps},
           {"mapping_hz", s.mapping_hz},
+          {"depopulated_pixels", s.depopulated_pixels},
           {"skeleton_frames", s.skeleton_frames},
           {"skeletons", s.skeletons},
           {"skeleton_hz", s.skeleton_hz},

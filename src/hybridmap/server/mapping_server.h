@@ -29,6 +29,7 @@
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/tcp.h"
+#include "hybridmap/people/people_masker.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
 #include "hybridmap/server/offline_run.h"
@@ -75,6 +76,10 @@ struct ServeConfig {
   std::string skeleton_detector = "none";
   people::SkeletonDetectorOptions detection;
   people::SkeletonTrackerOptions tracking;
+  /// "none", or "skeletons": the mapping worker detects the people of the frame it fuses and
+  /// removes the bounding volumes of their skeletons from its depth (needs skeleton_detector).
+  std::string people_masks = "none";
+  people::BoundingVolumeOptions bounding_volumes;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -103,6 +108,8 @@ struct ServeConfig {
     v("skeleton_detector", skeleton_detector, "live skeletons: none, movenet or movenet_blazepose");
     v("detection", detection, "skeleton detector options");
     v("tracking", tracking, "skeleton tracker options");
+    v("people_masks", people_masks, "depopulate fused depth: none or skeletons");
+    v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -121,8 +128,9 @@ struct SessionStats {
   PooledQueueCounters queue;
   double input_fps = 0;
   double mapping_hz = 0;
-  std::uint64_t skeleton_frames = 0;  // frames the skeleton worker detected people in
-  std::uint64_t skeletons = 0;        // skeletons found, summed over those frames
+  std::uint64_t depopulated_pixels = 0;  // depth pixels removed by people masks
+  std::uint64_t skeleton_frames = 0;     // frames the skeleton worker detected people in
+  std::uint64_t skeletons = 0;           // skeletons found, summed over those frames
   double skeleton_hz = 0;
   double mean_latency_ms = 0;  // receipt to fused
   double p95_latency_ms = 0;

@@ -433,6 +433,7 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   ASSERT_TRUE(source.ok());
   ServeConfig config = TestConfig(out / "serve");
   config.skeleton_detector = "movenet";
+  config.people_masks = "skeletons";
   config.stats_interval_s = 0.1;
   config.maps.use_octree = false;
   auto server = MappingServer::Start(config);
@@ -475,6 +476,7 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   EXPECT_GT(s.skeleton_frames, 5u);
   EXPECT_GT(s.skeletons, 0u);
   EXPECT_LE(s.skeleton_frames, s.received) << "never the same frame twice";
+  EXPECT_GT(s.depopulated_pixels, 1000u) << "the mapping worker masked the people out";
   std::ifstream file(fs::path(s.output_dir) / "skeletons.jsonl");
   std::string line;
   std::set<int> tracks;
