@@ -40,6 +40,22 @@ double Rigid3d::AngleRad() const {
   return 2.0 * std::acos(w);
 }
 
+Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+               const Eigen::Vector3d& up_world) {
+  Eigen::Vector3d z = target - eye;
+  if (z.norm() < 1e-9) z = Eigen::Vector3d::UnitX();
+  z.normalize();
+  Eigen::Vector3d x = z.cross(up_world);
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitX();
+  x.normalize();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = y;
+  r.col(2) = z;
+  return Rigid3d(r, eye);
+}
+
 double RotationAngleBetweenRad(const Rigid3d& a, const Rigid3d& b) {
   return (a.Inverse() * b).AngleRad();
 }

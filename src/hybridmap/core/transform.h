@@ -46,6 +46,12 @@ class Rigid3d {
   Eigen::Vector3d translation_;
 };
 
+/// world_from_camera of a camera at `eye` looking at `target` (OpenCV axes: z forward, y down),
+/// with the image's up along `up_world` as far as it can be. Degenerate inputs (eye on the
+/// target, looking along `up_world`) fall back to world x.
+Rigid3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
+               const Eigen::Vector3d& up_world = Eigen::Vector3d::UnitZ());
+
 /// Angle between the rotations and distance between the origins of two poses.
 double RotationAngleBetweenRad(const Rigid3d& a, const Rigid3d& b);
 double TranslationBetweenM(const Rigid3d& a, const Rigid3d& b);

@@ -39,3 +39,20 @@ TEST(Rigid3dTest, FromMatrixValidates) {
 
 }  // namespace
 }  // namespace hybridmap
+
+namespace hybridmap {
+namespace {
+
+TEST(LookAtTest, OpenCvAxesWithImageUpAlongWorldUp) {
+  const Rigid3d pose = LookAt({1, 2, 3}, {4, 2, 3});
+  const Eigen::Matrix3d r = pose.RotationMatrix();
+  EXPECT_LT((r.col(2) - Eigen::Vector3d::UnitX()).norm(), 1e-12) << "z looks at the target";
+  EXPECT_LT((r.col(1) + Eigen::Vector3d::UnitZ()).norm(), 1e-12) << "y points down";
+  EXPECT_LT((pose.translation() - Eigen::Vector3d(1, 2, 3)).norm(), 1e-12);
+  EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+  // Degenerate: looking straight up still gives a rotation.
+  EXPECT_NEAR(LookAt({0, 0, 0}, {0, 0, 5}).RotationMatrix().determinant(), 1.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace hybridmap

@@ -81,7 +81,7 @@ TEST(DepthEstimatorTest, SyntheticRoomDepthAndReconstruction) {
     const double a = 0.05 * i;
     const Eigen::Vector3d eye(-0.5 + 0.07 * i, -1.8 + 0.02 * i, 1.3);
     const Eigen::Vector3d target(std::sin(a - 0.4), 1.0, 0.8);
-    frames.push_back(testing::RenderTexturedFrame(scene, cam, testing::LookAtPose(eye, target), i));
+    frames.push_back(testing::RenderTexturedFrame(scene, cam, testing::LookAt(eye, target), i));
   }
   TsdfOptions tsdf;
   tsdf.voxel_size_m = 0.025;
@@ -115,7 +115,7 @@ TEST(DepthEstimatorTest, FactoryAndNotReady) {
   ASSERT_TRUE(e.ok());
   const PinholeCamera cam = testing::TestCamera(90, 60);
   const Frame f = testing::RenderTexturedFrame(testing::DefaultTexturedScene(), cam,
-                                               testing::LookAtPose({0, -1.8, 1.3}, {0, 1, 1}), 0);
+                                               testing::LookAt({0, -1.8, 1.3}, {0, 1, 1}), 0);
   auto r = (*e)->Estimate(f);
   ASSERT_TRUE(r.ok());
   EXPECT_FALSE(r->has_value()) << "the first frame has no keyframe to match";

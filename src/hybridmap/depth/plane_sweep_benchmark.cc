@@ -66,9 +66,9 @@ void BM_Sgbm(benchmark::State& state) {
   const PinholeCamera cam = testing::TestCamera(270, 180);
   const Eigen::Vector3d target(0, 1, 0.8);
   const Frame a =
-      testing::RenderTexturedFrame(scene, cam, testing::LookAtPose({0, -1.8, 1.3}, target), 0);
+      testing::RenderTexturedFrame(scene, cam, testing::LookAt({0, -1.8, 1.3}, target), 0);
   const Frame b =
-      testing::RenderTexturedFrame(scene, cam, testing::LookAtPose({0.2, -1.8, 1.3}, target), 1);
+      testing::RenderTexturedFrame(scene, cam, testing::LookAt({0.2, -1.8, 1.3}, target), 1);
   const GreyImage ga = ToGrey(a.color, 270, 180), gb = ToGrey(b.color, 270, 180);
   const StereoView va{&ga, cam, a.world_from_camera}, vb{&gb, cam, b.world_from_camera};
   SgbmStereo sgbm{SgbmOptions()};

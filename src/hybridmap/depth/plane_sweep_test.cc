@@ -22,8 +22,8 @@ Views Render(const std::vector<Eigen::Vector3d>& eyes, const Eigen::Vector3d& ta
   const PinholeCamera cam = testing::TestCamera();
   Views v;
   for (size_t i = 0; i < eyes.size(); ++i) {
-    v.frames.push_back(testing::RenderTexturedFrame(
-        scene, cam, testing::LookAtPose(eyes[i], target), static_cast<int>(i)));
+    v.frames.push_back(testing::RenderTexturedFrame(scene, cam, testing::LookAt(eyes[i], target),
+                                                    static_cast<int>(i)));
     v.greys.push_back(ToGrey(v.frames.back().color, cam.width, cam.height));
   }
   return v;

@@ -23,8 +23,8 @@ TEST(PostProcessTest, BorderAndTruncation) {
 TEST(PostProcessTest, TemporalFilterKeepsConsistentAndDropsInconsistentDepth) {
   const testing::TexturedScene scene = testing::DefaultTexturedScene();
   const PinholeCamera cam = testing::TestCamera(90, 60);
-  const Rigid3d prev_pose = testing::LookAtPose({0, -1.8, 1.3}, {0, 1, 0.8});
-  const Rigid3d cur_pose = testing::LookAtPose({0.1, -1.8, 1.3}, {0, 1, 0.8});
+  const Rigid3d prev_pose = testing::LookAt({0, -1.8, 1.3}, {0, 1, 0.8});
+  const Rigid3d cur_pose = testing::LookAt({0.1, -1.8, 1.3}, {0, 1, 0.8});
   const DepthImage prev = *testing::RenderTexturedFrame(scene, cam, prev_pose, 0).depth;
   DepthImage cur = *testing::RenderTexturedFrame(scene, cam, cur_pose, 1).depth;
   const size_t valid = CountValid(cur);

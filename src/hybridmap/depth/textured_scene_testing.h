@@ -13,18 +13,8 @@
 
 namespace hybridmap::testing {
 
-/// world_from_camera for a camera at `eye` looking at `target` (OpenCV axes, image up ~ `up`).
-inline Rigid3d LookAtPose(const Eigen::Vector3d& eye, const Eigen::Vector3d& target,
-                          const Eigen::Vector3d& up = Eigen::Vector3d::UnitZ()) {
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d x = (-up).cross(z).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = y;
-  r.col(2) = z;
-  return Rigid3d(r, eye);
-}
+/// The core LookAt, for the tests that name it testing::LookAt.
+using ::hybridmap::LookAt;
 
 struct TexturedBox {
   Eigen::Vector3d min, max;

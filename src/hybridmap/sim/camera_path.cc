@@ -53,21 +53,6 @@ StatusOr<TrajectoryKind> ParseTrajectoryKind(std::string_view name) {
                               "' (expected drone, handheld or orbit)");
 }
 
-Rigid3d LookAt(const Eigen::Vector3d& p, const Eigen::Vector3d& target) {
-  Eigen::Vector3d z = target - p;
-  if (z.norm() < 1e-9) z = Eigen::Vector3d::UnitX();
-  z.normalize();
-  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
-  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitX();
-  x.normalize();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = y;
-  r.col(2) = z;
-  return Rigid3d(r, p);
-}
-
 std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int frames, double fps,
                                     const PeopleAt& people, std::mt19937_64& rng) {
   std::vector<Rigid3d> poses;

@@ -21,8 +21,8 @@ enum class TrajectoryKind { kDrone, kHandheld, kOrbit };
 /// "drone", "handheld", "orbit".
 StatusOr<TrajectoryKind> ParseTrajectoryKind(std::string_view name);
 
-/// The pose of a camera at `p_world` looking at `target_world`, image up towards world +z.
-Rigid3d LookAt(const Eigen::Vector3d& p_world, const Eigen::Vector3d& target_world);
+/// Camera poses look at their targets with the core's LookAt (image up towards world +z).
+using ::hybridmap::LookAt;
 
 /// Where the people are at time t (seconds): world (x, y) per person.
 using PeopleAt = std::function<std::vector<Eigen::Vector2d>(double t_s)>;
