@@ -15,6 +15,12 @@ option(HYBRIDMAP_WITH_OPEN3D "Build the Open3D comparison benchmarks (needs libo
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 
+# Rebuilds are faster with ccache, when it is installed (optional; the set-up does not need it).
+find_program(HYBRIDMAP_CCACHE ccache)
+if(HYBRIDMAP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${HYBRIDMAP_CCACHE})
+endif()
+
 include(cmake/Dependencies.cmake)
 include(cmake/HybridmapHelpers.cmake)
 
