@@ -7,7 +7,7 @@ endif()
 
 hybridmap_module(people
   SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc skeleton_detector.cc tracker.cc
-          people_masker.cc
+          people_masker.cc segmentation_masker.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE
@@ -22,6 +22,7 @@ hybridmap_test(people_test
 # the missing file, without them).
 hybridmap_test(people_model_test
   SOURCES onnx_model_test.cc movenet_test.cc skeleton_detector_conformance_test.cc
+          segmentation_masker_test.cc
   DEPS hybridmap::people
   LABELS model)
 

@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <string_view>
 
 #include "hybridmap/core/rasterizer.h"
+#include "hybridmap/people/segmentation_masker.h"
 
 namespace hybridmap::people {
 
@@ -25,6 +28,125 @@ Status BoundingVolumeOptions::Validate() const {
     return InvalidArgumentError(fmt::format("dilation_px = {} must be in 0..100", dilation_px));
   }
   return Status::Ok();
+}
+
+Status SegmentationMaskerOptions::Validate() const {
+  if (model != "blazepose" && model != "selfie") {
+    return InvalidArgumentError("segmentation.model = '" + model +
+                                "' is not one of blazepose, selfie");
+  }
+  if (threads < 1 || threads > 16)
+    return InvalidArgumentError(fmt::format("segmentation.threads = {} must be in 1..16", threads));
+  if (!(threshold > 0 && threshold < 1)) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.threshold = {} must be in (0, 1)", threshold));
+  }
+  if (!(box_margin >= 0 && box_margin <= 1)) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.box_margin = {} must be in [0, 1]", box_margin));
+  }
+  if (!(min_keypoint_score >= 0 && min_keypoint_score <= 1)) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.min_keypoint_score = {} must be in [0, 1]", min_keypoint_score));
+  }
+  if (max_people < 1 || max_people > 32) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.max_people = {} must be in 1..32", max_people));
+  }
+  return Status::Ok();
+}
+
+namespace {
+
+constexpr std::string_view kMaskerTypes = "bounding_volumes, segmentation, union";
+
+// The comma-separated names of `list`, trimmed; empty names are kept (and then rejected).
+std::vector<std::string> SplitList(const std::string& list) {
+  std::vector<std::string> names;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = list.find(',', start);
+    std::string name = list.substr(start, comma == std::string::npos ? comma : comma - start);
+    const size_t a = name.find_first_not_of(" \t"), b = name.find_last_not_of(" \t");
+    names.push_back(a == std::string::npos ? "" : name.substr(a, b - a + 1));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return names;
+}
+
+bool KnownSingleType(const std::string& type) {
+  return type == "bounding_volumes" || type == "segmentation";
+}
+
+}  // namespace
+
+Status PeopleMaskerOptions::Validate() const {
+  if (dilation_px < 0 || dilation_px > 100) {
+    return InvalidArgumentError(
+        fmt::format("masker.dilation_px = {} must be in 0..100", dilation_px));
+  }
+  std::vector<std::string> types{type};
+  if (type == "union") {
+    types = SplitList(union_of);
+    for (const std::string& t : types) {
+      if (t == "union" || !KnownSingleType(t)) {
+        return InvalidArgumentError(
+            fmt::format("masker.union_of = '{}': '{}' is not one of bounding_volumes, "
+                        "segmentation",
+                        union_of, t));
+      }
+    }
+  } else if (!KnownSingleType(type)) {
+    return InvalidArgumentError(
+        fmt::format("people masker '{}' is not built (available: {})", type, kMaskerTypes));
+  }
+  for (const std::string& t : types) {
+    if (t == "bounding_volumes") HM_RETURN_IF_ERROR(bounding_volumes.Validate());
+    if (t == "segmentation") HM_RETURN_IF_ERROR(segmentation.Validate());
+  }
+  return Status::Ok();
+}
+
+Mask DilateMask(const Mask& mask, int px) {
+  if (px <= 0 || mask.empty()) return mask;
+  Mask out(mask.width(), mask.height(), 0);
+  const cv::Mat src(mask.height(), mask.width(), CV_8UC1, const_cast<std::uint8_t*>(mask.data()));
+  cv::Mat dst(out.height(), out.width(), CV_8UC1, out.data());
+  cv::dilate(src, dst, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * px + 1, 2 * px + 1)));
+  return out;
+}
+
+UnionMasker::UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts)
+    : parts_(std::move(parts)) {
+  HM_CHECK(!parts_.empty());
+  for (const auto& p : parts_) HM_CHECK(p != nullptr);
+}
+
+StatusOr<Mask> UnionMasker::MakeMask(const Frame& frame,
+                                     const std::vector<Skeleton>& skeletons) const {
+  HM_ASSIGN_OR_RETURN(Mask out, parts_[0]->MakeMask(frame, skeletons));
+  for (size_t k = 1; k < parts_.size(); ++k) {
+    HM_ASSIGN_OR_RETURN(const Mask m, parts_[k]->MakeMask(frame, skeletons));
+    if (m.width() != out.width() || m.height() != out.height()) {
+      return InternalError(fmt::format("union masker: part {} gave a {}x{} mask, part 0 {}x{}", k,
+                                       m.width(), m.height(), out.width(), out.height()));
+    }
+    for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= m.data()[i];
+  }
+  return out;
+}
+
+DilatedMasker::DilatedMasker(std::unique_ptr<PeopleMasker> inner, int dilation_px)
+    : inner_(std::move(inner)), dilation_px_(dilation_px) {
+  HM_CHECK(inner_ != nullptr);
+  HM_CHECK(dilation_px > 0 && dilation_px <= 100);
+}
+
+StatusOr<Mask> DilatedMasker::MakeMask(const Frame& frame,
+                                       const std::vector<Skeleton>& skeletons) const {
+  HM_ASSIGN_OR_RETURN(const Mask m, inner_->MakeMask(frame, skeletons));
+  return DilateMask(m, dilation_px_);
 }
 
 BoundingVolumeMasker::BoundingVolumeMasker(const BoundingVolumeOptions& options)
@@ -138,36 +260,45 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
   Mask mask(frame.color_camera.width, frame.color_camera.height, 0);
   const Image<int>& ids = raster.ids();
   for (size_t i = 0; i < mask.size(); ++i) mask.data()[i] = ids.data()[i] >= 0 ? kMaskOn : 0;
-  if (options_.dilation_px > 0) {
-    const int d = options_.dilation_px;
-    Mask rows(mask.width(), mask.height(), 0), out(mask.width(), mask.height(), 0);
-    for (int y = 0; y < mask.height(); ++y) {
-      for (int x = 0; x < mask.width(); ++x) {
-        if (!mask(x, y)) continue;
-        for (int k = std::max(0, x - d); k <= std::min(mask.width() - 1, x + d); ++k)
-          rows(k, y) = kMaskOn;
-      }
-    }
-    for (int y = 0; y < mask.height(); ++y) {
-      for (int x = 0; x < mask.width(); ++x) {
-        if (!rows(x, y)) continue;
-        for (int k = std::max(0, y - d); k <= std::min(mask.height() - 1, y + d); ++k)
-          out(x, k) = kMaskOn;
-      }
-    }
-    mask = std::move(out);
-  }
-  return mask;
+  return DilateMask(mask, options_.dilation_px);
 }
 
-StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
-                                                         const BoundingVolumeOptions& options) {
-  if (type != "bounding_volumes") {
-    return InvalidArgumentError("people masker '" + type +
-                                "' is not built (available: bounding_volumes)");
+namespace {
+
+StatusOr<std::unique_ptr<PeopleMasker>> MakeSingleMasker(const std::string& type,
+                                                         const PeopleMaskerOptions& options) {
+  if (type == "bounding_volumes") {
+    return std::unique_ptr<PeopleMasker>(new BoundingVolumeMasker(options.bounding_volumes));
   }
+  if (type == "segmentation") {
+    HM_ASSIGN_OR_RETURN(std::unique_ptr<SegmentationMasker> masker,
+                        SegmentationMasker::Create(options.segmentation));
+    return std::unique_ptr<PeopleMasker>(std::move(masker));
+  }
+  // "body_silhouettes" (the fitted bodies' silhouettes) joins here, and in KnownSingleType.
+  return InvalidArgumentError(
+      fmt::format("people masker '{}' is not built (available: {})", type, kMaskerTypes));
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptions& options) {
   HM_RETURN_IF_ERROR(options.Validate());
-  return std::unique_ptr<PeopleMasker>(new BoundingVolumeMasker(options));
+  std::unique_ptr<PeopleMasker> masker;
+  if (options.type == "union") {
+    std::vector<std::unique_ptr<PeopleMasker>> parts;
+    for (const std::string& t : SplitList(options.union_of)) {
+      HM_ASSIGN_OR_RETURN(std::unique_ptr<PeopleMasker> part, MakeSingleMasker(t, options));
+      parts.push_back(std::move(part));
+    }
+    masker = std::make_unique<UnionMasker>(std::move(parts));
+  } else {
+    HM_ASSIGN_OR_RETURN(masker, MakeSingleMasker(options.type, options));
+  }
+  if (options.dilation_px > 0) {
+    masker = std::make_unique<DilatedMasker>(std::move(masker), options.dilation_px);
+  }
+  return masker;
 }
 
 }  // namespace hybridmap::people

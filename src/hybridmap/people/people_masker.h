@@ -1,6 +1,15 @@
 #pragma once
 /// People maskers: a frame and the world-space skeletons of the people in it in, a people mask
 /// (0/255, the colour image's size) out. The mask depopulates the frame's depth before fusion.
+///
+/// One interface (PeopleMasker), one options struct with a type (PeopleMaskerOptions), one
+/// factory (MakePeopleMasker), the only place that names the concrete maskers (DESIGN section 4).
+/// Types:
+///   "bounding_volumes"  capsules and spheres around the skeletons' bones (BoundingVolumeMasker)
+///   "segmentation"      a learned person segmentation on a crop around each skeleton's
+///                       projection (SegmentationMasker, segmentation_masker.h)
+///   "union"             the OR of the maskers named in `union_of`
+/// and `dilation_px` grows the mask of any of them.
 
 #include <memory>
 #include <string>
@@ -28,7 +37,8 @@ struct BoundingVolumeOptions {
   double min_score = 0.0;
   /// Cylinder and sphere tessellation.
   int slices = 12;
-  /// Square dilation of the mask, in pixels (0: none, as the original).
+  /// Square dilation of the mask, in pixels (0: none, as the original). The same as
+  /// PeopleMaskerOptions::dilation_px (kept because the server and older configs set it here).
   int dilation_px = 0;
 
   template <typename V>
@@ -51,6 +61,83 @@ struct BoundingVolumeOptions {
   Status Validate() const;
 };
 
+/// The learned segmentation masker (SegmentationMasker): for each skeleton, the box of its
+/// projected keypoints (those with a score of at least `min_keypoint_score`, in front of the
+/// camera), grown by `box_margin` of its larger side on every side, is where the person is
+/// segmented: the person probabilities are pasted back inside it and thresholded at `threshold`.
+///   model "blazepose": BlazePose GHUM full's `segmentation` output (blazepose-full.onnx) on the
+///     person's square crop (MediaPipe's region: centred on the mid-hip, 2.5 x 1.15 the distance
+///     to the farthest keypoint, upright; the box's square without hips and shoulders);
+///   model "selfie": MediaPipe selfie segmentation (selfie-segmentation.onnx) on the box's
+///     square.
+struct SegmentationMaskerOptions {
+  std::string model = "blazepose";
+  /// Model folder; empty = DefaultModelDir() ($HYBRIDMAP_MODEL_DIR or the configured cache).
+  std::string model_dir;
+  /// ONNX Runtime intra-op threads of the model session.
+  int threads = 1;
+  /// Person probability at or above which a pixel is on the mask.
+  double threshold = 0.5;
+  /// The box of the projected keypoints grows by this share of its larger side on every side
+  /// (keypoints are joints: the head top, hands, feet and flesh lie outside them).
+  double box_margin = 0.15;
+  double min_keypoint_score = 0.3;
+  /// At most this many people (the largest boxes) are segmented per frame.
+  int max_people = 6;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("model", model, "blazepose (BlazePose GHUM segmentation) or selfie (MediaPipe selfie)");
+    v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
+    v("threads", threads, "ONNX Runtime intra-op threads (1-16)");
+    v("threshold", threshold, "person probability threshold (0-1)");
+    v("box_margin", box_margin, "person box growth per side, share of its height (0-1)");
+    v("min_keypoint_score", min_keypoint_score, "keypoints below do not define the box (0-1)");
+    v("max_people", max_people, "people segmented per frame (1-32)");
+  }
+  Status Validate() const;
+};
+
+/// Which masker, and the options of every type (only the chosen ones are used).
+struct PeopleMaskerOptions {
+  /// "bounding_volumes", "segmentation" or "union" (see the top of this file).
+  std::string type = "bounding_volumes";
+  /// type "union": the maskers ORed, comma-separated (any types but "union").
+  std::string union_of = "segmentation,bounding_volumes";
+  /// Square dilation of the final mask (pixels; 0 = none).
+  int dilation_px = 0;
+  BoundingVolumeOptions bounding_volumes;
+  SegmentationMaskerOptions segmentation;
+
+  template <typename V>
+  void Visit(V& v) {
+    VisitSelection(v);
+    v("bounding_volumes", bounding_volumes, "type bounding_volumes: the volumes");
+  }
+  /// Every field but `bounding_volumes` (hybridmap run keeps those at people.bounding_volumes,
+  /// where they were before maskers had types; see PeopleMaskerSelection).
+  template <typename V>
+  void VisitSelection(V& v) {
+    v("type", type, "people masker: bounding_volumes, segmentation or union");
+    v("union_of", union_of, "type union: the maskers ORed, comma-separated");
+    v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
+    v("segmentation", segmentation, "type segmentation: the learned person segmentation");
+  }
+  Status Validate() const;
+};
+
+/// A config section of the PeopleMaskerOptions fields other than `bounding_volumes`.
+struct PeopleMaskerSelection {
+  PeopleMaskerOptions* options;
+  template <typename V>
+  void Visit(V& v) {
+    options->VisitSelection(v);
+  }
+};
+
+/// `mask` grown by a (2 px + 1)-pixel square (px = 0: unchanged).
+Mask DilateMask(const Mask& mask, int px);
+
 class PeopleMasker {
  public:
   virtual ~PeopleMasker() = default;
@@ -71,8 +158,33 @@ class BoundingVolumeMasker final : public PeopleMasker {
   BoundingVolumeOptions options_;
 };
 
-/// "bounding_volumes" is the only type so far.
-StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
-                                                         const BoundingVolumeOptions& options);
+/// The OR of several maskers (all must give masks of the frame's size).
+class UnionMasker final : public PeopleMasker {
+ public:
+  /// `parts` must not be empty or hold null.
+  explicit UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts);
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override;
+
+ private:
+  std::vector<std::unique_ptr<PeopleMasker>> parts_;
+};
+
+/// Another masker's mask, dilated.
+class DilatedMasker final : public PeopleMasker {
+ public:
+  /// `inner` not null, 0 < dilation_px <= 100.
+  DilatedMasker(std::unique_ptr<PeopleMasker> inner, int dilation_px);
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override;
+
+ private:
+  std::unique_ptr<PeopleMasker> inner_;
+  int dilation_px_;
+};
+
+/// Makes the masker `options.type`: InvalidArgument for an unknown type or bad options,
+/// NotFound naming a missing model file, FailedPrecondition when built without ONNX Runtime.
+StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptions& options);
 
 }  // namespace hybridmap::people

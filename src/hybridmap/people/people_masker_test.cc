@@ -82,8 +82,73 @@ TEST(BoundingVolumeMaskerTest, DilationGrowsTheMaskAndBadInputIsAnError) {
   EXPECT_FALSE(plain.MakeMask(f, {broken}).ok());
   options.slices = 2;
   EXPECT_NE(options.Validate().message().find("slices"), std::string::npos);
-  EXPECT_FALSE(MakePeopleMasker("mask_rcnn", BoundingVolumeOptions()).ok());
-  EXPECT_TRUE(MakePeopleMasker("bounding_volumes", BoundingVolumeOptions()).ok());
+}
+
+TEST(PeopleMaskerFactoryTest, TypesUnionsAndDilation) {
+  PeopleMaskerOptions options;
+  EXPECT_TRUE(MakePeopleMasker(options).ok());
+  options.type = "mask_rcnn";
+  auto bad = MakePeopleMasker(options);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("mask_rcnn"), std::string::npos);
+  options.type = "union";
+  options.union_of = "bounding_volumes, union";
+  EXPECT_NE(options.Validate().message().find("union_of"), std::string::npos);
+  options.union_of = "bounding_volumes,";
+  EXPECT_FALSE(options.Validate().ok());
+  options.union_of = "bounding_volumes";
+  options.dilation_px = 101;
+  EXPECT_NE(options.Validate().message().find("dilation_px"), std::string::npos);
+  options.segmentation.threshold = 1.5;
+  options.dilation_px = 0;
+  EXPECT_TRUE(options.Validate().ok());  // the segmentation is not used
+  options.union_of = "segmentation,bounding_volumes";
+  EXPECT_NE(options.Validate().message().find("threshold"), std::string::npos);
+
+  // A union of bounding volumes with themselves is the same mask; dilation grows it, and equals
+  // the bounding volumes' own dilation.
+  const Frame f = TestFrame();
+  const std::vector<Skeleton> people{Standing(-0.6), Standing(0.6)};
+  PeopleMaskerOptions plain;
+  auto single = MakePeopleMasker(plain);
+  plain.type = "union";
+  plain.union_of = "bounding_volumes,bounding_volumes";
+  auto both = MakePeopleMasker(plain);
+  plain.dilation_px = 2;
+  auto dilated = MakePeopleMasker(plain);
+  BoundingVolumeOptions own;
+  own.dilation_px = 2;
+  BoundingVolumeMasker own_dilated(own);
+  ASSERT_TRUE(single.ok() && both.ok() && dilated.ok());
+  auto a = (*single)->MakeMask(f, people);
+  auto b = (*both)->MakeMask(f, people);
+  auto c = (*dilated)->MakeMask(f, people);
+  auto d = own_dilated.MakeMask(f, people);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok() && d.ok());
+  EXPECT_EQ(a->size(), b->size());
+  size_t na = 0, nc = 0;
+  for (size_t i = 0; i < a->size(); ++i) {
+    EXPECT_EQ(a->data()[i], b->data()[i]);
+    EXPECT_EQ(c->data()[i], d->data()[i]);
+    na += a->data()[i] != 0;
+    nc += c->data()[i] != 0;
+  }
+  EXPECT_GT(na, 100u);
+  EXPECT_GT(nc, na);
+}
+
+TEST(PeopleMaskerFactoryTest, DilateMaskIsASquare) {
+  Mask m(9, 7, 0);
+  m(4, 3) = kMaskOn;
+  const Mask d = DilateMask(m, 2);
+  for (int y = 0; y < 7; ++y) {
+    for (int x = 0; x < 9; ++x) {
+      EXPECT_EQ(d(x, y) != 0, std::abs(x - 4) <= 2 && std::abs(y - 3) <= 2) << x << "," << y;
+    }
+  }
+  m(0, 0) = kMaskOn;
+  EXPECT_EQ(DilateMask(m, 1)(1, 1), kMaskOn);
+  EXPECT_EQ(DilateMask(m, 0)(1, 1), 0);
 }
 
 }  // namespace

@@ -41,7 +41,7 @@ Status PeopleRunOptions::Validate() const {
   }
   HM_RETURN_IF_ERROR(detection.Validate());
   HM_RETURN_IF_ERROR(tracking.Validate());
-  return bounding_volumes.Validate();
+  return masker.Validate();
 }
 
 Status RunConfig::Validate() const {
@@ -122,7 +122,10 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     if (!skeletons_file)
       return IoError("cannot write '" + (output_dir / "skeletons.jsonl").string() + "'");
   }
-  const people::BoundingVolumeMasker masker(config.people.bounding_volumes);
+  std::unique_ptr<people::PeopleMasker> masker;
+  if (config.people_masks == "skeletons") {
+    HM_ASSIGN_OR_RETURN(masker, people::MakePeopleMasker(config.people.masker));
+  }
   const bool postprocess = use_mvs || config.postprocess_sensor_depth;
   // Depth quality against the sequence's own depth, when it has some and depth is estimated.
   DepthMetricsAccumulator raw_metrics, fused_metrics;
@@ -198,7 +201,11 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     }
     if (config.people_masks == "skeletons") {
       ScopedTimer t(&stats, "depopulate");
-      HM_ASSIGN_OR_RETURN(const Mask mask, masker.MakeMask(*frame, skeletons));
+      StatusOr<Mask> made = [&] {
+        ScopedTimer m(&stats, "people_mask");  // the masker alone (time per masker)
+        return masker->MakeMask(*frame, skeletons);
+      }();
+      HM_ASSIGN_OR_RETURN(const Mask mask, std::move(made));
       if (config.people.write_masks) {
         std::filesystem::create_directories(output_dir / "masks", ec);
         HM_RETURN_IF_ERROR(WriteMaskPng(
@@ -300,6 +307,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["frames_integrated"] = result.frames_integrated;
   metrics["frames_without_depth"] = result.frames_without_depth;
   metrics["people_masks"] = config.people_masks;
+  if (masker != nullptr) metrics["people_masker"] = config.people.masker.type;
   metrics["depopulated_pixels"] = result.depopulated_pixels;
   metrics["people_detector"] = config.people.detector;
   metrics["skeletons"] = result.skeletons;

@@ -34,7 +34,7 @@ struct PictureOptions {
 };
 
 /// Everything `hybridmap run` can be configured with (YAML file and --set key=value).
-/// The people half of a run: detection, tracking, and the skeletons' bounding volumes as masks.
+/// The people half of a run: detection, tracking, and masks from the skeletons.
 struct PeopleRunOptions {
   /// "none", "movenet" or "movenet_blazepose" (see people::SkeletonDetectorOptions).
   std::string detector = "none";
@@ -43,7 +43,9 @@ struct PeopleRunOptions {
   bool floor_known = false;
   people::SkeletonDetectorOptions detection;
   people::SkeletonTrackerOptions tracking;
-  people::BoundingVolumeOptions bounding_volumes;
+  /// people_masks = skeletons: the masker (type, union_of, dilation_px, segmentation: the
+  /// section `masker`); its bounding volumes are the section `bounding_volumes`.
+  people::PeopleMaskerOptions masker;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
   bool write_masks = false;
 
@@ -53,7 +55,9 @@ struct PeopleRunOptions {
     v("floor_known", floor_known, "world z up and z = 0 the floor (sim sequences)");
     v("detection", detection, "skeleton detector options");
     v("tracking", tracking, "skeleton tracker options");
-    v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");
+    v("bounding_volumes", masker.bounding_volumes, "people_masks = skeletons: the volumes");
+    people::PeopleMaskerSelection selection{&masker};
+    v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
     v("write_masks", write_masks, "write the people masks into masks/");
   }
   Status Validate() const;
@@ -81,7 +85,8 @@ struct RunConfig {
   /// depth/camera.txt (its intrinsics), for `hybridmap eval-depth`.
   bool write_depth = false;
   /// People masks used to depopulate depth before post-processing and fusion: "none",
-  /// "skeletons" (bounding volumes of the detected skeletons; needs people.detector), or
+  /// "skeletons" (people.masker on the detected skeletons: their bounding volumes by default;
+  /// needs people.detector), or
   /// "sequence" (the masks the sequence ships, frame-%06d.mask.png: the ground truth of
   /// synthetic sequences, i.e. a perfect masker, for evaluation).
   std::string people_masks = "none";

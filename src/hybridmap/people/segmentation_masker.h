@@ -1,0 +1,63 @@
+#pragma once
+/// The learned-segmentation people masker (type "segmentation" of MakePeopleMasker): a person
+/// segmentation network run on a crop around each person, the person probabilities pasted back
+/// into the frame, kept inside the person's box and thresholded. The people's boxes come from
+/// the world skeletons given to MakeMask, projected with the frame's camera and pose (for a
+/// detector's skeletons these are its 2D keypoints again). Options: SegmentationMaskerOptions
+/// (people_masker.h).
+///
+/// Models (tools/models, Apache-2.0, MediaPipe): "blazepose" runs blazepose-full.onnx (BlazePose
+/// GHUM full with its `segmentation` output, 256x256) on MediaPipe's rotated square region of
+/// the person; "selfie" runs selfie-segmentation.onnx (256x256) on the square around the box.
+
+#include <memory>
+#include <vector>
+
+#include "hybridmap/core/camera.h"
+#include "hybridmap/core/image.h"
+#include "hybridmap/core/transform.h"
+#include "hybridmap/people/blazepose.h"
+#include "hybridmap/people/onnx_model.h"
+#include "hybridmap/people/people_masker.h"
+
+namespace hybridmap::people {
+
+/// Where one person is segmented: the grown box of its projected keypoints (clipped to the
+/// image; the mask stays inside it) and the square region given to the network.
+struct SegmentationCrop {
+  Box2d box_px;
+  PersonRoi roi;
+};
+
+/// The crops of the skeletons in an image of `camera` at `world_from_camera`, largest box first,
+/// at most options.max_people; people with fewer than 3 usable keypoints or whose box misses
+/// the image are left out. Fails when a skeleton's point count does not match its set.
+StatusOr<std::vector<SegmentationCrop>> SegmentationCrops(const PinholeCamera& camera,
+                                                          const Rigid3d& world_from_camera,
+                                                          const std::vector<Skeleton>& skeletons,
+                                                          const SegmentationMaskerOptions& options);
+
+class SegmentationMasker final : public PeopleMasker {
+ public:
+  /// Loads the model of options.model; NotFound naming the missing file, FailedPrecondition
+  /// without ONNX Runtime, InvalidArgument for bad options or a model of the wrong shape.
+  static StatusOr<std::unique_ptr<SegmentationMasker>> Create(
+      const SegmentationMaskerOptions& options);
+
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override;
+
+  /// The person probability of every pixel (0..1, the colour image's size; the maximum over
+  /// the people; 0 outside every box). MakeMask thresholds it.
+  StatusOr<Image<float>> Probabilities(const Frame& frame,
+                                       const std::vector<Skeleton>& skeletons) const;
+
+ private:
+  SegmentationMasker(const SegmentationMaskerOptions& options, std::unique_ptr<OnnxModel> model,
+                     size_t output_index);
+  SegmentationMaskerOptions options_;
+  std::unique_ptr<OnnxModel> model_;
+  size_t output_index_;  // of the `segmentation` output
+};
+
+}  // namespace hybridmap::people

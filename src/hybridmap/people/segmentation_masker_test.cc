@@ -1,0 +1,128 @@
+// The segmentation people masker on the synthetic people of data/people-sim-frames, with their
+// ground-truth COCO-17 skeletons: the masks hold the people's visible keypoints and about
+// their true area (people.json's mask_pixels). Coverage and IoU against full ground-truth
+// masks are in tests/segmentation_masker_test.cc. Label: model.
+#include "hybridmap/people/segmentation_masker.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/people/model_testing.h"
+
+namespace hybridmap::people {
+namespace {
+
+const std::filesystem::path kData =
+    std::filesystem::path(HYBRIDMAP_SOURCE_DIR) / "data/people-sim-frames";
+
+TEST(SegmentationMaskerTest, MissingModelNamesTheFile) {
+  for (const char* model : {"blazepose", "selfie"}) {
+    SegmentationMaskerOptions options;
+    options.model = model;
+    options.model_dir = "/nonexistent-model-dir";
+    auto masker = SegmentationMasker::Create(options);
+    ASSERT_FALSE(masker.ok());
+    if (HaveOnnxRuntime()) {
+      EXPECT_EQ(masker.status().code(), StatusCode::kNotFound);
+      EXPECT_NE(masker.status().message().find(std::string("/nonexistent-model-dir/") +
+                                               (model == std::string("blazepose")
+                                                    ? "blazepose-full.onnx"
+                                                    : "selfie-segmentation.onnx")),
+                std::string::npos)
+          << masker.status().ToString();
+    }
+  }
+  SegmentationMaskerOptions bad;
+  bad.model = "mask_rcnn";
+  auto masker = SegmentationMasker::Create(bad);
+  ASSERT_FALSE(masker.ok());
+  EXPECT_NE(masker.status().message().find("mask_rcnn"), std::string::npos);
+}
+
+struct Figures {
+  double keypoint_hits = 0;  // share of visible keypoints on the mask
+  double area_ratio = 0;     // mask pixels / true people pixels, summed over the frames
+};
+
+Figures Measure(const std::string& model) {
+  std::ifstream in(kData / "people.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const auto& c = j["camera"];
+  SegmentationMaskerOptions options;
+  options.model = model;
+  auto masker = SegmentationMasker::Create(options);
+  EXPECT_TRUE(masker.ok()) << masker.status().ToString();
+  if (!masker.ok()) return {};
+  size_t visible = 0, hits = 0, mask_pixels = 0, true_pixels = 0;
+  for (const auto& f : j["frames"]) {
+    Frame frame;
+    frame.color_camera = {c["width"], c["height"], c["fx"], c["fy"], c["cx"], c["cy"]};
+    auto color = ReadColorImage(kData / f["image"].get<std::string>());
+    EXPECT_TRUE(color.ok()) << color.status().ToString();
+    if (!color.ok()) return {};
+    frame.color = std::move(*color);
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r) {
+      for (int k = 0; k < 4; ++k) m(r, k) = f["world_from_camera"][r][k];
+    }
+    frame.world_from_camera = *Rigid3d::FromMatrix(m);
+    std::vector<Skeleton> skeletons;
+    for (const auto& p : f["people"]) {
+      Skeleton s;
+      for (const auto& q : p["coco17"]) s.points_world.emplace_back(q[0], q[1], q[2]);
+      s.scores.assign(s.points_world.size(), 1.0f);
+      skeletons.push_back(std::move(s));
+      true_pixels += p["mask_pixels"].get<size_t>();
+    }
+    auto mask = (*masker)->MakeMask(frame, skeletons);
+    EXPECT_TRUE(mask.ok()) << mask.status().ToString();
+    if (!mask.ok()) return {};
+    for (size_t i = 0; i < mask->size(); ++i) mask_pixels += mask->data()[i] != 0;
+    for (const auto& p : f["people"]) {
+      for (int k = 0; k < 17; ++k) {
+        if (!p["coco17_visible"][k].get<bool>()) continue;
+        ++visible;
+        const int x = static_cast<int>(std::lround(p["coco17_px"][k][0].get<double>()));
+        const int y = static_cast<int>(std::lround(p["coco17_px"][k][1].get<double>()));
+        hits += mask->Contains(x, y) && (*mask)(x, y) != 0;
+      }
+    }
+  }
+  Figures out;
+  out.keypoint_hits = static_cast<double>(hits) / std::max<size_t>(visible, 1);
+  out.area_ratio = static_cast<double>(mask_pixels) / std::max<size_t>(true_pixels, 1);
+  std::printf(
+      "segmentation %s on %zu frames: %.3f of %zu visible keypoints on the mask, mask "
+      "area %.3f x the true area\n",
+      model.c_str(), j["frames"].size(), out.keypoint_hits, visible, out.area_ratio);
+  return out;
+}
+
+TEST(SegmentationMaskerTest, BlazePoseSegmentsTheSyntheticPeople) {
+  if (const std::string why = testing::MissingModel(DefaultModelDir() / "blazepose-full.onnx");
+      !why.empty()) {
+    GTEST_SKIP() << why;
+  }
+  const Figures f = Measure("blazepose");
+  EXPECT_GT(f.keypoint_hits, 0.9);
+  EXPECT_GT(f.area_ratio, 0.8);
+  EXPECT_LT(f.area_ratio, 1.3);
+}
+
+TEST(SegmentationMaskerTest, SelfieSegmentsTheSyntheticPeople) {
+  if (const std::string why = testing::MissingModel(DefaultModelDir() / "selfie-segmentation.onnx");
+      !why.empty()) {
+    GTEST_SKIP() << why;
+  }
+  const Figures f = Measure("selfie");
+  EXPECT_GT(f.keypoint_hits, 0.85);
+  EXPECT_GT(f.area_ratio, 0.7);
+  EXPECT_LT(f.area_ratio, 1.4);
+}
+
+}  // namespace
+}  // namespace hybridmap::people
