@@ -24,3 +24,8 @@ hybridmap_test(run_people_test
   SOURCES run_people_test.cc
   DEPS hybridmap::server hybridmap::sim hybridmap::eval
   LABELS "integration;model")
+
+hybridmap_test(people_masks_test
+  SOURCES people_masks_test.cc
+  DEPS hybridmap::people hybridmap::sim hybridmap::eval hybridmap::io nlohmann_json::nlohmann_json
+  LABELS "integration;model")

@@ -31,9 +31,13 @@ Status BoundingVolumeOptions::Validate() const {
 }
 
 Status SegmentationMaskerOptions::Validate() const {
-  if (model != "blazepose" && model != "selfie") {
+  if (model != "blazepose" && model != "selfie" && model != "blazepose+selfie") {
     return InvalidArgumentError("segmentation.model = '" + model +
-                                "' is not one of blazepose, selfie");
+                                "' is not one of blazepose, selfie, blazepose+selfie");
+  }
+  if (crop != "auto" && crop != "body" && crop != "visible") {
+    return InvalidArgumentError("segmentation.crop = '" + crop +
+                                "' is not one of auto, body, visible");
   }
   if (threads < 1 || threads > 16)
     return InvalidArgumentError(fmt::format("segmentation.threads = {} must be in 1..16", threads));
@@ -48,6 +52,10 @@ Status SegmentationMaskerOptions::Validate() const {
   if (!(min_keypoint_score >= 0 && min_keypoint_score <= 1)) {
     return InvalidArgumentError(
         fmt::format("segmentation.min_keypoint_score = {} must be in [0, 1]", min_keypoint_score));
+  }
+  if (min_seen_keypoints < 1 || min_seen_keypoints > 33) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.min_seen_keypoints = {} must be in 1..33", min_seen_keypoints));
   }
   if (max_people < 1 || max_people > 32) {
     return InvalidArgumentError(
@@ -86,6 +94,10 @@ Status PeopleMaskerOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("masker.dilation_px = {} must be in 0..100", dilation_px));
   }
+  if (!(union_fallback_share >= 0 && union_fallback_share <= 1)) {
+    return InvalidArgumentError(
+        fmt::format("masker.union_fallback_share = {} must be in [0, 1]", union_fallback_share));
+  }
   std::vector<std::string> types{type};
   if (type == "union") {
     types = SplitList(union_of);
@@ -117,22 +129,46 @@ Mask DilateMask(const Mask& mask, int px) {
   return out;
 }
 
-UnionMasker::UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts)
-    : parts_(std::move(parts)) {
+UnionMasker::UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts, double fallback_share)
+    : parts_(std::move(parts)), fallback_share_(fallback_share) {
   HM_CHECK(!parts_.empty());
   for (const auto& p : parts_) HM_CHECK(p != nullptr);
+  HM_CHECK(fallback_share >= 0.0 && fallback_share <= 1.0);
 }
 
 StatusOr<Mask> UnionMasker::MakeMask(const Frame& frame,
                                      const std::vector<Skeleton>& skeletons) const {
-  HM_ASSIGN_OR_RETURN(Mask out, parts_[0]->MakeMask(frame, skeletons));
-  for (size_t k = 1; k < parts_.size(); ++k) {
-    HM_ASSIGN_OR_RETURN(const Mask m, parts_[k]->MakeMask(frame, skeletons));
-    if (m.width() != out.width() || m.height() != out.height()) {
-      return InternalError(fmt::format("union masker: part {} gave a {}x{} mask, part 0 {}x{}", k,
-                                       m.width(), m.height(), out.width(), out.height()));
+  auto same_size = [](const Mask& a, const Mask& b, size_t k) {
+    if (a.width() == b.width() && a.height() == b.height()) return Status::Ok();
+    return InternalError(fmt::format("union masker: part {} gave a {}x{} mask, part 0 {}x{}", k,
+                                     b.width(), b.height(), a.width(), a.height()));
+  };
+  if (fallback_share_ <= 0.0) {
+    HM_ASSIGN_OR_RETURN(Mask out, parts_[0]->MakeMask(frame, skeletons));
+    for (size_t k = 1; k < parts_.size(); ++k) {
+      HM_ASSIGN_OR_RETURN(const Mask m, parts_[k]->MakeMask(frame, skeletons));
+      HM_RETURN_IF_ERROR(same_size(out, m, k));
+      for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= m.data()[i];
     }
-    for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= m.data()[i];
+    return out;
+  }
+  Mask out(frame.color_camera.width, frame.color_camera.height, 0);
+  for (const Skeleton& s : skeletons) {
+    const std::vector<Skeleton> one{s};
+    HM_ASSIGN_OR_RETURN(const Mask first, parts_[0]->MakeMask(frame, one));
+    HM_RETURN_IF_ERROR(same_size(out, first, 0));
+    for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= first.data()[i];
+    for (size_t k = 1; k < parts_.size(); ++k) {
+      HM_ASSIGN_OR_RETURN(const Mask m, parts_[k]->MakeMask(frame, one));
+      HM_RETURN_IF_ERROR(same_size(out, m, k));
+      size_t area = 0, covered = 0;
+      for (size_t i = 0; i < m.size(); ++i) {
+        area += m.data()[i] != 0;
+        covered += m.data()[i] != 0 && first.data()[i] != 0;
+      }
+      if (static_cast<double>(covered) >= fallback_share_ * static_cast<double>(area)) continue;
+      for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= m.data()[i];
+    }
   }
   return out;
 }
@@ -291,7 +327,7 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptio
       HM_ASSIGN_OR_RETURN(std::unique_ptr<PeopleMasker> part, MakeSingleMasker(t, options));
       parts.push_back(std::move(part));
     }
-    masker = std::make_unique<UnionMasker>(std::move(parts));
+    masker = std::make_unique<UnionMasker>(std::move(parts), options.union_fallback_share);
   } else {
     HM_ASSIGN_OR_RETURN(masker, MakeSingleMasker(options.type, options));
   }

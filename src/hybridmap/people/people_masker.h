@@ -8,7 +8,8 @@
 ///   "bounding_volumes"  capsules and spheres around the skeletons' bones (BoundingVolumeMasker)
 ///   "segmentation"      a learned person segmentation on a crop around each skeleton's
 ///                       projection (SegmentationMasker, segmentation_masker.h)
-///   "union"             the OR of the maskers named in `union_of`
+///   "union"             the OR of the maskers named in `union_of`, or with `union_fallback_share`
+///                       the first of them, and the others only for the people it misses
 /// and `dilation_px` grows the mask of any of them.
 
 #include <memory>
@@ -62,9 +63,9 @@ struct BoundingVolumeOptions {
 };
 
 /// The learned segmentation masker (SegmentationMasker): for each skeleton, the box of its
-/// projected keypoints (those with a score of at least `min_keypoint_score`, in front of the
-/// camera), grown by `box_margin` of its larger side on every side, is where the person is
-/// segmented: the person probabilities are pasted back inside it and thresholded at `threshold`.
+/// projected keypoints (in front of the camera; see box_from_all_keypoints), grown by `box_margin`
+/// of its larger side on every side, is where the person is segmented: the person probabilities are
+/// pasted back inside it and thresholded at `threshold`.
 ///   model "blazepose": BlazePose GHUM full's `segmentation` output (blazepose-full.onnx) on the
 ///     person's square crop (MediaPipe's region: centred on the mid-hip, 2.5 x 1.15 the distance
 ///     to the farthest keypoint, upright; the box's square without hips and shoulders);
@@ -81,18 +82,32 @@ struct SegmentationMaskerOptions {
   /// The box of the projected keypoints grows by this share of its larger side on every side
   /// (keypoints are joints: the head top, hands, feet and flesh lie outside them).
   double box_margin = 0.15;
+  /// A person is segmented when at least `min_seen_keypoints` of its keypoints reach
+  /// `min_keypoint_score` (a person nobody sees, hidden behind furniture, is not); its box holds
+  /// those keypoints, or with `box_from_all_keypoints` every keypoint (a close person's hidden
+  /// or unsure joints still bound its body).
   double min_keypoint_score = 0.3;
+  int min_seen_keypoints = 1;
+  bool box_from_all_keypoints = true;
+  /// The network's square: "body" (the whole person: MediaPipe's region, or the box's square),
+  /// "visible" (the square around the box clipped to the image: a close person cut by the
+  /// image border fills it) or "auto" (measured best: body for blazepose, visible for selfie).
+  std::string crop = "auto";
   /// At most this many people (the largest boxes) are segmented per frame.
   int max_people = 6;
 
   template <typename V>
   void Visit(V& v) {
-    v("model", model, "blazepose (BlazePose GHUM segmentation) or selfie (MediaPipe selfie)");
+    v("model", model, "blazepose (BlazePose GHUM), selfie (MediaPipe selfie) or blazepose+selfie");
     v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
     v("threads", threads, "ONNX Runtime intra-op threads (1-16)");
     v("threshold", threshold, "person probability threshold (0-1)");
     v("box_margin", box_margin, "person box growth per side, share of its height (0-1)");
-    v("min_keypoint_score", min_keypoint_score, "keypoints below do not define the box (0-1)");
+    v("min_keypoint_score", min_keypoint_score, "score of a seen keypoint (0-1)");
+    v("min_seen_keypoints", min_seen_keypoints, "seen keypoints a person needs (1-33)");
+    v("box_from_all_keypoints", box_from_all_keypoints,
+      "the box holds every keypoint, not only seen ones");
+    v("crop", crop, "network square: auto, body (the whole person) or visible (its part in view)");
     v("max_people", max_people, "people segmented per frame (1-32)");
   }
   Status Validate() const;
@@ -104,6 +119,10 @@ struct PeopleMaskerOptions {
   std::string type = "bounding_volumes";
   /// type "union": the maskers ORed, comma-separated (any types but "union").
   std::string union_of = "segmentation,bounding_volumes";
+  /// type union: 0 = the OR of every part. Above 0, per person: the first part's mask, and
+  /// another part's mask of that person too where the first covers less than this share of it
+  /// (a fallback for the people that, say, the segmentation misses).
+  double union_fallback_share = 0.0;
   /// Square dilation of the final mask (pixels; 0 = none).
   int dilation_px = 0;
   BoundingVolumeOptions bounding_volumes;
@@ -120,6 +139,8 @@ struct PeopleMaskerOptions {
   void VisitSelection(V& v) {
     v("type", type, "people masker: bounding_volumes, segmentation or union");
     v("union_of", union_of, "type union: the maskers ORed, comma-separated");
+    v("union_fallback_share", union_fallback_share,
+      "type union: 0 = OR all; else per person the first, the others where it covers less (0-1)");
     v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
     v("segmentation", segmentation, "type segmentation: the learned person segmentation");
   }
@@ -158,16 +179,20 @@ class BoundingVolumeMasker final : public PeopleMasker {
   BoundingVolumeOptions options_;
 };
 
-/// The OR of several maskers (all must give masks of the frame's size).
+/// The OR of several maskers (all must give masks of the frame's size); with a fallback share
+/// (PeopleMaskerOptions::union_fallback_share) each person is masked alone: the first part's
+/// mask, and each other part's mask of that person when the first covers less than the share.
 class UnionMasker final : public PeopleMasker {
  public:
-  /// `parts` must not be empty or hold null.
-  explicit UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts);
+  /// `parts` must not be empty or hold null; 0 <= fallback_share <= 1.
+  explicit UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts,
+                       double fallback_share = 0.0);
   StatusOr<Mask> MakeMask(const Frame& frame,
                           const std::vector<Skeleton>& skeletons) const override;
 
  private:
   std::vector<std::unique_ptr<PeopleMasker>> parts_;
+  double fallback_share_;
 };
 
 /// Another masker's mask, dilated.

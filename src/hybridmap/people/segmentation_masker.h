@@ -8,7 +8,8 @@
 ///
 /// Models (tools/models, Apache-2.0, MediaPipe): "blazepose" runs blazepose-full.onnx (BlazePose
 /// GHUM full with its `segmentation` output, 256x256) on MediaPipe's rotated square region of
-/// the person; "selfie" runs selfie-segmentation.onnx (256x256) on the square around the box.
+/// the person; "selfie" runs selfie-segmentation.onnx (256x256) on the square around the box's
+/// part in the image; "blazepose+selfie" runs both and keeps the larger probability.
 
 #include <memory>
 #include <vector>
@@ -23,10 +24,12 @@
 namespace hybridmap::people {
 
 /// Where one person is segmented: the grown box of its projected keypoints (clipped to the
-/// image; the mask stays inside it) and the square region given to the network.
+/// image; the mask stays inside it) and the squares that may be given to a network.
 struct SegmentationCrop {
   Box2d box_px;
-  PersonRoi roi;
+  PersonRoi body;        // MediaPipe's region (with hips and shoulders), else box_square
+  PersonRoi box_square;  // the square around the grown box (before clipping), upright
+  PersonRoi visible;     // the square around the clipped box, upright
 };
 
 /// The crops of the skeletons in an image of `camera` at `world_from_camera`, largest box first,
@@ -39,7 +42,7 @@ StatusOr<std::vector<SegmentationCrop>> SegmentationCrops(const PinholeCamera& c
 
 class SegmentationMasker final : public PeopleMasker {
  public:
-  /// Loads the model of options.model; NotFound naming the missing file, FailedPrecondition
+  /// Loads the model(s) of options.model; NotFound naming the missing file, FailedPrecondition
   /// without ONNX Runtime, InvalidArgument for bad options or a model of the wrong shape.
   static StatusOr<std::unique_ptr<SegmentationMasker>> Create(
       const SegmentationMaskerOptions& options);
@@ -53,11 +56,18 @@ class SegmentationMasker final : public PeopleMasker {
                                        const std::vector<Skeleton>& skeletons) const;
 
  private:
-  SegmentationMasker(const SegmentationMaskerOptions& options, std::unique_ptr<OnnxModel> model,
-                     size_t output_index);
+  struct Network {
+    std::unique_ptr<OnnxModel> model;
+    size_t output_index = 0;  // of the `segmentation` output
+    bool blazepose = false;
+  };
+  SegmentationMasker(const SegmentationMaskerOptions& options, std::vector<Network> networks)
+      : options_(options), networks_(std::move(networks)) {}
+  /// The square that `network` is given for `crop`.
+  const PersonRoi& Square(const Network& network, const SegmentationCrop& crop) const;
+
   SegmentationMaskerOptions options_;
-  std::unique_ptr<OnnxModel> model_;
-  size_t output_index_;  // of the `segmentation` output
+  std::vector<Network> networks_;
 };
 
 }  // namespace hybridmap::people

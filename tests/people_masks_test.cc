@@ -1,0 +1,317 @@
+// People masks against the ground-truth masks of synthetic populated sequences: the paper's
+// Table III protocol (IoU, F1, coverage ratio per frame, averaged per sequence, then over the
+// sequences), for every masker variant on two skeleton sources: the ground-truth skeletons (the
+// upper bound of skeleton-driven maskers) and MoveNet's. Asserts the quality of the
+// segmentation masker and of its union with the bounding volumes. Labels: integration, model.
+//
+// By default it generates one short sequence. To print the table of docs/evaluation.md on other
+// `hybridmap sim` sequences: HYBRIDMAP_MASK_SEQUENCES=dir1:dir2:... (colon-separated), and
+// optionally HYBRIDMAP_MASKERS="name:key=value,key=value;name2:..." (keys of
+// people::PeopleMaskerOptions) to measure other variants; HYBRIDMAP_MASK_SOURCES=truth,movenet
+// picks the skeleton sources; HYBRIDMAP_MASK_DUMP=dir writes every mask as
+// dir/SOURCE/VARIANT/SEQUENCE-INDEX/frame-NNNNNN.mask.png (for a look, or `hybridmap eval-masks`).
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "hybridmap/core/config.h"
+#include "hybridmap/core/timing.h"
+#include "hybridmap/eval/mask_metrics.h"
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/io/sequence.h"
+#include "hybridmap/people/model_testing.h"
+#include "hybridmap/people/people_masker.h"
+#include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/sim/simulator.h"
+
+namespace hybridmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Frames whose true mask has fewer pixels hold nobody (or a sliver) and are not scored.
+constexpr size_t kMinTruthPixels = 50;
+
+std::vector<std::string> Split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, sep);) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+struct Variant {
+  std::string name;
+  std::vector<std::string> overrides;  // of people::PeopleMaskerOptions
+};
+
+// The table's rows (docs/evaluation.md); `checked` marks the ones the test asserts on, which are
+// all that run without HYBRIDMAP_MASK_SEQUENCES.
+struct TableVariant {
+  Variant variant;
+  bool checked = false;
+};
+
+std::vector<TableVariant> TableVariants() {
+  const std::string d = "dilation_px=3", fallback = "union_fallback_share=0.05";
+  const std::string bp = "segmentation.model=blazepose", sf = "segmentation.model=selfie",
+                    both = "segmentation.model=blazepose+selfie";
+  return {
+      {{"bounding volumes", {"type=bounding_volumes"}}, true},
+      {{"bounding volumes, dilated", {"type=bounding_volumes", d}}},
+      {{"segmentation blazepose", {"type=segmentation", bp}}, true},
+      {{"segmentation blazepose, dilated", {"type=segmentation", bp, d}}},
+      {{"segmentation selfie", {"type=segmentation", sf}}, true},
+      {{"segmentation selfie, dilated", {"type=segmentation", sf, d}}},
+      {{"segmentation blazepose+selfie", {"type=segmentation", both}}},
+      {{"blazepose OR bounding volumes", {"type=union", bp}}},
+      {{"blazepose, volumes fallback", {"type=union", bp, fallback}}, true},
+      {{"blazepose, volumes fallback, dilated", {"type=union", bp, fallback, d}}},
+      {{"blazepose+selfie, volumes fallback", {"type=union", both, fallback}}},
+  };
+}
+
+std::vector<Variant> Variants(bool table) {
+  const char* env = std::getenv("HYBRIDMAP_MASKERS");
+  if (env == nullptr || *env == 0) {
+    std::vector<Variant> out;
+    for (const TableVariant& v : TableVariants()) {
+      if (table || v.checked) out.push_back(v.variant);
+    }
+    return out;
+  }
+  std::vector<Variant> out;
+  for (const std::string& item : Split(env, ';')) {
+    const size_t colon = item.find(':');
+    Variant v;
+    v.name = item.substr(0, colon);
+    if (colon != std::string::npos) v.overrides = Split(item.substr(colon + 1), ',');
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+struct Sequence {
+  std::unique_ptr<FrameSource> source;
+  nlohmann::json truth;  // skeletons.json
+};
+
+std::vector<people::Skeleton> TruthSkeletons(const nlohmann::json& frame) {
+  std::vector<people::Skeleton> out;
+  for (const auto& p : frame["people"]) {
+    people::Skeleton s;
+    s.keypoint_set = people::KeypointSetId::kCoco17;
+    for (const auto& q : p["coco17"])
+      s.points_world.emplace_back(q[0].get<double>(), q[1].get<double>(), q[2].get<double>());
+    // A perfect detector's confidence: 1 where the keypoint is seen, 0 where it is hidden
+    // (the bounding volumes use every keypoint; the segmentation's boxes the seen ones).
+    for (const auto& v : p["coco17_visible"]) s.scores.push_back(v.get<bool>() ? 1.0f : 0.0f);
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+struct Row {
+  MaskMetrics mean;  // per frame, per sequence, then over the sequences
+  double ms_per_frame = 0;
+  size_t frames = 0;
+};
+
+class PeopleMasksTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (const char* model :
+         {"blazepose-full.onnx", "selfie-segmentation.onnx", "movenet-multipose-256x192.onnx"}) {
+      if (const std::string why = people::testing::MissingModel(people::DefaultModelDir() / model);
+          !why.empty()) {
+        GTEST_SKIP() << why;
+      }
+    }
+    std::vector<fs::path> dirs;
+    if (const char* env = std::getenv("HYBRIDMAP_MASK_SEQUENCES"); env != nullptr && *env) {
+      for (const std::string& d : Split(env, ':')) dirs.emplace_back(d);
+    } else {
+      root_ =
+          fs::temp_directory_path() / ("hybridmap_people_masks_test_" + std::to_string(getpid()));
+      fs::remove_all(root_);
+      sim::SimOptions sim;
+      sim.seed = 2;
+      sim.frames = 16;
+      sim.fps = 2;
+      sim.people = 2;
+      sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
+      sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+      ASSERT_TRUE(sim::WriteSimSequence(sim, root_).ok());
+      dirs.push_back(root_);
+    }
+    for (const fs::path& dir : dirs) {
+      auto source = OpenSequence(dir);
+      ASSERT_TRUE(source.ok()) << source.status().ToString();
+      std::ifstream file(dir / "skeletons.json");
+      ASSERT_TRUE(file) << "no skeletons.json in " << dir;
+      sequences_.push_back({std::move(*source), nlohmann::json::parse(file)});
+    }
+  }
+  void TearDown() override {
+    if (!root_.empty()) fs::remove_all(root_);
+  }
+
+  // The skeletons of every frame of every sequence from `source_name` ("truth" or "movenet").
+  std::vector<std::vector<std::vector<people::Skeleton>>> Skeletons(const std::string& name) {
+    std::unique_ptr<people::SkeletonDetector> detector;
+    if (name != "truth") {
+      people::SkeletonDetectorOptions options;
+      options.type = name;
+      auto made = people::MakeSkeletonDetector(options);
+      EXPECT_TRUE(made.ok()) << made.status().ToString();
+      if (!made.ok()) return {};
+      detector = std::move(*made);
+    }
+    std::vector<std::vector<std::vector<people::Skeleton>>> out;
+    for (const Sequence& s : sequences_) {
+      out.emplace_back();
+      for (int i = 0; i < s.source->size(); ++i) {
+        if (detector == nullptr) {
+          out.back().push_back(TruthSkeletons(s.truth["frames"][i]));
+          continue;
+        }
+        auto frame = s.source->Read(i);
+        EXPECT_TRUE(frame.ok());
+        people::DetectorFrame in;
+        in.color = &frame->color;
+        in.camera = frame->color_camera;
+        in.world_from_camera = frame->world_from_camera;
+        in.floor_known = true;
+        if (frame->depth.has_value()) in.depth = &*frame->depth;
+        auto found = detector->Detect(in);
+        EXPECT_TRUE(found.ok()) << found.status().ToString();
+        std::vector<people::Skeleton> skeletons;
+        if (found.ok()) {
+          for (auto& p : *found) {
+            if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
+          }
+        }
+        out.back().push_back(std::move(skeletons));
+      }
+    }
+    return out;
+  }
+
+  Row Evaluate(const std::string& source, const Variant& variant,
+               const std::vector<std::vector<std::vector<people::Skeleton>>>& skeletons) {
+    const char* dump = std::getenv("HYBRIDMAP_MASK_DUMP");
+    people::PeopleMaskerOptions options;
+    for (const std::string& o : variant.overrides) {
+      const Status st = config::ApplyOverride(o, &options);
+      EXPECT_TRUE(st.ok()) << st.ToString();
+    }
+    auto masker = people::MakePeopleMasker(options);
+    EXPECT_TRUE(masker.ok()) << masker.status().ToString();
+    Row row;
+    if (!masker.ok()) return row;
+    MaskMetricsAccumulator over_sequences;
+    double seconds = 0;
+    size_t calls = 0;
+    for (size_t q = 0; q < sequences_.size(); ++q) {
+      MaskMetricsAccumulator frames;
+      for (int i = 0; i < sequences_[q].source->size(); ++i) {
+        auto frame = sequences_[q].source->Read(i);
+        EXPECT_TRUE(frame.ok() && frame->people_mask.has_value());
+        if (!frame.ok() || !frame->people_mask.has_value()) return row;
+        const Stopwatch watch;
+        auto mask = (*masker)->MakeMask(*frame, skeletons[q][static_cast<size_t>(i)]);
+        seconds += watch.ElapsedS();
+        ++calls;
+        EXPECT_TRUE(mask.ok()) << mask.status().ToString();
+        if (!mask.ok()) return row;
+        if (dump != nullptr && *dump) {
+          const fs::path dir = fs::path(dump) / source / variant.name / std::to_string(q);
+          fs::create_directories(dir);
+          EXPECT_TRUE(
+              WriteMaskPng(dir / fmt::format("frame-{:06d}.mask.png", frame->index), *mask).ok());
+        }
+        auto m = CompareMasks(*mask, *frame->people_mask);
+        EXPECT_TRUE(m.ok());
+        if (m->truth_pixels < kMinTruthPixels) continue;
+        if (std::getenv("HYBRIDMAP_MASK_VERBOSE") != nullptr) {
+          std::printf(
+              "  %s %s seq %zu frame %d: truth %zu px, mask %zu px, IoU %.3f, coverage "
+              "%.3f\n",
+              source.c_str(), variant.name.c_str(), q, frame->index, m->truth_pixels,
+              m->estimate_pixels, m->iou, m->coverage);
+        }
+        frames.Add(*m);
+      }
+      if (frames.frames() == 0) continue;
+      row.frames += frames.frames();
+      MaskMetrics mean = frames.Mean();
+      over_sequences.Add(mean);
+    }
+    row.mean = over_sequences.Mean();
+    row.ms_per_frame = 1e3 * seconds / std::max<size_t>(calls, 1);
+    return row;
+  }
+
+  fs::path root_;
+  std::vector<Sequence> sequences_;
+};
+
+TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
+  std::vector<std::string> sources{"truth", "movenet"};
+  if (const char* env = std::getenv("HYBRIDMAP_MASK_SOURCES"); env != nullptr && *env)
+    sources = Split(env, ',');
+  std::map<std::pair<std::string, std::string>, Row> rows;
+  std::printf("| skeletons | masker | IoU | F1 | coverage | ms / frame | frames |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const std::string& source : sources) {
+    const auto skeletons = Skeletons(source);
+    ASSERT_EQ(skeletons.size(), sequences_.size());
+    for (const Variant& v :
+         Variants(/*table=*/std::getenv("HYBRIDMAP_MASK_SEQUENCES") != nullptr)) {
+      const Row r = Evaluate(source, v, skeletons);
+      rows[{source, v.name}] = r;
+      std::printf("| %s | %s | %.3f | %.3f | %.3f | %.1f | %zu |\n", source.c_str(), v.name.c_str(),
+                  r.mean.iou, r.mean.f1, r.mean.coverage, r.ms_per_frame, r.frames);
+      std::fflush(stdout);
+    }
+  }
+  if (std::getenv("HYBRIDMAP_MASKERS") != nullptr) return;  // a measurement, not the checks
+  auto at = [&](const std::string& source, const std::string& name) -> const MaskMetrics& {
+    return rows[{source, name}].mean;
+  };
+  if (rows.count({"truth", "segmentation blazepose"}) == 0) return;
+  // On true skeletons the segmentation is far tighter than the volumes; the volumes' fallback
+  // for the people it misses raises its coverage and keeps its IoU. (The goal, above the
+  // paper's Mask R-CNN at coverage 0.986 and IoU 0.769, is not reached on these sequences: see
+  // docs/evaluation.md.) The figures measured on the default sequence are in the comments.
+  const MaskMetrics& volumes = at("truth", "bounding volumes");              // 0.471, 1.000
+  const MaskMetrics& blazepose = at("truth", "segmentation blazepose");      // 0.744, 0.779
+  const MaskMetrics& selfie = at("truth", "segmentation selfie");            // 0.713, 0.739
+  const MaskMetrics& fallback = at("truth", "blazepose, volumes fallback");  // 0.770, 0.846
+  EXPECT_GT(volumes.coverage, 0.97);
+  EXPECT_GT(blazepose.iou, 0.68);
+  EXPECT_GT(blazepose.coverage, 0.72);
+  EXPECT_GT(blazepose.iou, volumes.iou + 0.2);
+  EXPECT_GT(selfie.iou, 0.64);
+  EXPECT_GT(selfie.coverage, 0.68);
+  EXPECT_GT(fallback.coverage, blazepose.coverage + 0.04);
+  EXPECT_GT(fallback.iou, blazepose.iou - 0.02);
+  // MoveNet misses people the masks then miss too, but what it finds is segmented.
+  if (rows.count({"movenet", "segmentation blazepose"}) != 0) {
+    EXPECT_GT(at("movenet", "segmentation blazepose").iou, 0.3);
+    EXPECT_GT(at("movenet", "segmentation blazepose").iou, at("movenet", "bounding volumes").iou);
+  }
+}
+
+}  // namespace
+}  // namespace hybridmap
