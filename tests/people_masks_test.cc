@@ -62,8 +62,24 @@ struct TableVariant {
   bool checked = false;
 };
 
+// Body-sized bounding volumes (about the synthetic people's limb radii; the hands, feet and
+// head a little short): too tight alone, but a good fallback for the segmentation.
+const std::vector<std::string> kBodyVolumes{
+    "bounding_volumes.forearm_radius_m=0.07",    "bounding_volumes.forearm_stretch=1.4",
+    "bounding_volumes.upper_arm_radius_m=0.08",  "bounding_volumes.upper_arm_stretch=1.1",
+    "bounding_volumes.thigh_base_radius_m=0.12", "bounding_volumes.thigh_top_radius_m=0.09",
+    "bounding_volumes.thigh_stretch=1.1",        "bounding_volumes.shin_radius_m=0.08",
+    "bounding_volumes.shin_stretch=1.2",         "bounding_volumes.torso_radius_m=0.2",
+    "bounding_volumes.head_radius_factor=0.6"};
+
+std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
 std::vector<TableVariant> TableVariants() {
-  const std::string d = "dilation_px=3", fallback = "union_fallback_share=0.05";
+  const std::string d = "dilation_px=3", fallback = "union_fallback_share=0.05",
+                    body_fallback = "union_fallback_share=0.3";
   const std::string bp = "segmentation.model=blazepose", sf = "segmentation.model=selfie",
                     both = "segmentation.model=blazepose+selfie";
   return {
@@ -78,6 +94,12 @@ std::vector<TableVariant> TableVariants() {
       {{"blazepose, volumes fallback", {"type=union", bp, fallback}}, true},
       {{"blazepose, volumes fallback, dilated", {"type=union", bp, fallback, d}}},
       {{"blazepose+selfie, volumes fallback", {"type=union", both, fallback}}},
+      {{"body-sized volumes", Join({"type=bounding_volumes"}, kBodyVolumes)}},
+      {{"blazepose, body-sized volumes fallback",
+        Join({"type=union", bp, body_fallback}, kBodyVolumes)},
+       true},
+      {{"blazepose+selfie, body-sized volumes fallback",
+        Join({"type=union", both, body_fallback}, kBodyVolumes)}},
   };
 }
 
@@ -285,7 +307,8 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
       std::fflush(stdout);
     }
   }
-  if (std::getenv("HYBRIDMAP_MASKERS") != nullptr) return;  // a measurement, not the checks
+  // Other maskers or sequences make it a measurement: the checks are for the default sequence.
+  if (std::getenv("HYBRIDMAP_MASKERS") != nullptr || root_.empty()) return;
   auto at = [&](const std::string& source, const std::string& name) -> const MaskMetrics& {
     return rows[{source, name}].mean;
   };
@@ -306,6 +329,9 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   EXPECT_GT(selfie.coverage, 0.68);
   EXPECT_GT(fallback.coverage, blazepose.coverage + 0.04);
   EXPECT_GT(fallback.iou, blazepose.iou - 0.02);
+  const MaskMetrics& body = at("truth", "blazepose, body-sized volumes fallback");
+  EXPECT_GT(body.coverage, fallback.coverage);
+  EXPECT_GT(body.iou, blazepose.iou - 0.02);
   // MoveNet misses people the masks then miss too, but what it finds is segmented.
   if (rows.count({"movenet", "segmentation blazepose"}) != 0) {
     EXPECT_GT(at("movenet", "segmentation blazepose").iou, 0.3);

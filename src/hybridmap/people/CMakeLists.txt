@@ -29,3 +29,7 @@ hybridmap_test(people_model_test
 hybridmap_benchmark(people_benchmark
   SOURCES people_benchmark.cc
   DEPS hybridmap::people)
+
+hybridmap_benchmark(masker_benchmark
+  SOURCES masker_benchmark.cc
+  DEPS hybridmap::people nlohmann_json::nlohmann_json)

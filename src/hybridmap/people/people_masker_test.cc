@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "hybridmap/people/segmentation_masker.h"
+
 namespace hybridmap::people {
 namespace {
 
@@ -149,6 +151,93 @@ TEST(PeopleMaskerFactoryTest, DilateMaskIsASquare) {
   m(0, 0) = kMaskOn;
   EXPECT_EQ(DilateMask(m, 1)(1, 1), kMaskOn);
   EXPECT_EQ(DilateMask(m, 0)(1, 1), 0);
+}
+
+// Masks only the people left of x = 0 (world), with their bounding volumes.
+class LeftOnlyMasker final : public PeopleMasker {
+ public:
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override {
+    std::vector<Skeleton> left;
+    for (const Skeleton& s : skeletons) {
+      if (s.points_world[0].x() < 0) left.push_back(s);
+    }
+    return volumes_.MakeMask(frame, left);
+  }
+
+ private:
+  BoundingVolumeMasker volumes_{BoundingVolumeOptions()};
+};
+
+size_t Count(const Mask& m) {
+  size_t n = 0;
+  for (size_t i = 0; i < m.size(); ++i) n += m.data()[i] != 0;
+  return n;
+}
+
+TEST(UnionMaskerTest, FallbackJoinsOnlyForThePeopleTheFirstMisses) {
+  const Frame f = TestFrame();
+  const std::vector<Skeleton> people{Standing(-0.6), Standing(0.6)};
+  BoundingVolumeMasker volumes{BoundingVolumeOptions()};
+  auto all = volumes.MakeMask(f, people);
+  auto right = volumes.MakeMask(f, {people[1]});
+  ASSERT_TRUE(all.ok() && right.ok());
+  auto make = [](double share) {
+    std::vector<std::unique_ptr<PeopleMasker>> parts;
+    parts.push_back(std::make_unique<LeftOnlyMasker>());
+    parts.push_back(std::make_unique<BoundingVolumeMasker>(BoundingVolumeOptions()));
+    return UnionMasker(std::move(parts), share);
+  };
+  // The left person is covered by the first part; the right one falls back to the volumes:
+  // the union is all the volumes, as the plain OR.
+  auto fallback = make(0.5).MakeMask(f, people);
+  auto plain = make(0.0).MakeMask(f, people);
+  ASSERT_TRUE(fallback.ok() && plain.ok());
+  EXPECT_EQ(Count(*fallback), Count(*all));
+  EXPECT_EQ(Count(*plain), Count(*all));
+  // Only the right person: the first part gives nothing, the volumes fall back.
+  auto alone = make(0.5).MakeMask(f, {people[1]});
+  ASSERT_TRUE(alone.ok());
+  EXPECT_EQ(Count(*alone), Count(*right));
+  EXPECT_GT(Count(*right), 100u);
+}
+
+TEST(SegmentationCropsTest, BoxesOfTheProjectedKeypoints) {
+  const Frame f = TestFrame();  // 120x90, f = 60 px, people 3 m ahead: 1 m = 20 px
+  SegmentationMaskerOptions options;
+  options.box_margin = 0.1;
+  Skeleton hidden = Standing(0.0);
+  hidden.scores.assign(17, 0.1f);  // nobody sees this one
+  Skeleton behind = Standing(0.0);
+  for (auto& p : behind.points_world) p.z() = -3;
+  auto crops = SegmentationCrops(f.color_camera, f.world_from_camera,
+                                 {Standing(-1.0), hidden, behind, Standing(2.9)}, options);
+  ASSERT_TRUE(crops.ok()) << crops.status().ToString();
+  ASSERT_EQ(crops->size(), 2u);
+  // Largest first: the person at x = -1 m (the other is cut by the image border).
+  const SegmentationCrop& c = (*crops)[0];
+  // Keypoints from x -1.25..-0.75 m, y -0.72..0.85 m: 10 x 31.4 px, margin 3.14 px.
+  EXPECT_NEAR(c.box_px.min_x, 59.5 - 25 - 3.14, 0.05);
+  EXPECT_NEAR(c.box_px.max_x, 59.5 - 15 + 3.14, 0.05);
+  EXPECT_NEAR(c.box_px.min_y, 44.5 - 14.4 - 3.14, 0.05);
+  EXPECT_NEAR(c.box_px.max_y, 44.5 + 17 + 3.14, 0.05);
+  // MediaPipe's region: centred on the mid-hip, upright.
+  EXPECT_NEAR(c.body.centre_px.x(), 59.5 - 20, 1e-6);
+  EXPECT_NEAR(c.body.centre_px.y(), 44.5, 1e-6);
+  EXPECT_NEAR(c.body.rotation_rad, 0.0, 1e-9);
+  EXPECT_GT(c.body.side_px, c.box_px.height());
+  // The one cut by the right border is clipped to the image.
+  EXPECT_EQ((*crops)[1].box_px.max_x, 120.0);
+  EXPECT_NEAR((*crops)[1].visible.side_px, (*crops)[1].box_px.height(), 1e-9);
+  options.max_people = 1;
+  crops = SegmentationCrops(f.color_camera, f.world_from_camera, {Standing(2.9), Standing(-1.0)},
+                            options);
+  ASSERT_TRUE(crops.ok());
+  ASSERT_EQ(crops->size(), 1u);
+  EXPECT_LT((*crops)[0].box_px.max_x, 60.0);
+  Skeleton broken = Standing(0);
+  broken.points_world.pop_back();
+  EXPECT_FALSE(SegmentationCrops(f.color_camera, f.world_from_camera, {broken}, options).ok());
 }
 
 }  // namespace

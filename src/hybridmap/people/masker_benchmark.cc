@@ -1,0 +1,102 @@
+// Time per people masker (PeopleMasker::MakeMask) on a 640x480 frame of data/people-sim-frames
+// (frame-000016: three people in view) with the ground-truth COCO-17 skeletons of 1 or 3 of
+// them; the segmentation models at 1 intra-op thread (the masker's default).
+//   build/bench/masker_benchmark --benchmark_min_time=2s
+#include <benchmark/benchmark.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "hybridmap/core/config.h"
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/people/model_testing.h"
+#include "hybridmap/people/people_masker.h"
+
+namespace hybridmap::people {
+namespace {
+
+const std::filesystem::path kData =
+    std::filesystem::path(HYBRIDMAP_SOURCE_DIR) / "data/people-sim-frames";
+
+// The frame and the skeletons of its people in view.
+StatusOr<std::pair<Frame, std::vector<Skeleton>>> TestFrame() {
+  std::ifstream in(kData / "people.json");
+  if (!in) return NotFoundError((kData / "people.json").string() + " is missing");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const auto& c = j["camera"];
+  for (const auto& f : j["frames"]) {
+    if (f["image"] != "frame-000016.jpg") continue;
+    Frame frame;
+    frame.color_camera = {c["width"], c["height"], c["fx"], c["fy"], c["cx"], c["cy"]};
+    HM_ASSIGN_OR_RETURN(frame.color, ReadColorImage(kData / f["image"].get<std::string>()));
+    Eigen::Matrix4d m;
+    for (int r = 0; r < 4; ++r) {
+      for (int k = 0; k < 4; ++k) m(r, k) = f["world_from_camera"][r][k];
+    }
+    frame.world_from_camera = *Rigid3d::FromMatrix(m);
+    std::vector<Skeleton> people;
+    for (const auto& p : f["people"]) {
+      if (p["mask_pixels"].get<int>() == 0) continue;
+      Skeleton s;
+      for (const auto& q : p["coco17"]) s.points_world.emplace_back(q[0], q[1], q[2]);
+      for (const auto& v : p["coco17_visible"]) s.scores.push_back(v.get<bool>() ? 1.0f : 0.0f);
+      people.push_back(std::move(s));
+    }
+    return std::make_pair(std::move(frame), std::move(people));
+  }
+  return NotFoundError("frame-000016.jpg is not in " + (kData / "people.json").string());
+}
+
+void BM_Masker(benchmark::State& state, const char* overrides) {
+  PeopleMaskerOptions options;
+  std::istringstream in(overrides);
+  for (std::string o; in >> o;) {
+    if (const Status st = config::ApplyOverride(o, &options); !st.ok()) {
+      state.SkipWithError(st.ToString().c_str());
+      return;
+    }
+  }
+  auto masker = MakePeopleMasker(options);
+  auto input = TestFrame();
+  if (!masker.ok() || !input.ok()) {
+    state.SkipWithError((masker.ok() ? input.status() : masker.status()).ToString().c_str());
+    return;
+  }
+  std::vector<Skeleton> people = input->second;
+  if (people.size() < static_cast<size_t>(state.range(0))) {
+    state.SkipWithError("the test frame has fewer people");
+    return;
+  }
+  people.resize(static_cast<size_t>(state.range(0)));
+  size_t pixels = 0;
+  for (auto _ : state) {
+    auto mask = (*masker)->MakeMask(input->first, people);
+    if (!mask.ok()) {
+      state.SkipWithError(mask.status().ToString().c_str());
+      return;
+    }
+    pixels = 0;
+    for (size_t i = 0; i < mask->size(); ++i) pixels += mask->data()[i] != 0;
+  }
+  state.counters["mask_px"] = static_cast<double>(pixels);
+}
+
+#define HM_MASKER_BENCHMARK(name, overrides)    \
+  BENCHMARK_CAPTURE(BM_Masker, name, overrides) \
+      ->Arg(1)                                  \
+      ->Arg(3)                                  \
+      ->Unit(benchmark::kMillisecond)           \
+      ->UseRealTime()
+
+HM_MASKER_BENCHMARK(bounding_volumes, "type=bounding_volumes");
+HM_MASKER_BENCHMARK(segmentation_blazepose, "type=segmentation segmentation.model=blazepose");
+HM_MASKER_BENCHMARK(segmentation_selfie, "type=segmentation segmentation.model=selfie");
+HM_MASKER_BENCHMARK(segmentation_blazepose_selfie,
+                    "type=segmentation segmentation.model=blazepose+selfie");
+HM_MASKER_BENCHMARK(blazepose_or_volumes, "type=union");
+HM_MASKER_BENCHMARK(blazepose_volumes_fallback, "type=union union_fallback_share=0.05");
+HM_MASKER_BENCHMARK(blazepose_dilated, "type=segmentation dilation_px=3");
+
+}  // namespace
+}  // namespace hybridmap::people
