@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -79,27 +80,31 @@ std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std:
 
 std::vector<TableVariant> TableVariants() {
   const std::string d = "dilation_px=3", fallback = "union_fallback_share=0.05",
-                    body_fallback = "union_fallback_share=0.3";
+                    body_fallback = "union_fallback_share=0.3",
+                    frame = "segmentation.full_frame=true";
   const std::string bp = "segmentation.model=blazepose", sf = "segmentation.model=selfie",
                     both = "segmentation.model=blazepose+selfie";
   return {
       {{"bounding volumes", {"type=bounding_volumes"}}, true},
       {{"bounding volumes, dilated", {"type=bounding_volumes", d}}},
+      {{"body-sized volumes", Join({"type=bounding_volumes"}, kBodyVolumes)}},
       {{"segmentation blazepose", {"type=segmentation", bp}}, true},
       {{"segmentation blazepose, dilated", {"type=segmentation", bp, d}}},
       {{"segmentation selfie", {"type=segmentation", sf}}, true},
       {{"segmentation selfie, dilated", {"type=segmentation", sf, d}}},
       {{"segmentation blazepose+selfie", {"type=segmentation", both}}},
+      {{"segmentation selfie + whole frame", {"type=segmentation", sf, frame}}, true},
+      {{"segmentation blazepose+selfie + whole frame", {"type=segmentation", both, frame}}},
       {{"blazepose OR bounding volumes", {"type=union", bp}}},
       {{"blazepose, volumes fallback", {"type=union", bp, fallback}}, true},
-      {{"blazepose, volumes fallback, dilated", {"type=union", bp, fallback, d}}},
-      {{"blazepose+selfie, volumes fallback", {"type=union", both, fallback}}},
-      {{"body-sized volumes", Join({"type=bounding_volumes"}, kBodyVolumes)}},
       {{"blazepose, body-sized volumes fallback",
         Join({"type=union", bp, body_fallback}, kBodyVolumes)},
        true},
-      {{"blazepose+selfie, body-sized volumes fallback",
-        Join({"type=union", both, body_fallback}, kBodyVolumes)}},
+      {{"blazepose+selfie + whole frame, body-sized volumes fallback",
+        Join({"type=union", both, frame, body_fallback}, kBodyVolumes)},
+       true},
+      {{"blazepose+selfie + whole frame, body-sized volumes fallback, dilated",
+        Join({"type=union", both, frame, body_fallback, d}, kBodyVolumes)}},
   };
 }
 
@@ -191,6 +196,11 @@ class PeopleMasksTest : public ::testing::Test {
   // The skeletons of every frame of every sequence from `source_name` ("truth" or "movenet").
   std::vector<std::vector<std::vector<people::Skeleton>>> Skeletons(const std::string& name) {
     std::unique_ptr<people::SkeletonDetector> detector;
+    if (name == "none") {  // no skeletons (for maskers that segment the whole frame)
+      std::vector<std::vector<std::vector<people::Skeleton>>> out;
+      for (const Sequence& s : sequences_) out.emplace_back(s.source->size());
+      return out;
+    }
     if (name != "truth") {
       people::SkeletonDetectorOptions options;
       options.type = name;
@@ -289,7 +299,7 @@ class PeopleMasksTest : public ::testing::Test {
 };
 
 TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
-  std::vector<std::string> sources{"truth", "movenet"};
+  std::vector<std::string> sources{"truth", "movenet", "none"};
   if (const char* env = std::getenv("HYBRIDMAP_MASK_SOURCES"); env != nullptr && *env)
     sources = Split(env, ',');
   std::map<std::pair<std::string, std::string>, Row> rows;
@@ -300,6 +310,9 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
     ASSERT_EQ(skeletons.size(), sequences_.size());
     for (const Variant& v :
          Variants(/*table=*/std::getenv("HYBRIDMAP_MASK_SEQUENCES") != nullptr)) {
+      const bool whole_frame = std::find(v.overrides.begin(), v.overrides.end(),
+                                         "segmentation.full_frame=true") != v.overrides.end();
+      if (source == "none" && !whole_frame) continue;  // nothing to mask without skeletons
       const Row r = Evaluate(source, v, skeletons);
       rows[{source, v.name}] = r;
       std::printf("| %s | %s | %.3f | %.3f | %.3f | %.1f | %zu |\n", source.c_str(), v.name.c_str(),
@@ -332,10 +345,20 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   const MaskMetrics& body = at("truth", "blazepose, body-sized volumes fallback");
   EXPECT_GT(body.coverage, fallback.coverage);
   EXPECT_GT(body.iou, blazepose.iou - 0.02);
-  // MoveNet misses people the masks then miss too, but what it finds is segmented.
+  const MaskMetrics& best =
+      at("truth", "blazepose+selfie + whole frame, body-sized volumes fallback");
+  EXPECT_GT(best.coverage, body.coverage);
+  EXPECT_GT(best.iou, 0.7);
+  // MoveNet misses people the crops then miss too; the whole frame finds them (and needs no
+  // skeleton at all).
   if (rows.count({"movenet", "segmentation blazepose"}) != 0) {
     EXPECT_GT(at("movenet", "segmentation blazepose").iou, 0.3);
     EXPECT_GT(at("movenet", "segmentation blazepose").iou, at("movenet", "bounding volumes").iou);
+    EXPECT_GT(at("movenet", "segmentation selfie + whole frame").coverage,
+              at("movenet", "segmentation selfie").coverage + 0.1);
+  }
+  if (rows.count({"none", "segmentation selfie + whole frame"}) != 0) {
+    EXPECT_GT(at("none", "segmentation selfie + whole frame").iou, 0.5);
   }
 }
 

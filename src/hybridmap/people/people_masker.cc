@@ -152,15 +152,15 @@ StatusOr<Mask> UnionMasker::MakeMask(const Frame& frame,
     }
     return out;
   }
-  Mask out(frame.color_camera.width, frame.color_camera.height, 0);
+  // The first part on everybody; each other part person by person, where the first's mask
+  // covers less than the share of that person's mask.
+  HM_ASSIGN_OR_RETURN(const Mask first, parts_[0]->MakeMask(frame, skeletons));
+  Mask out = first;
   for (const Skeleton& s : skeletons) {
     const std::vector<Skeleton> one{s};
-    HM_ASSIGN_OR_RETURN(const Mask first, parts_[0]->MakeMask(frame, one));
-    HM_RETURN_IF_ERROR(same_size(out, first, 0));
-    for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= first.data()[i];
     for (size_t k = 1; k < parts_.size(); ++k) {
       HM_ASSIGN_OR_RETURN(const Mask m, parts_[k]->MakeMask(frame, one));
-      HM_RETURN_IF_ERROR(same_size(out, m, k));
+      HM_RETURN_IF_ERROR(same_size(first, m, k));
       size_t area = 0, covered = 0;
       for (size_t i = 0; i < m.size(); ++i) {
         area += m.data()[i] != 0;

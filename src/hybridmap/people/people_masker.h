@@ -68,9 +68,11 @@ struct BoundingVolumeOptions {
 /// pasted back inside it and thresholded at `threshold`.
 ///   model "blazepose": BlazePose GHUM full's `segmentation` output (blazepose-full.onnx) on the
 ///     person's square crop (MediaPipe's region: centred on the mid-hip, 2.5 x 1.15 the distance
-///     to the farthest keypoint, upright; the box's square without hips and shoulders);
-///   model "selfie": MediaPipe selfie segmentation (selfie-segmentation.onnx) on the box's
-///     square.
+///     to the farthest keypoint, turned upright; the box's square without hips and shoulders);
+///   model "selfie": MediaPipe selfie segmentation (selfie-segmentation.onnx) on the square
+///     around the box's part in the image (see `crop`);
+///   model "blazepose+selfie": both, the larger probability of the two.
+/// Defaults chosen on two tuning sequences (docs/evaluation.md, "People masks").
 struct SegmentationMaskerOptions {
   std::string model = "blazepose";
   /// Model folder; empty = DefaultModelDir() ($HYBRIDMAP_MODEL_DIR or the configured cache).
@@ -93,6 +95,10 @@ struct SegmentationMaskerOptions {
   /// "visible" (the square around the box clipped to the image: a close person cut by the
   /// image border fills it) or "auto" (measured best: body for blazepose, visible for selfie).
   std::string crop = "auto";
+  /// Also segment the whole frame (letterboxed into the network's square; with
+  /// "blazepose+selfie" by the selfie network alone), for the people without a skeleton (the
+  /// detector missed them): the boxes then no longer bound the mask.
+  bool full_frame = false;
   /// At most this many people (the largest boxes) are segmented per frame.
   int max_people = 6;
 
@@ -102,12 +108,13 @@ struct SegmentationMaskerOptions {
     v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
     v("threads", threads, "ONNX Runtime intra-op threads (1-16)");
     v("threshold", threshold, "person probability threshold (0-1)");
-    v("box_margin", box_margin, "person box growth per side, share of its height (0-1)");
+    v("box_margin", box_margin, "person box growth per side, share of its larger side (0-1)");
     v("min_keypoint_score", min_keypoint_score, "score of a seen keypoint (0-1)");
     v("min_seen_keypoints", min_seen_keypoints, "seen keypoints a person needs (1-33)");
     v("box_from_all_keypoints", box_from_all_keypoints,
       "the box holds every keypoint, not only seen ones");
     v("crop", crop, "network square: auto, body (the whole person) or visible (its part in view)");
+    v("full_frame", full_frame, "also segment the whole frame (people without a skeleton)");
     v("max_people", max_people, "people segmented per frame (1-32)");
   }
   Status Validate() const;
@@ -119,9 +126,9 @@ struct PeopleMaskerOptions {
   std::string type = "bounding_volumes";
   /// type "union": the maskers ORed, comma-separated (any types but "union").
   std::string union_of = "segmentation,bounding_volumes";
-  /// type union: 0 = the OR of every part. Above 0, per person: the first part's mask, and
-  /// another part's mask of that person too where the first covers less than this share of it
-  /// (a fallback for the people that, say, the segmentation misses).
+  /// type union: 0 = the OR of every part. Above 0: the first part's mask, and another part's
+  /// mask of one person (made for that skeleton alone) too where the first's mask covers less
+  /// than this share of it (a fallback for the people that, say, the segmentation misses).
   double union_fallback_share = 0.0;
   /// Square dilation of the final mask (pixels; 0 = none).
   int dilation_px = 0;
@@ -180,8 +187,9 @@ class BoundingVolumeMasker final : public PeopleMasker {
 };
 
 /// The OR of several maskers (all must give masks of the frame's size); with a fallback share
-/// (PeopleMaskerOptions::union_fallback_share) each person is masked alone: the first part's
-/// mask, and each other part's mask of that person when the first covers less than the share.
+/// (PeopleMaskerOptions::union_fallback_share): the first part's mask, and each other part's
+/// mask of one person (made for that skeleton alone) where the first's mask covers less than
+/// the share of it.
 class UnionMasker final : public PeopleMasker {
  public:
   /// `parts` must not be empty or hold null; 0 <= fallback_share <= 1.

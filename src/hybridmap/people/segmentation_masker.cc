@@ -155,8 +155,18 @@ StatusOr<Image<float>> SegmentationMasker::Probabilities(
                     frame.color.width(), frame.color.height(), w, h));
   }
   HM_ASSIGN_OR_RETURN(
-      const std::vector<SegmentationCrop> crops,
+      std::vector<SegmentationCrop> crops,
       SegmentationCrops(frame.color_camera, frame.world_from_camera, skeletons, options_));
+  if (options_.full_frame) {
+    // The whole frame, letterboxed into the square: finds the people without a skeleton.
+    SegmentationCrop all;
+    all.box_px = {0.0, 0.0, static_cast<double>(w), static_cast<double>(h)};
+    all.visible.centre_px = Eigen::Vector2d(0.5 * w - 0.5, 0.5 * h - 0.5);
+    all.visible.side_px = std::max(w, h);
+    all.body = all.box_square = all.visible;
+    all.whole_frame = true;
+    crops.push_back(all);
+  }
   Image<float> prob(w, h, 0.0f);
   if (crops.empty()) return prob;
   const cv::Mat src(h, w, CV_8UC3, const_cast<Rgb8*>(frame.color.data()));
@@ -170,6 +180,9 @@ StatusOr<Image<float>> SegmentationMasker::Probabilities(
     const int y1 = std::min(h, static_cast<int>(std::ceil(c.box_px.max_y)));
     if (x1 <= x0 || y1 <= y0) continue;
     for (const Network& n : networks_) {
+      // The whole frame goes to the selfie network alone when there is one (BlazePose wants
+      // one person in its square).
+      if (c.whole_frame && n.blazepose && networks_.size() > 1) continue;
       const cv::Mat to_image = CropToImage(Square(n, c));
       cv::Mat crop;
       cv::warpAffine(src, crop, to_image, cv::Size(kSide, kSide),

@@ -27,9 +27,10 @@ namespace hybridmap::people {
 /// image; the mask stays inside it) and the squares that may be given to a network.
 struct SegmentationCrop {
   Box2d box_px;
-  PersonRoi body;        // MediaPipe's region (with hips and shoulders), else box_square
-  PersonRoi box_square;  // the square around the grown box (before clipping), upright
-  PersonRoi visible;     // the square around the clipped box, upright
+  PersonRoi body;            // MediaPipe's region (with hips and shoulders), else box_square
+  PersonRoi box_square;      // the square around the grown box (before clipping), upright
+  PersonRoi visible;         // the square around the clipped box, upright
+  bool whole_frame = false;  // the frame itself (SegmentationMaskerOptions::full_frame)
 };
 
 /// The crops of the skeletons in an image of `camera` at `world_from_camera`, largest box first,
