@@ -27,5 +27,6 @@ hybridmap_test(run_people_test
 
 hybridmap_test(people_masks_test
   SOURCES people_masks_test.cc
-  DEPS hybridmap::people hybridmap::sim hybridmap::eval hybridmap::io nlohmann_json::nlohmann_json
+  DEPS hybridmap::server hybridmap::people hybridmap::sim hybridmap::eval hybridmap::io
+       nlohmann_json::nlohmann_json
   LABELS "integration;model")

@@ -26,12 +26,14 @@
 
 #include "hybridmap/core/config.h"
 #include "hybridmap/core/timing.h"
+#include "hybridmap/eval/mask_files.h"
 #include "hybridmap/eval/mask_metrics.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/people/model_testing.h"
 #include "hybridmap/people/people_masker.h"
 #include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/server/offline_run.h"
 #include "hybridmap/sim/simulator.h"
 
 namespace hybridmap {
@@ -360,6 +362,50 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   if (rows.count({"none", "segmentation selfie + whole frame"}) != 0) {
     EXPECT_GT(at("none", "segmentation selfie + whole frame").iou, 0.5);
   }
+}
+
+// `hybridmap run` picks the masker by config (people.masker.*), keeps people.bounding_volumes.*
+// where they were, and writes the masks that eval-masks scores.
+TEST_F(PeopleMasksTest, RunUsesTheConfiguredMasker) {
+  if (root_.empty()) GTEST_SKIP() << "the run check uses the default sequence";
+  RunConfig run;
+  for (const char* o :
+       {"people.detector=movenet", "people.floor_known=true", "people_masks=skeletons",
+        "people.write_masks=true", "people.masker.type=union",
+        "people.masker.union_fallback_share=0.3",
+        "people.masker.segmentation.model=blazepose+selfie",
+        "people.masker.segmentation.full_frame=true", "people.bounding_volumes.torso_radius_m=0.2",
+        "maps.use_octree=false", "picture.width_px=160", "picture.height_px=120"}) {
+    const Status st = config::ApplyOverride(o, &run);
+    ASSERT_TRUE(st.ok()) << st.ToString();
+  }
+  EXPECT_EQ(run.people.masker.bounding_volumes.torso_radius_m, 0.2);
+  EXPECT_FALSE(
+      config::ApplyOverride("people.masker.bounding_volumes.torso_radius_m=0.2", &run).ok())
+      << "the volumes live at people.bounding_volumes";
+  RunConfig bad = run;
+  bad.people.masker.type = "mask_rcnn";
+  auto refused = RunOffline(*sequences_[0].source, bad, root_ / "bad");
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("mask_rcnn"), std::string::npos);
+
+  auto result = RunOffline(*sequences_[0].source, run, root_ / "out");
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  std::ifstream metrics_file(root_ / "out" / "metrics.json");
+  const nlohmann::json metrics = nlohmann::json::parse(metrics_file);
+  EXPECT_EQ(metrics["people_masker"], "union");
+  EXPECT_TRUE(metrics["timings_ms"].contains("people_mask"));
+  auto masks = EvaluateMaskFolders(root_.string(), (root_ / "out" / "masks").string());
+  ASSERT_TRUE(masks.ok()) << masks.status().ToString();
+  std::printf("run with the union masker on MoveNet skeletons: coverage %.3f, IoU %.3f\n",
+              masks->mean.coverage, masks->mean.iou);
+  EXPECT_GT(masks->mean.coverage, 0.6);
+  EXPECT_GT(masks->mean.iou, 0.5);
+  // The written config reads back.
+  RunConfig again;
+  ASSERT_TRUE(config::LoadFile((root_ / "out" / "config.yaml").string(), &again).ok());
+  EXPECT_EQ(again.people.masker.segmentation.model, "blazepose+selfie");
+  EXPECT_EQ(again.people.masker.bounding_volumes.torso_radius_m, 0.2);
 }
 
 }  // namespace

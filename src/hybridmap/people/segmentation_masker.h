@@ -9,7 +9,9 @@
 /// Models (tools/models, Apache-2.0, MediaPipe): "blazepose" runs blazepose-full.onnx (BlazePose
 /// GHUM full with its `segmentation` output, 256x256) on MediaPipe's rotated square region of
 /// the person; "selfie" runs selfie-segmentation.onnx (256x256) on the square around the box's
-/// part in the image; "blazepose+selfie" runs both and keeps the larger probability.
+/// part in the image; "blazepose+selfie" runs both and keeps the larger probability. With
+/// `full_frame` the selfie network also sees the whole frame, which finds the people the
+/// skeleton detector missed (and needs no skeleton at all).
 
 #include <memory>
 #include <vector>

@@ -48,12 +48,11 @@ struct Figures {
   double area_ratio = 0;     // mask pixels / true people pixels, summed over the frames
 };
 
-Figures Measure(const std::string& model) {
+// With `skeletons` false the masker gets none (for the whole-frame segmentation).
+Figures Measure(const SegmentationMaskerOptions& options, bool skeletons_given = true) {
   std::ifstream in(kData / "people.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   const auto& c = j["camera"];
-  SegmentationMaskerOptions options;
-  options.model = model;
   auto masker = SegmentationMasker::Create(options);
   EXPECT_TRUE(masker.ok()) << masker.status().ToString();
   if (!masker.ok()) return {};
@@ -75,7 +74,7 @@ Figures Measure(const std::string& model) {
       Skeleton s;
       for (const auto& q : p["coco17"]) s.points_world.emplace_back(q[0], q[1], q[2]);
       s.scores.assign(s.points_world.size(), 1.0f);
-      skeletons.push_back(std::move(s));
+      if (skeletons_given) skeletons.push_back(std::move(s));
       true_pixels += p["mask_pixels"].get<size_t>();
     }
     auto mask = (*masker)->MakeMask(frame, skeletons);
@@ -96,9 +95,11 @@ Figures Measure(const std::string& model) {
   out.keypoint_hits = static_cast<double>(hits) / std::max<size_t>(visible, 1);
   out.area_ratio = static_cast<double>(mask_pixels) / std::max<size_t>(true_pixels, 1);
   std::printf(
-      "segmentation %s on %zu frames: %.3f of %zu visible keypoints on the mask, mask "
-      "area %.3f x the true area\n",
-      model.c_str(), j["frames"].size(), out.keypoint_hits, visible, out.area_ratio);
+      "segmentation %s%s%s on %zu frames: %.3f of %zu visible keypoints on the mask, "
+      "mask area %.3f x the true area\n",
+      options.model.c_str(), options.full_frame ? " + whole frame" : "",
+      skeletons_given ? "" : " (no skeletons)", j["frames"].size(), out.keypoint_hits, visible,
+      out.area_ratio);
   return out;
 }
 
@@ -107,7 +108,9 @@ TEST(SegmentationMaskerTest, BlazePoseSegmentsTheSyntheticPeople) {
       !why.empty()) {
     GTEST_SKIP() << why;
   }
-  const Figures f = Measure("blazepose");
+  SegmentationMaskerOptions options;
+  options.model = "blazepose";
+  const Figures f = Measure(options);
   EXPECT_GT(f.keypoint_hits, 0.9);
   EXPECT_GT(f.area_ratio, 0.8);
   EXPECT_LT(f.area_ratio, 1.3);
@@ -118,10 +121,18 @@ TEST(SegmentationMaskerTest, SelfieSegmentsTheSyntheticPeople) {
       !why.empty()) {
     GTEST_SKIP() << why;
   }
-  const Figures f = Measure("selfie");
+  SegmentationMaskerOptions options;
+  options.model = "selfie";
+  const Figures f = Measure(options);
   EXPECT_GT(f.keypoint_hits, 0.85);
   EXPECT_GT(f.area_ratio, 0.7);
   EXPECT_LT(f.area_ratio, 1.4);
+  // The whole frame alone, without skeletons, finds most of the people too.
+  options.full_frame = true;
+  const Figures whole = Measure(options, /*skeletons_given=*/false);
+  EXPECT_GT(whole.keypoint_hits, 0.7);
+  EXPECT_GT(whole.area_ratio, 0.5);
+  EXPECT_LT(whole.area_ratio, 1.4);
 }
 
 }  // namespace
