@@ -25,8 +25,9 @@ hybridmap_test(run_people_test
   DEPS hybridmap::server hybridmap::sim hybridmap::eval
   LABELS "integration;model")
 
+# Label model only: hybridmap_test's gtest_discover_tests keeps just the first of several labels.
 hybridmap_test(people_masks_test
   SOURCES people_masks_test.cc
   DEPS hybridmap::server hybridmap::people hybridmap::sim hybridmap::eval hybridmap::io
        nlohmann_json::nlohmann_json
-  LABELS "integration;model")
+  LABELS model)

@@ -1,15 +1,17 @@
 // People masks against the ground-truth masks of synthetic populated sequences: the paper's
 // Table III protocol (IoU, F1, coverage ratio per frame, averaged per sequence, then over the
-// sequences), for every masker variant on two skeleton sources: the ground-truth skeletons (the
-// upper bound of skeleton-driven maskers) and MoveNet's. Asserts the quality of the
-// segmentation masker and of its union with the bounding volumes. Labels: integration, model.
+// sequences), for every masker variant on three skeleton sources: the ground-truth skeletons
+// (the upper bound of skeleton-driven maskers), MoveNet's, and none (for the whole-frame
+// segmentation). Asserts the quality of the
+// segmentation masker and of its union with the bounding volumes. Label: model.
 //
 // By default it generates one short sequence. To print the table of docs/evaluation.md on other
 // `hybridmap sim` sequences: HYBRIDMAP_MASK_SEQUENCES=dir1:dir2:... (colon-separated), and
 // optionally HYBRIDMAP_MASKERS="name:key=value,key=value;name2:..." (keys of
-// people::PeopleMaskerOptions) to measure other variants; HYBRIDMAP_MASK_SOURCES=truth,movenet
-// picks the skeleton sources; HYBRIDMAP_MASK_DUMP=dir writes every mask as
-// dir/SOURCE/VARIANT/SEQUENCE-INDEX/frame-NNNNNN.mask.png (for a look, or `hybridmap eval-masks`).
+// people::PeopleMaskerOptions) to measure other variants; HYBRIDMAP_MASK_SOURCES=truth,movenet,none
+// picks the skeleton sources; HYBRIDMAP_MASK_VERBOSE=1 prints every frame; HYBRIDMAP_MASK_DUMP=dir
+// writes every mask as dir/SOURCE/VARIANT/SEQUENCE-INDEX/frame-NNNNNN.mask.png (for a look, or
+// `hybridmap eval-masks`).
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // Time per people masker (PeopleMasker::MakeMask) on a 640x480 frame of data/people-sim-frames
 // (frame-000016: three people in view) with the ground-truth COCO-17 skeletons of 1 or 3 of
 // them; the segmentation models at 1 intra-op thread (the masker's default).
-//   build/bench/masker_benchmark --benchmark_min_time=2s
+//   build/bench/masker_benchmark --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
 #include <fstream>
