@@ -83,11 +83,11 @@ std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std:
 }
 
 std::vector<TableVariant> TableVariants() {
-  const std::string d = "dilation_px=3", fallback = "union_fallback_share=0.05",
-                    body_fallback = "union_fallback_share=0.3",
+  const std::string d = "dilation_px=3", people = "union_fallback_pieces=people",
                     frame = "segmentation.full_frame=true";
   const std::string bp = "segmentation.model=blazepose", sf = "segmentation.model=selfie",
                     both = "segmentation.model=blazepose+selfie";
+  auto share = [](const char* s) { return std::string("union_fallback_share=") + s; };
   return {
       {{"bounding volumes", {"type=bounding_volumes"}}, true},
       {{"bounding volumes, dilated", {"type=bounding_volumes", d}}},
@@ -100,15 +100,21 @@ std::vector<TableVariant> TableVariants() {
       {{"segmentation selfie + whole frame", {"type=segmentation", sf, frame}}, true},
       {{"segmentation blazepose+selfie + whole frame", {"type=segmentation", both, frame}}},
       {{"blazepose OR bounding volumes", {"type=union", bp}}},
-      {{"blazepose, volumes fallback", {"type=union", bp, fallback}}, true},
-      {{"blazepose, body-sized volumes fallback",
-        Join({"type=union", bp, body_fallback}, kBodyVolumes)},
+      {{"blazepose, volumes fallback per person", {"type=union", bp, share("0.05"), people}}, true},
+      {{"blazepose, body-sized volumes fallback per person",
+        Join({"type=union", bp, share("0.3"), people}, kBodyVolumes)},
        true},
-      {{"blazepose+selfie + whole frame, body-sized volumes fallback",
-        Join({"type=union", both, frame, body_fallback}, kBodyVolumes)},
+      {{"blazepose, body-sized volumes fallback per volume",
+        Join({"type=union", bp, share("0.1")}, kBodyVolumes)},
        true},
-      {{"blazepose+selfie + whole frame, body-sized volumes fallback, dilated",
-        Join({"type=union", both, frame, body_fallback, d}, kBodyVolumes)}},
+      {{"blazepose+selfie + whole frame, body-sized volumes fallback per person",
+        Join({"type=union", both, frame, share("0.3"), people}, kBodyVolumes)},
+       true},
+      {{"blazepose+selfie + whole frame, body-sized volumes fallback per volume",
+        Join({"type=union", both, frame, share("0.2")}, kBodyVolumes)},
+       true},
+      {{"blazepose+selfie + whole frame, body-sized volumes fallback per volume, dilated",
+        Join({"type=union", both, frame, share("0.2"), d}, kBodyVolumes)}},
   };
 }
 
@@ -334,10 +340,11 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   // for the people it misses raises its coverage and keeps its IoU. (The goal, above the
   // paper's Mask R-CNN at coverage 0.986 and IoU 0.769, is not reached on these sequences: see
   // docs/evaluation.md.) The figures measured on the default sequence are in the comments.
-  const MaskMetrics& volumes = at("truth", "bounding volumes");              // 0.471, 1.000
-  const MaskMetrics& blazepose = at("truth", "segmentation blazepose");      // 0.744, 0.779
-  const MaskMetrics& selfie = at("truth", "segmentation selfie");            // 0.713, 0.739
-  const MaskMetrics& fallback = at("truth", "blazepose, volumes fallback");  // 0.770, 0.846
+  const MaskMetrics& volumes = at("truth", "bounding volumes");          // 0.471, 1.000
+  const MaskMetrics& blazepose = at("truth", "segmentation blazepose");  // 0.744, 0.779
+  const MaskMetrics& selfie = at("truth", "segmentation selfie");        // 0.713, 0.739
+  const MaskMetrics& fallback =
+      at("truth", "blazepose, volumes fallback per person");  // 0.770, 0.846
   EXPECT_GT(volumes.coverage, 0.97);
   EXPECT_GT(blazepose.iou, 0.68);
   EXPECT_GT(blazepose.coverage, 0.72);
@@ -346,12 +353,16 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   EXPECT_GT(selfie.coverage, 0.68);
   EXPECT_GT(fallback.coverage, blazepose.coverage + 0.04);
   EXPECT_GT(fallback.iou, blazepose.iou - 0.02);
-  const MaskMetrics& body = at("truth", "blazepose, body-sized volumes fallback");
+  const MaskMetrics& body = at("truth", "blazepose, body-sized volumes fallback per person");
+  const MaskMetrics& per_volume = at("truth", "blazepose, body-sized volumes fallback per volume");
   EXPECT_GT(body.coverage, fallback.coverage);
   EXPECT_GT(body.iou, blazepose.iou - 0.02);
+  EXPECT_GT(per_volume.coverage, body.coverage - 0.01);
+  EXPECT_GT(per_volume.iou, blazepose.iou - 0.05);
   const MaskMetrics& best =
-      at("truth", "blazepose+selfie + whole frame, body-sized volumes fallback");
+      at("truth", "blazepose+selfie + whole frame, body-sized volumes fallback per volume");
   EXPECT_GT(best.coverage, body.coverage);
+  EXPECT_GT(best.coverage, 0.97);
   EXPECT_GT(best.iou, 0.7);
   // MoveNet misses people the crops then miss too; the whole frame finds them (and needs no
   // skeleton at all).

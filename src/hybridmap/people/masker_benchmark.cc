@@ -95,15 +95,16 @@ HM_MASKER_BENCHMARK(segmentation_selfie, "type=segmentation segmentation.model=s
 HM_MASKER_BENCHMARK(segmentation_blazepose_selfie,
                     "type=segmentation segmentation.model=blazepose+selfie");
 HM_MASKER_BENCHMARK(blazepose_or_volumes, "type=union");
-HM_MASKER_BENCHMARK(blazepose_volumes_fallback, "type=union union_fallback_share=0.05");
+HM_MASKER_BENCHMARK(blazepose_volumes_fallback_per_person,
+                    "type=union union_fallback_share=0.05 union_fallback_pieces=people");
 HM_MASKER_BENCHMARK(segmentation_selfie_whole_frame,
                     "type=segmentation segmentation.model=selfie segmentation.full_frame=true");
 HM_MASKER_BENCHMARK(blazepose_dilated, "type=segmentation dilation_px=3");
 // The best of docs/evaluation.md: BlazePose and selfie crops, the selfie on the whole frame, and
-// body-sized volumes for the people they miss.
+// body-sized volumes, volume by volume, for the limbs and people they miss.
 HM_MASKER_BENCHMARK(
     best_union,
-    "type=union union_fallback_share=0.3 segmentation.model=blazepose+selfie "
+    "type=union union_fallback_share=0.2 segmentation.model=blazepose+selfie "
     "segmentation.full_frame=true bounding_volumes.forearm_radius_m=0.07 "
     "bounding_volumes.forearm_stretch=1.4 bounding_volumes.upper_arm_radius_m=0.08 "
     "bounding_volumes.upper_arm_stretch=1.1 bounding_volumes.thigh_base_radius_m=0.12 "

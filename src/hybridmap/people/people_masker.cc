@@ -5,6 +5,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <string_view>
+#include <unordered_map>
 
 #include "hybridmap/core/rasterizer.h"
 #include "hybridmap/people/segmentation_masker.h"
@@ -98,6 +99,10 @@ Status PeopleMaskerOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("masker.union_fallback_share = {} must be in [0, 1]", union_fallback_share));
   }
+  if (union_fallback_pieces != "parts" && union_fallback_pieces != "people") {
+    return InvalidArgumentError("masker.union_fallback_pieces = '" + union_fallback_pieces +
+                                "' is not one of parts, people");
+  }
   std::vector<std::string> types{type};
   if (type == "union") {
     types = SplitList(union_of);
@@ -120,6 +125,33 @@ Status PeopleMaskerOptions::Validate() const {
   return Status::Ok();
 }
 
+namespace {
+
+// One piece per person: its mask made alone (label = its index; where people overlap the first
+// wins).
+StatusOr<Image<int>> PersonPieces(const PeopleMasker& masker, const Frame& frame,
+                                  const std::vector<Skeleton>& skeletons) {
+  Image<int> parts(frame.color_camera.width, frame.color_camera.height, -1);
+  for (size_t person = 0; person < skeletons.size(); ++person) {
+    HM_ASSIGN_OR_RETURN(const Mask m, masker.MakeMask(frame, {skeletons[person]}));
+    if (m.width() != parts.width() || m.height() != parts.height()) {
+      return InternalError(fmt::format("masker gave a {}x{} mask for a {}x{} camera", m.width(),
+                                       m.height(), parts.width(), parts.height()));
+    }
+    for (size_t i = 0; i < m.size(); ++i) {
+      if (m.data()[i] != 0 && parts.data()[i] < 0) parts.data()[i] = static_cast<int>(person);
+    }
+  }
+  return parts;
+}
+
+}  // namespace
+
+StatusOr<Image<int>> PeopleMasker::MakeParts(const Frame& frame,
+                                             const std::vector<Skeleton>& skeletons) const {
+  return PersonPieces(*this, frame, skeletons);
+}
+
 Mask DilateMask(const Mask& mask, int px) {
   if (px <= 0 || mask.empty()) return mask;
   Mask out(mask.width(), mask.height(), 0);
@@ -129,8 +161,9 @@ Mask DilateMask(const Mask& mask, int px) {
   return out;
 }
 
-UnionMasker::UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts, double fallback_share)
-    : parts_(std::move(parts)), fallback_share_(fallback_share) {
+UnionMasker::UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts, double fallback_share,
+                         bool per_person)
+    : parts_(std::move(parts)), fallback_share_(fallback_share), per_person_(per_person) {
   HM_CHECK(!parts_.empty());
   for (const auto& p : parts_) HM_CHECK(p != nullptr);
   HM_CHECK(fallback_share >= 0.0 && fallback_share <= 1.0);
@@ -152,22 +185,33 @@ StatusOr<Mask> UnionMasker::MakeMask(const Frame& frame,
     }
     return out;
   }
-  // The first part on everybody; each other part person by person, where the first's mask
-  // covers less than the share of that person's mask.
+  // The first part on everybody; each other part's pieces (MakeParts: a bounding volume each,
+  // or a person each) where the first's mask covers less than the share of the piece.
   HM_ASSIGN_OR_RETURN(const Mask first, parts_[0]->MakeMask(frame, skeletons));
   Mask out = first;
-  for (const Skeleton& s : skeletons) {
-    const std::vector<Skeleton> one{s};
-    for (size_t k = 1; k < parts_.size(); ++k) {
-      HM_ASSIGN_OR_RETURN(const Mask m, parts_[k]->MakeMask(frame, one));
-      HM_RETURN_IF_ERROR(same_size(first, m, k));
-      size_t area = 0, covered = 0;
-      for (size_t i = 0; i < m.size(); ++i) {
-        area += m.data()[i] != 0;
-        covered += m.data()[i] != 0 && first.data()[i] != 0;
-      }
-      if (static_cast<double>(covered) >= fallback_share_ * static_cast<double>(area)) continue;
-      for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= m.data()[i];
+  for (size_t k = 1; k < parts_.size(); ++k) {
+    HM_ASSIGN_OR_RETURN(const Image<int> pieces, per_person_
+                                                     ? PersonPieces(*parts_[k], frame, skeletons)
+                                                     : parts_[k]->MakeParts(frame, skeletons));
+    if (pieces.width() != first.width() || pieces.height() != first.height()) {
+      return InternalError(fmt::format("union masker: part {} gave {}x{} pieces, part 0 {}x{}", k,
+                                       pieces.width(), pieces.height(), first.width(),
+                                       first.height()));
+    }
+    std::unordered_map<int, std::pair<size_t, size_t>> counts;  // piece: area, covered
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      const int piece = pieces.data()[i];
+      if (piece < 0) continue;
+      auto& [area, covered] = counts[piece];
+      ++area;
+      covered += first.data()[i] != 0;
+    }
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      const int piece = pieces.data()[i];
+      if (piece < 0) continue;
+      const auto& [area, covered] = counts[piece];
+      if (static_cast<double>(covered) < fallback_share_ * static_cast<double>(area))
+        out.data()[i] = kMaskOn;
     }
   }
   return out;
@@ -196,11 +240,12 @@ struct Shapes {
   Rasterizer* raster;
   Rigid3d camera_from_world;
   int slices;
+  int id = 0;  // the label of the triangles drawn
 
   void Triangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
     raster->DrawTriangle((camera_from_world * a).cast<float>(),
                          (camera_from_world * b).cast<float>(),
-                         (camera_from_world * c).cast<float>(), 0);
+                         (camera_from_world * c).cast<float>(), id);
   }
 
   /// A closed tapered cylinder from a (radius ra) to b (radius rb).
@@ -240,12 +285,14 @@ struct Shapes {
 
 }  // namespace
 
-StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
-                                              const std::vector<Skeleton>& skeletons) const {
+StatusOr<Image<int>> BoundingVolumeMasker::MakeParts(const Frame& frame,
+                                                     const std::vector<Skeleton>& skeletons) const {
   HM_RETURN_IF_ERROR(frame.color_camera.Validate().WithContext("bounding volume masker"));
   Rasterizer raster(frame.color_camera);
   Shapes shapes{&raster, frame.world_from_camera.Inverse(), options_.slices};
-  for (const Skeleton& s : skeletons) {
+  for (size_t person = 0; person < skeletons.size(); ++person) {
+    const Skeleton& s = skeletons[person];
+    const int first_id = static_cast<int>(person) * kBoundingVolumeParts;
     const KeypointSet& set = GetKeypointSet(s.keypoint_set);
     if (s.points_world.size() != static_cast<size_t>(set.size())) {
       return InvalidArgumentError(fmt::format("skeleton has {} keypoints, its set {} has {}",
@@ -263,7 +310,9 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
                     double stretch) {
       Eigen::Vector3d a, b;
       if (get(base, &a) && get(top, &b)) shapes.Cylinder(a, a + stretch * (b - a), rb, rt);
+      ++shapes.id;
     };
+    shapes.id = first_id;
     for (const char* side : {"left", "right"}) {
       const std::string l(side);
       limb(l + "_elbow", l + "_wrist", options_.forearm_radius_m, options_.forearm_radius_m,
@@ -279,6 +328,7 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
     const bool have_nose = get("nose", &nose);
     const bool have_shoulders = get("left_shoulder", &ls) && get("right_shoulder", &rs);
     const bool have_hips = get("left_hip", &lh) && get("right_hip", &rh);
+    shapes.id = first_id + 8;
     if (have_hips) {
       const Eigen::Vector3d mid_hip = 0.5 * (lh + rh);
       // The torso runs from the nose, or from the neck when the face was not seen.
@@ -288,13 +338,19 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
         shapes.Cylinder(0.5 * (ls + rs), mid_hip, options_.torso_radius_m, options_.torso_radius_m);
       }
     }
+    shapes.id = first_id + 9;
     if (have_nose && have_shoulders) {
       const double r = options_.head_radius_factor * (nose - 0.5 * (ls + rs)).norm();
       if (r > 1e-3) shapes.Sphere(nose, r);
     }
   }
+  return raster.ids();
+}
+
+StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
+                                              const std::vector<Skeleton>& skeletons) const {
+  HM_ASSIGN_OR_RETURN(const Image<int> ids, MakeParts(frame, skeletons));
   Mask mask(frame.color_camera.width, frame.color_camera.height, 0);
-  const Image<int>& ids = raster.ids();
   for (size_t i = 0; i < mask.size(); ++i) mask.data()[i] = ids.data()[i] >= 0 ? kMaskOn : 0;
   return DilateMask(mask, options_.dilation_px);
 }
@@ -327,7 +383,8 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptio
       HM_ASSIGN_OR_RETURN(std::unique_ptr<PeopleMasker> part, MakeSingleMasker(t, options));
       parts.push_back(std::move(part));
     }
-    masker = std::make_unique<UnionMasker>(std::move(parts), options.union_fallback_share);
+    masker = std::make_unique<UnionMasker>(std::move(parts), options.union_fallback_share,
+                                           options.union_fallback_pieces == "people");
   } else {
     HM_ASSIGN_OR_RETURN(masker, MakeSingleMasker(options.type, options));
   }

@@ -9,7 +9,7 @@
 ///   "segmentation"      a learned person segmentation on a crop around each skeleton's
 ///                       projection (SegmentationMasker, segmentation_masker.h)
 ///   "union"             the OR of the maskers named in `union_of`, or with `union_fallback_share`
-///                       the first of them, and the others only for the people it misses
+///                       the first of them, and the others only for the limbs and people it misses
 /// and `dilation_px` grows the mask of any of them.
 
 #include <memory>
@@ -126,10 +126,14 @@ struct PeopleMaskerOptions {
   std::string type = "bounding_volumes";
   /// type "union": the maskers ORed, comma-separated (any types but "union").
   std::string union_of = "segmentation,bounding_volumes";
-  /// type union: 0 = the OR of every part. Above 0: the first part's mask, and another part's
-  /// mask of one person (made for that skeleton alone) too where the first's mask covers less
-  /// than this share of it (a fallback for the people that, say, the segmentation misses).
+  /// type union: 0 = the OR of every part. Above 0: the first part's mask, and each piece of
+  /// the others (one bounding volume: a limb, the torso, the head; for other maskers one
+  /// person's mask) where the first's mask covers less than this share of it (a fallback for
+  /// the people and limbs that, say, the segmentation misses).
   double union_fallback_share = 0.0;
+  /// The fallback's pieces: "parts" (each bounding volume, for the other maskers each person)
+  /// or "people" (each person's mask).
+  std::string union_fallback_pieces = "parts";
   /// Square dilation of the final mask (pixels; 0 = none).
   int dilation_px = 0;
   BoundingVolumeOptions bounding_volumes;
@@ -147,7 +151,9 @@ struct PeopleMaskerOptions {
     v("type", type, "people masker: bounding_volumes, segmentation or union");
     v("union_of", union_of, "type union: the maskers ORed, comma-separated");
     v("union_fallback_share", union_fallback_share,
-      "type union: 0 = OR all; else per person the first, the others where it covers less (0-1)");
+      "type union: 0 = OR all; else the first, the others' pieces where it covers less (0-1)");
+    v("union_fallback_pieces", union_fallback_pieces,
+      "type union: fallback pieces: parts (each volume) or people");
     v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
     v("segmentation", segmentation, "type segmentation: the learned person segmentation");
   }
@@ -173,7 +179,16 @@ class PeopleMasker {
   /// Thread-safe.
   virtual StatusOr<Mask> MakeMask(const Frame& frame,
                                   const std::vector<Skeleton>& skeletons) const = 0;
+  /// The mask cut into pieces that a fallback (UnionMasker) adds one by one: a label per pixel
+  /// (-1: off the mask). By default one piece per person (its mask made alone, label = its
+  /// index; where people overlap the first wins).
+  virtual StatusOr<Image<int>> MakeParts(const Frame& frame,
+                                         const std::vector<Skeleton>& skeletons) const;
 };
+
+/// Bounding volumes per person (BoundingVolumeMasker::MakeParts labels person * this + volume:
+/// the left forearm, upper arm, thigh and shin 0-3, the right ones 4-7, torso 8, head 9).
+inline constexpr int kBoundingVolumeParts = 10;
 
 class BoundingVolumeMasker final : public PeopleMasker {
  public:
@@ -181,26 +196,31 @@ class BoundingVolumeMasker final : public PeopleMasker {
   explicit BoundingVolumeMasker(const BoundingVolumeOptions& options);
   StatusOr<Mask> MakeMask(const Frame& frame,
                           const std::vector<Skeleton>& skeletons) const override;
+  /// Each volume its own piece (kBoundingVolumeParts per person), undilated.
+  StatusOr<Image<int>> MakeParts(const Frame& frame,
+                                 const std::vector<Skeleton>& skeletons) const override;
 
  private:
   BoundingVolumeOptions options_;
 };
 
 /// The OR of several maskers (all must give masks of the frame's size); with a fallback share
-/// (PeopleMaskerOptions::union_fallback_share): the first part's mask, and each other part's
-/// mask of one person (made for that skeleton alone) where the first's mask covers less than
-/// the share of it.
+/// (PeopleMaskerOptions::union_fallback_share): the first part's mask, and each piece of the
+/// other parts (PeopleMasker::MakeParts: one bounding volume, or one person's mask) where the
+/// first's mask covers less than the share of it.
 class UnionMasker final : public PeopleMasker {
  public:
-  /// `parts` must not be empty or hold null; 0 <= fallback_share <= 1.
+  /// `parts` must not be empty or hold null; 0 <= fallback_share <= 1; `per_person`: the
+  /// fallback's pieces are people, not MakeParts.
   explicit UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts,
-                       double fallback_share = 0.0);
+                       double fallback_share = 0.0, bool per_person = false);
   StatusOr<Mask> MakeMask(const Frame& frame,
                           const std::vector<Skeleton>& skeletons) const override;
 
  private:
   std::vector<std::unique_ptr<PeopleMasker>> parts_;
   double fallback_share_;
+  bool per_person_;
 };
 
 /// Another masker's mask, dilated.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "hybridmap/people/segmentation_masker.h"
 
 namespace hybridmap::people {
@@ -200,6 +202,28 @@ TEST(UnionMaskerTest, FallbackJoinsOnlyForThePeopleTheFirstMisses) {
   ASSERT_TRUE(alone.ok());
   EXPECT_EQ(Count(*alone), Count(*right));
   EXPECT_GT(Count(*right), 100u);
+}
+
+TEST(BoundingVolumeMaskerTest, PartsAreTheVolumesOfEachPerson) {
+  const Frame f = TestFrame();
+  BoundingVolumeMasker volumes{BoundingVolumeOptions()};
+  const std::vector<Skeleton> people{Standing(-0.6), Standing(0.6)};
+  auto mask = volumes.MakeMask(f, people);
+  auto parts = volumes.MakeParts(f, people);
+  ASSERT_TRUE(mask.ok() && parts.ok());
+  std::set<int> labels;
+  for (size_t i = 0; i < mask->size(); ++i) {
+    ASSERT_EQ(mask->data()[i] != 0, parts->data()[i] >= 0);
+    if (parts->data()[i] >= 0) labels.insert(parts->data()[i]);
+  }
+  // Both torsos (8, 18) and heads (9, 19), and limbs of both people.
+  for (int l : {8, 9, 18, 19}) EXPECT_TRUE(labels.count(l)) << l;
+  EXPECT_LT(*labels.rbegin(), 2 * kBoundingVolumeParts);
+  EXPECT_GT(labels.size(), 10u);
+  PeopleMaskerOptions options;
+  options.type = "union";
+  options.union_fallback_pieces = "limbs";
+  EXPECT_NE(options.Validate().message().find("union_fallback_pieces"), std::string::npos);
 }
 
 TEST(SegmentationCropsTest, BoxesOfTheProjectedKeypoints) {
