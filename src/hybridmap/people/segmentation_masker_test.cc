@@ -1,7 +1,8 @@
 // The segmentation people masker on the synthetic people of data/people-sim-frames, with their
 // ground-truth COCO-17 skeletons: the masks hold the people's visible keypoints and about
-// their true area (people.json's mask_pixels). Coverage and IoU against full ground-truth
-// masks are in tests/segmentation_masker_test.cc. Label: model.
+// their true area (people.json's mask_pixels); and every masker type of the factory behaves
+// alike. Coverage and IoU against full ground-truth masks are in tests/people_masks_test.cc.
+// Label: model.
 #include "hybridmap/people/segmentation_masker.h"
 
 #include <gtest/gtest.h>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/people/model_testing.h"
 
@@ -133,6 +135,79 @@ TEST(SegmentationMaskerTest, SelfieSegmentsTheSyntheticPeople) {
   EXPECT_GT(whole.keypoint_hits, 0.7);
   EXPECT_GT(whole.area_ratio, 0.5);
   EXPECT_LT(whole.area_ratio, 1.4);
+}
+
+// Every masker type the factory makes behaves alike: a 0/255 mask of the camera's size, nothing
+// without people (the whole-frame segmentation aside), people masked, a clear error for a
+// skeleton that does not match its keypoint set.
+TEST(PeopleMaskerConformanceTest, EveryTypeBehavesAlike) {
+  if (const std::string why = testing::MissingModel(DefaultModelDir() / "blazepose-full.onnx");
+      !why.empty()) {
+    GTEST_SKIP() << why;
+  }
+  std::ifstream in(kData / "people.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const auto& c = j["camera"];
+  const auto& f = j["frames"][4];  // frame-000016: three people in view
+  Frame frame;
+  frame.color_camera = {c["width"], c["height"], c["fx"], c["fy"], c["cx"], c["cy"]};
+  auto color = ReadColorImage(kData / f["image"].get<std::string>());
+  ASSERT_TRUE(color.ok());
+  frame.color = std::move(*color);
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    for (int k = 0; k < 4; ++k) m(r, k) = f["world_from_camera"][r][k];
+  }
+  frame.world_from_camera = *Rigid3d::FromMatrix(m);
+  std::vector<Skeleton> people;
+  for (const auto& p : f["people"]) {
+    Skeleton s;
+    for (const auto& q : p["coco17"]) s.points_world.emplace_back(q[0], q[1], q[2]);
+    for (const auto& v : p["coco17_visible"]) s.scores.push_back(v.get<bool>() ? 1.0f : 0.0f);
+    people.push_back(std::move(s));
+  }
+  Skeleton broken = people[0];
+  broken.points_world.pop_back();
+  const std::vector<std::vector<std::string>> types{
+      {"type=bounding_volumes"},
+      {"type=segmentation"},
+      {"type=segmentation", "segmentation.model=selfie"},
+      {"type=segmentation", "segmentation.model=blazepose+selfie", "dilation_px=2"},
+      {"type=segmentation", "segmentation.model=selfie", "segmentation.full_frame=true"},
+      {"type=union"},
+      {"type=union", "union_fallback_share=0.2"},
+      {"type=union", "union_fallback_share=0.2", "union_fallback_pieces=people"}};
+  for (const auto& overrides : types) {
+    PeopleMaskerOptions options;
+    std::string name;
+    for (const std::string& o : overrides) {
+      ASSERT_TRUE(config::ApplyOverride(o, &options).ok()) << o;
+      name += o + " ";
+    }
+    auto masker = MakePeopleMasker(options);
+    ASSERT_TRUE(masker.ok()) << name << masker.status().ToString();
+    auto full = (*masker)->MakeMask(frame, people);
+    auto none = (*masker)->MakeMask(frame, {});
+    ASSERT_TRUE(full.ok() && none.ok()) << name;
+    EXPECT_EQ(full->width(), 640);
+    EXPECT_EQ(full->height(), 480);
+    size_t on = 0, on_without = 0;
+    for (size_t i = 0; i < full->size(); ++i) {
+      ASSERT_TRUE(full->data()[i] == 0 || full->data()[i] == kMaskOn) << name;
+      on += full->data()[i] != 0;
+      on_without += none->data()[i] != 0;
+    }
+    EXPECT_GT(on, 20000u) << name;  // the three people hold about 60000 pixels
+    EXPECT_LT(on, 200000u) << name;
+    if (!options.segmentation.full_frame) {
+      EXPECT_EQ(on_without, 0u) << name;
+    }
+    auto bad = (*masker)->MakeMask(frame, {broken});
+    EXPECT_FALSE(bad.ok()) << name;
+    if (!bad.ok()) {
+      EXPECT_NE(bad.status().message().find("keypoints"), std::string::npos) << name;
+    }
+  }
 }
 
 }  // namespace
