@@ -337,14 +337,16 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   };
   if (rows.count({"truth", "segmentation blazepose"}) == 0) return;
   // On true skeletons the segmentation is far tighter than the volumes; the volumes' fallback
-  // for the people it misses raises its coverage and keeps its IoU. (The goal, above the
-  // paper's Mask R-CNN at coverage 0.986 and IoU 0.769, is not reached on these sequences: see
-  // docs/evaluation.md.) The figures measured on the default sequence are in the comments.
+  // for the people and limbs it misses raises its coverage and keeps its IoU. (The goal,
+  // coverage 0.99 at IoU 0.78, above the paper's Mask R-CNN at 0.986 and 0.769, is reached on
+  // this short sequence, 0.990 / 0.855, but not on the longer ones of docs/evaluation.md, so it
+  // is not asserted.) The figures measured on the default sequence (IoU, coverage) are in the
+  // comments.
   const MaskMetrics& volumes = at("truth", "bounding volumes");          // 0.471, 1.000
   const MaskMetrics& blazepose = at("truth", "segmentation blazepose");  // 0.744, 0.779
   const MaskMetrics& selfie = at("truth", "segmentation selfie");        // 0.713, 0.739
   const MaskMetrics& fallback =
-      at("truth", "blazepose, volumes fallback per person");  // 0.770, 0.846
+      at("truth", "blazepose, volumes fallback per person");  // 0.776, 0.846
   EXPECT_GT(volumes.coverage, 0.97);
   EXPECT_GT(blazepose.iou, 0.68);
   EXPECT_GT(blazepose.coverage, 0.72);
@@ -353,14 +355,16 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   EXPECT_GT(selfie.coverage, 0.68);
   EXPECT_GT(fallback.coverage, blazepose.coverage + 0.04);
   EXPECT_GT(fallback.iou, blazepose.iou - 0.02);
-  const MaskMetrics& body = at("truth", "blazepose, body-sized volumes fallback per person");
-  const MaskMetrics& per_volume = at("truth", "blazepose, body-sized volumes fallback per volume");
+  const MaskMetrics& body =
+      at("truth", "blazepose, body-sized volumes fallback per person");  // 0.841, 0.919
+  const MaskMetrics& per_volume =
+      at("truth", "blazepose, body-sized volumes fallback per volume");  // 0.841, 0.950
   EXPECT_GT(body.coverage, fallback.coverage);
   EXPECT_GT(body.iou, blazepose.iou - 0.02);
   EXPECT_GT(per_volume.coverage, body.coverage - 0.01);
   EXPECT_GT(per_volume.iou, blazepose.iou - 0.05);
-  const MaskMetrics& best =
-      at("truth", "blazepose+selfie + whole frame, body-sized volumes fallback per volume");
+  const MaskMetrics& best = at(  // 0.855, 0.990
+      "truth", "blazepose+selfie + whole frame, body-sized volumes fallback per volume");
   EXPECT_GT(best.coverage, body.coverage);
   EXPECT_GT(best.coverage, 0.97);
   EXPECT_GT(best.iou, 0.7);
