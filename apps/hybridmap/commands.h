@@ -18,5 +18,6 @@ void AddEvalMasksCommand(CLI::App& app, int* exit_code);
 void AddSimCommand(CLI::App& app, int* exit_code);
 void AddServeCommand(CLI::App& app, int* exit_code);
 void AddReplayCommand(CLI::App& app, int* exit_code);
+void AddDetectServeCommand(CLI::App& app, int* exit_code);
 
 }  // namespace hybridmap

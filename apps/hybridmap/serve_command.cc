@@ -13,6 +13,7 @@
 #include "hybridmap/core/config.h"
 #include "hybridmap/core/log.h"
 #include "hybridmap/io/sequence.h"
+#include "hybridmap/server/detector_service.h"
 #include "hybridmap/server/mapping_server.h"
 
 namespace hybridmap {
@@ -107,6 +108,81 @@ void AddServeCommand(CLI::App& app, int* exit_code) {
     }
     (*server)->Shutdown();
     std::fprintf(stderr, "outputs in %s\n", config.output_dir.c_str());
+    *exit_code = 0;
+  });
+}
+
+void AddDetectServeCommand(CLI::App& app, int* exit_code) {
+  auto* cmd = app.add_subcommand(
+      "detect-serve",
+      "Serve a skeleton detector to other processes (the remote detector conversation of "
+      "docs/protocol.md); Ctrl-C stops");
+  struct Args {
+    std::string config_file;
+    std::vector<std::string> overrides;
+    int port = 7870;
+    std::string listen = "127.0.0.1";
+    std::string token;
+    std::string detector = "movenet";
+    double duration_s = 0;
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("--config,-c", args->config_file, "YAML config file (keys listed below)");
+  cmd->add_option("--set", args->overrides, "override a config key (repeatable)");
+  cmd->add_option("--port", args->port, "port (0 = any free)")->capture_default_str();
+  cmd->add_option("--listen", args->listen, "address to listen on")->capture_default_str();
+  cmd->add_option("--token", args->token, "access token clients must send");
+  cmd->add_option("--detector", args->detector, "detector served: movenet or movenet_blazepose")
+      ->capture_default_str();
+  cmd->add_option("--duration", args->duration_s,
+                  "stop after this many seconds; 0 = until SIGINT/SIGTERM")
+      ->capture_default_str();
+  cmd->footer("Config keys (defaults):\n" + config::Describe(DetectorServiceConfig()));
+  cmd->callback([args, exit_code] {
+    DetectorServiceConfig config;
+    config.port = args->port;
+    config.listen_address = args->listen;
+    config.access_token = args->token;
+    config.detector.type = args->detector;
+    if (!args->config_file.empty()) {
+      if (Status s = config::LoadFile(args->config_file, &config); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+    }
+    for (const std::string& o : args->overrides) {
+      if (Status s = config::ApplyOverride(o, &config); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+    }
+    sigset_t signals;
+    sigemptyset(&signals);
+    sigaddset(&signals, SIGINT);
+    sigaddset(&signals, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+    StatusOr<std::unique_ptr<DetectorService>> service = DetectorService::Start(config);
+    if (!service.ok()) {
+      *exit_code = Fail(service.status());
+      return;
+    }
+    std::fprintf(stderr, "serving detector %s on %s port %d; Ctrl-C stops\n",
+                 config.detector.type.c_str(), config.listen_address.c_str(), (*service)->port());
+    int signal = 0;
+    if (args->duration_s > 0) {
+      timespec timeout{
+          static_cast<time_t>(args->duration_s),
+          static_cast<long>((args->duration_s - static_cast<time_t>(args->duration_s)) * 1e9)};
+      signal = sigtimedwait(&signals, nullptr, &timeout);
+    } else {
+      (void)sigwait(&signals, &signal);
+    }
+    (*service)->Shutdown();
+    const DetectorServiceStats st = (*service)->Stats();
+    std::fprintf(stderr, "served %llu requests from %llu clients (%llu closed for errors)\n",
+                 static_cast<unsigned long long>(st.requests),
+                 static_cast<unsigned long long>(st.clients),
+                 static_cast<unsigned long long>(st.closed_for_errors));
     *exit_code = 0;
   });
 }

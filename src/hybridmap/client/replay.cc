@@ -42,9 +42,9 @@ StatusOr<std::unique_ptr<NativeClient>> NativeClient::Connect(const std::string&
                                                               milliseconds timeout) {
   HM_ASSIGN_OR_RETURN(auto tcp, net::TcpConnection::Connect(host, port, timeout));
   auto client = std::unique_ptr<NativeClient>(new NativeClient(std::move(tcp), timeout));
-  HM_RETURN_IF_ERROR(client->tcp_->WriteAll(
-      native::EncodeMessage(native::MessageType::kHello, native::EncodeHello(hello)), timeout));
-  HM_ASSIGN_OR_RETURN(native::Message reply, client->Receive());
+  HM_RETURN_IF_ERROR(
+      client->channel_.Send(native::MessageType::kHello, native::EncodeHello(hello), timeout));
+  HM_ASSIGN_OR_RETURN(native::Message reply, client->channel_.Receive(timeout));
   if (reply.type != native::MessageType::kHelloAck)
     return InternalError("the server did not answer Hello with HelloAck");
   HM_ASSIGN_OR_RETURN(native::HelloAck ack, native::DecodeHelloAck(reply.payload));
@@ -53,25 +53,8 @@ StatusOr<std::unique_ptr<NativeClient>> NativeClient::Connect(const std::string&
   return client;
 }
 
-StatusOr<native::Message> NativeClient::Receive() {
-  std::vector<std::uint8_t> buffer(4096);
-  for (;;) {
-    HM_ASSIGN_OR_RETURN(std::optional<native::Message> m, framer_.Next());
-    if (m.has_value()) {
-      if (m->type == native::MessageType::kError) {
-        StatusOr<native::ErrorMessage> e = native::DecodeError(m->payload, net::ProtocolLimits());
-        return FailedPreconditionError("server error: " +
-                                       (e.ok() ? e->reason : e.status().ToString()));
-      }
-      return std::move(*m);
-    }
-    HM_ASSIGN_OR_RETURN(const size_t n, tcp_->ReadSome(buffer, timeout_));
-    framer_.Feed(std::span(buffer).first(n));
-  }
-}
-
 Status NativeClient::ReadAck() {
-  HM_ASSIGN_OR_RETURN(native::Message m, Receive());
+  HM_ASSIGN_OR_RETURN(native::Message m, channel_.Receive(timeout_));
   if (m.type != native::MessageType::kFrameAck) {
     return InternalError(
         fmt::format("expected a frame ack, got message type {}", static_cast<int>(m.type)));
@@ -97,17 +80,15 @@ Status NativeClient::Send(const net::WireFrame& frame) {
   native::FramePayload p;
   p.sequence = next_sequence_++;
   p.frame = frame;
-  HM_RETURN_IF_ERROR(tcp_->WriteAll(
-      native::EncodeMessage(native::MessageType::kFrame, native::EncodeFrame(p)), timeout_));
+  HM_RETURN_IF_ERROR(channel_.Send(native::MessageType::kFrame, native::EncodeFrame(p), timeout_));
   ++in_flight_;
   return Status::Ok();
 }
 
 StatusOr<native::EndAck> NativeClient::Finish() {
   while (in_flight_ > 0) HM_RETURN_IF_ERROR(ReadAck());
-  HM_RETURN_IF_ERROR(
-      tcp_->WriteAll(native::EncodeMessage(native::MessageType::kEndOfStream, {}), timeout_));
-  HM_ASSIGN_OR_RETURN(native::Message m, Receive());
+  HM_RETURN_IF_ERROR(channel_.Send(native::MessageType::kEndOfStream, {}, timeout_));
+  HM_ASSIGN_OR_RETURN(native::Message m, channel_.Receive(timeout_));
   if (m.type != native::MessageType::kEndAck)
     return InternalError("the server did not answer end of stream");
   return native::DecodeEndAck(m.payload);

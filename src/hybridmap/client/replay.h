@@ -8,6 +8,7 @@
 #include <string>
 
 #include "hybridmap/io/sequence.h"
+#include "hybridmap/net/message_channel.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/tcp.h"
 
@@ -64,7 +65,7 @@ class NativeClient {
   StatusOr<net::native::EndAck> Finish();
   /// Writes raw bytes on the connection (for tests of a server's robustness).
   Status SendRawForTest(std::span<const std::uint8_t> bytes) {
-    return tcp_->WriteAll(bytes, timeout_);
+    return channel_.tcp().WriteAll(bytes, timeout_);
   }
   int queued() const { return queued_; }
   int dropped() const { return dropped_; }
@@ -72,13 +73,11 @@ class NativeClient {
 
  private:
   NativeClient(std::unique_ptr<net::TcpConnection> tcp, std::chrono::milliseconds timeout)
-      : tcp_(std::move(tcp)), timeout_(timeout), framer_(net::ProtocolLimits()) {}
-  StatusOr<net::native::Message> Receive();
+      : channel_(std::move(tcp), net::ProtocolLimits()), timeout_(timeout) {}
   Status ReadAck();
 
-  std::unique_ptr<net::TcpConnection> tcp_;
+  net::MessageChannel channel_;
   std::chrono::milliseconds timeout_;
-  net::native::MessageFramer framer_;
   std::uint64_t session_id_ = 0;
   std::uint16_t max_in_flight_ = 1;
   std::uint64_t next_sequence_ = 0;

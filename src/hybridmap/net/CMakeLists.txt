@@ -1,9 +1,10 @@
 hybridmap_module(net
-  SOURCES wire_frame.cc legacy_protocol.cc native_protocol.cc tcp.cc
-  DEPS hybridmap::io hybridmap::core)
+  SOURCES wire_frame.cc legacy_protocol.cc native_protocol.cc tcp.cc message_channel.cc
+          detector_protocol.cc remote_detector.cc
+  DEPS hybridmap::people hybridmap::io hybridmap::core)
 
 hybridmap_test(net_test
-  SOURCES legacy_protocol_test.cc native_protocol_test.cc
+  SOURCES legacy_protocol_test.cc native_protocol_test.cc detector_protocol_test.cc
   DEPS hybridmap::net)
 
 # Fuzz targets for every decoder, built with Debian's clang and libFuzzer (libclang-rt-14-dev)
@@ -16,17 +17,22 @@ if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/status.cc
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/transform.cc
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/camera.cc)
-  foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz)
+  set(detector_protocol_fuzz_extra
+    ${CMAKE_CURRENT_SOURCE_DIR}/detector_protocol.cc
+    ${PROJECT_SOURCE_DIR}/src/hybridmap/people/keypoint_set.cc)
+  foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz detector_protocol_fuzz)
+    set(extra ${${fuzzer}_extra})
     set(out ${PROJECT_BINARY_DIR}/fuzz/${fuzzer})
     add_custom_command(
       OUTPUT ${out}
       COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/fuzz
       COMMAND ${HYBRIDMAP_CLANGXX} -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined
               -fno-sanitize-recover=undefined -I${PROJECT_SOURCE_DIR}/src -isystem ${EIGEN3_INCLUDE_DIR}
-              ${fuzz_sources} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${fuzzer}.cc -lfmt -o ${out}
-      DEPENDS ${fuzz_sources} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${fuzzer}.cc
+              ${fuzz_sources} ${extra} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${fuzzer}.cc -lfmt -o ${out}
+      DEPENDS ${fuzz_sources} ${extra} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/${fuzzer}.cc
               ${CMAKE_CURRENT_SOURCE_DIR}/byte_io.h ${CMAKE_CURRENT_SOURCE_DIR}/wire_frame.h
               ${CMAKE_CURRENT_SOURCE_DIR}/legacy_protocol.h ${CMAKE_CURRENT_SOURCE_DIR}/native_protocol.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/detector_protocol.h
       COMMENT "Building fuzz target ${fuzzer} with clang"
       VERBATIM)
     add_custom_target(${fuzzer} ALL DEPENDS ${out})

@@ -8,7 +8,7 @@
 
 namespace hybridmap::net::native {
 
-bool IsKnownType(std::uint16_t type) { return type >= 1 && type <= 13; }
+bool IsKnownType(std::uint16_t type) { return type >= 1 && type <= 15; }
 
 StatusOr<Header> DecodeHeader(std::span<const std::uint8_t> bytes, const ProtocolLimits& limits) {
   ByteReader r(bytes);

@@ -35,6 +35,8 @@ enum class MessageType : std::uint16_t {
   kMapUpdate = 11,   // server -> subscriber: mesh of the session's map
   kStats = 12,       // server -> subscriber: statistics as JSON text
   kSkeletons = 13,   // server -> subscriber: a session's latest world-space skeletons, JSON text
+  kDetect = 14,      // client -> detector service: a frame (Frame payload) to find people in
+  kDetections = 15,  // detector service -> client: u64 sequence | the people found, JSON text
 };
 bool IsKnownType(std::uint16_t type);
 

@@ -1,10 +1,15 @@
 hybridmap_module(server
-  SOURCES offline_run.cc map_outputs.cc mapping_server.cc
+  SOURCES offline_run.cc map_outputs.cc mapping_server.cc detector_service.cc
   DEPS hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test
   SOURCES pooled_queue_test.cc
   DEPS hybridmap::server)
+
+hybridmap_test(detector_service_test
+  SOURCES detector_service_test.cc
+  DEPS hybridmap::server hybridmap::sim
+  LABELS integration)
 
 hybridmap_test(mapping_server_test
   SOURCES mapping_server_test.cc

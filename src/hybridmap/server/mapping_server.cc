@@ -68,11 +68,13 @@ Status ServeConfig::Validate() const {
   HM_RETURN_IF_ERROR(mvs.Validate());
   HM_RETURN_IF_ERROR(postprocess.Validate());
   if (skeleton_detector != "none" && skeleton_detector != "movenet" &&
-      skeleton_detector != "movenet_blazepose") {
+      skeleton_detector != "movenet_blazepose" && skeleton_detector != "remote") {
     return InvalidArgumentError("skeleton_detector = '" + skeleton_detector +
-                                "' is not one of none, movenet, movenet_blazepose");
+                                "' is not one of none, movenet, movenet_blazepose, remote");
   }
   HM_RETURN_IF_ERROR(detection.Validate());
+  if (skeleton_detector == "remote")
+    HM_RETURN_IF_ERROR(remote_detector.Validate().WithContext("remote_detector"));
   HM_RETURN_IF_ERROR(tracking.Validate());
   if (people_masks != "none" && people_masks != "skeletons") {
     return InvalidArgumentError("people_masks = '" + people_masks +
@@ -438,7 +440,8 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
   if (config.skeleton_detector != "none") {
     people::SkeletonDetectorOptions detection = config.detection;
     detection.type = config.skeleton_detector;
-    HM_ASSIGN_OR_RETURN(server->detector_, people::MakeSkeletonDetector(detection));
+    HM_ASSIGN_OR_RETURN(server->detector_,
+                        net::MakeSkeletonDetector(detection, config.remote_detector));
   }
   if (config.native_port >= 0) {
     HM_ASSIGN_OR_RETURN(server->native_listener_,

@@ -28,6 +28,7 @@
 #include "hybridmap/depth/postprocess.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/native_protocol.h"
+#include "hybridmap/net/remote_detector.h"
 #include "hybridmap/net/tcp.h"
 #include "hybridmap/people/people_masker.h"
 #include "hybridmap/people/skeleton_detector.h"
@@ -70,11 +71,12 @@ struct ServeConfig {
   std::string depth = "auto";
   DepthEstimatorOptions mvs;
   PostProcessOptions postprocess;
-  /// Live skeletons: "none", "movenet" or "movenet_blazepose". A skeleton worker per session
-  /// takes the newest frame (never the same frame twice), detects, tracks and writes
-  /// skeletons.jsonl; subscribers of the skeleton channel get every result.
+  /// Live skeletons: "none", "movenet", "movenet_blazepose" or "remote" (remote_detector). A
+  /// skeleton worker per session takes the newest frame (never the same frame twice), detects,
+  /// tracks and writes skeletons.jsonl; subscribers of the skeleton channel get every result.
   std::string skeleton_detector = "none";
   people::SkeletonDetectorOptions detection;
+  net::RemoteDetectorOptions remote_detector;
   people::SkeletonTrackerOptions tracking;
   /// "none", or "skeletons": the mapping worker detects the people of the frame it fuses and
   /// removes the bounding volumes of their skeletons from its depth (needs skeleton_detector).
@@ -105,8 +107,10 @@ struct ServeConfig {
     v("depth", depth, "auto (sensor depth, else multi-view stereo) or sensor");
     v("mvs", mvs, "multi-view stereo for frames without depth");
     v("postprocess", postprocess, "post-processing of estimated depth");
-    v("skeleton_detector", skeleton_detector, "live skeletons: none, movenet or movenet_blazepose");
+    v("skeleton_detector", skeleton_detector,
+      "live skeletons: none, movenet, movenet_blazepose or remote");
     v("detection", detection, "skeleton detector options");
+    v("remote_detector", remote_detector, "skeleton_detector = remote: the detector service");
     v("tracking", tracking, "skeleton tracker options");
     v("people_masks", people_masks, "depopulate fused depth: none or skeletons");
     v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");

@@ -35,11 +35,13 @@ Status PictureOptions::Validate() const {
 }
 
 Status PeopleRunOptions::Validate() const {
-  if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose") {
+  if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose" &&
+      detector != "remote") {
     return InvalidArgumentError("people.detector = '" + detector +
-                                "' is not one of none, movenet, movenet_blazepose");
+                                "' is not one of none, movenet, movenet_blazepose, remote");
   }
   HM_RETURN_IF_ERROR(detection.Validate());
+  if (detector == "remote") HM_RETURN_IF_ERROR(remote.Validate().WithContext("people.remote"));
   HM_RETURN_IF_ERROR(tracking.Validate());
   return bounding_volumes.Validate();
 }
@@ -116,7 +118,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (config.people.detector != "none") {
     people::SkeletonDetectorOptions detection = config.people.detection;
     detection.type = config.people.detector;
-    HM_ASSIGN_OR_RETURN(detector, people::MakeSkeletonDetector(detection));
+    HM_ASSIGN_OR_RETURN(detector, net::MakeSkeletonDetector(detection, config.people.remote));
     tracker.emplace(config.people.tracking);
     skeletons_file.open(output_dir / "skeletons.jsonl");
     if (!skeletons_file)

@@ -13,6 +13,7 @@
 #include "hybridmap/depth/postprocess.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/mapping/map_set.h"
+#include "hybridmap/net/remote_detector.h"
 #include "hybridmap/people/people_masker.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
@@ -36,12 +37,14 @@ struct PictureOptions {
 /// Everything `hybridmap run` can be configured with (YAML file and --set key=value).
 /// The people half of a run: detection, tracking, and the skeletons' bounding volumes as masks.
 struct PeopleRunOptions {
-  /// "none", "movenet" or "movenet_blazepose" (see people::SkeletonDetectorOptions).
+  /// "none", "movenet", "movenet_blazepose" (see people::SkeletonDetectorOptions) or "remote" (a
+  /// detector service in another process, net/remote_detector.h).
   std::string detector = "none";
   /// World z points up and z = 0 is the floor (as in `sim` sequences): lets the detector stand
   /// people on the floor when there is no depth.
   bool floor_known = false;
   people::SkeletonDetectorOptions detection;
+  net::RemoteDetectorOptions remote;
   people::SkeletonTrackerOptions tracking;
   people::BoundingVolumeOptions bounding_volumes;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
@@ -49,9 +52,10 @@ struct PeopleRunOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("detector", detector, "skeleton detector: none, movenet or movenet_blazepose");
+    v("detector", detector, "skeleton detector: none, movenet, movenet_blazepose or remote");
     v("floor_known", floor_known, "world z up and z = 0 the floor (sim sequences)");
     v("detection", detection, "skeleton detector options");
+    v("remote", remote, "detector = remote: the detector service (hybridmap detect-serve)");
     v("tracking", tracking, "skeleton tracker options");
     v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");
     v("write_masks", write_masks, "write the people masks into masks/");

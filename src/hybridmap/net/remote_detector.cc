@@ -1,0 +1,150 @@
+#include "hybridmap/net/remote_detector.h"
+
+#include <fmt/format.h>
+
+#include "hybridmap/io/image_io.h"
+#include "hybridmap/net/detector_protocol.h"
+
+namespace hybridmap::net {
+
+using std::chrono::milliseconds;
+
+Status RemoteDetectorOptions::Validate() const {
+  if (host.empty()) return InvalidArgumentError("host is empty");
+  if (port < 1 || port > 65535)
+    return InvalidArgumentError(fmt::format("port must be in [1, 65535], got {}", port));
+  if (timeout_ms < 1) return InvalidArgumentError("timeout_ms must be positive");
+  if (jpeg_quality < 1 || jpeg_quality > 100)
+    return InvalidArgumentError(
+        fmt::format("jpeg_quality must be in [1, 100], got {}", jpeg_quality));
+  if (!(min_keypoint_score >= 0.0 && min_keypoint_score <= 1.0))
+    return InvalidArgumentError("min_keypoint_score must be in [0, 1]");
+  if (image_encoding != "jpeg" && image_encoding != "raw")
+    return InvalidArgumentError("image_encoding must be jpeg or raw, got '" + image_encoding + "'");
+  if (retry_after_ms < 0) return InvalidArgumentError("retry_after_ms must be >= 0");
+  HM_RETURN_IF_ERROR(people::ParseKeypointSet(keypoint_set).status().WithContext("keypoint_set"));
+  return Status::Ok();
+}
+
+RemoteSkeletonDetector::RemoteSkeletonDetector(const RemoteDetectorOptions& options)
+    : options_(options), keypoint_set_(*people::ParseKeypointSet(options.keypoint_set)) {}
+
+Status RemoteSkeletonDetector::Connect(const people::DetectorFrame& frame, bool with_depth) const {
+  channel_.reset();
+  const milliseconds timeout(options_.timeout_ms);
+  HM_ASSIGN_OR_RETURN(std::unique_ptr<TcpConnection> tcp,
+                      TcpConnection::Connect(options_.host, options_.port, timeout));
+  auto channel = std::make_unique<MessageChannel>(std::move(tcp), ProtocolLimits());
+  native::Hello hello;
+  hello.client_name = "hybridmap-remote-detector";
+  hello.access_token = options_.access_token;
+  hello.calibration.color_camera = frame.camera;
+  if (with_depth) hello.calibration.depth_camera = frame.camera;
+  hello.gravity_aligned = frame.floor_known;
+  hello.max_in_flight = 1;
+  HM_RETURN_IF_ERROR(
+      channel->Send(native::MessageType::kHello, native::EncodeHello(hello), timeout));
+  HM_ASSIGN_OR_RETURN(native::Message reply, channel->Receive(timeout));
+  if (reply.type != native::MessageType::kHelloAck) {
+    return InternalError(fmt::format("the service answered Hello with message type {}",
+                                     static_cast<int>(reply.type)));
+  }
+  HM_RETURN_IF_ERROR(native::DecodeHelloAck(reply.payload).status());
+  channel_ = std::move(channel);
+  hello_camera_ = frame.camera;
+  hello_depth_ = with_depth;
+  hello_floor_ = frame.floor_known;
+  return Status::Ok();
+}
+
+StatusOr<std::vector<people::DetectedPerson>> RemoteSkeletonDetector::Ask(
+    const people::DetectorFrame& frame, bool with_depth) const {
+  if (channel_ == nullptr || !(hello_camera_ == frame.camera) || hello_depth_ != with_depth ||
+      hello_floor_ != frame.floor_known) {
+    HM_RETURN_IF_ERROR(Connect(frame, with_depth));
+  }
+  native::FramePayload request;
+  request.sequence = ++sequence_;
+  request.frame.index = static_cast<int>(request.sequence);
+  request.frame.world_from_camera = frame.world_from_camera;
+  if (options_.image_encoding == "raw") {
+    request.frame.color_encoding = ImageEncoding::kRawBgr;
+    const ColorImage& c = *frame.color;
+    request.frame.color_bytes.resize(c.size() * 3);
+    for (size_t i = 0; i < c.size(); ++i) {
+      request.frame.color_bytes[3 * i] = c.data()[i].b;
+      request.frame.color_bytes[3 * i + 1] = c.data()[i].g;
+      request.frame.color_bytes[3 * i + 2] = c.data()[i].r;
+    }
+  } else {
+    request.frame.color_encoding = ImageEncoding::kJpeg;
+    HM_ASSIGN_OR_RETURN(request.frame.color_bytes, EncodeJpeg(*frame.color, options_.jpeg_quality));
+  }
+  if (with_depth) {
+    request.frame.depth_encoding = ImageEncoding::kPng;
+    HM_ASSIGN_OR_RETURN(request.frame.depth_bytes, EncodePng16(*frame.depth));
+  }
+  const milliseconds timeout(options_.timeout_ms);
+  HM_RETURN_IF_ERROR(
+      channel_->Send(native::MessageType::kDetect, native::EncodeFrame(request), timeout));
+  HM_ASSIGN_OR_RETURN(native::Message reply, channel_->Receive(timeout));
+  if (reply.type != native::MessageType::kDetections) {
+    return InternalError(fmt::format("the service answered Detect with message type {}",
+                                     static_cast<int>(reply.type)));
+  }
+  HM_ASSIGN_OR_RETURN(Detections d, DecodeDetections(reply.payload, channel_->limits()));
+  if (d.sequence != request.sequence) {
+    return InternalError(fmt::format("the service answered request {} for request {}", d.sequence,
+                                     request.sequence));
+  }
+  for (people::DetectedPerson& p : d.people) {
+    if (p.world || !options_.place_2d_people ||
+        p.image.keypoint_set != people::KeypointSetId::kCoco17) {
+      continue;
+    }
+    if (frame.depth != nullptr) {
+      p.world = people::PlaceAtDepth(p.image, frame.camera, frame.world_from_camera, *frame.depth,
+                                     options_.min_keypoint_score);
+    }
+    if (!p.world && frame.floor_known) {
+      p.world = people::PlaceOnFloor(p.image, frame.camera, frame.world_from_camera,
+                                     options_.min_keypoint_score);
+    }
+  }
+  return std::move(d.people);
+}
+
+StatusOr<std::vector<people::DetectedPerson>> RemoteSkeletonDetector::Detect(
+    const people::DetectorFrame& frame) const {
+  if (frame.color == nullptr) return InvalidArgumentError("detector frame without colour");
+  const bool with_depth = options_.send_depth && frame.depth != nullptr &&
+                          frame.depth->width() == frame.color->width() &&
+                          frame.depth->height() == frame.color->height();
+  const std::string where = fmt::format("remote detector {}:{}", options_.host, options_.port);
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto now = std::chrono::steady_clock::now();
+  if (channel_ == nullptr && failed_at_ &&
+      now - *failed_at_ < milliseconds(options_.retry_after_ms)) {
+    return FailedPreconditionError(where + ": not reachable (" + last_failure_.ToString() + ")");
+  }
+  StatusOr<std::vector<people::DetectedPerson>> found = Ask(frame, with_depth);
+  if (!found.ok()) {
+    channel_.reset();  // a fresh connection (and Hello) next time
+    failed_at_ = now;
+    last_failure_ = found.status();
+    return found.status().WithContext(where);
+  }
+  failed_at_.reset();
+  return found;
+}
+
+StatusOr<std::unique_ptr<people::SkeletonDetector>> MakeSkeletonDetector(
+    const people::SkeletonDetectorOptions& options, const RemoteDetectorOptions& remote) {
+  if (options.type == "remote") {
+    HM_RETURN_IF_ERROR(remote.Validate().WithContext("remote detector options"));
+    return std::unique_ptr<people::SkeletonDetector>(new RemoteSkeletonDetector(remote));
+  }
+  return people::MakeSkeletonDetector(options);
+}
+
+}  // namespace hybridmap::net
