@@ -216,6 +216,9 @@ void AddReplayCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--in-flight", options->max_in_flight, "frames sent before an ack (native)")
       ->capture_default_str();
   cmd->add_option("--token", options->access_token, "access token");
+  cmd->add_option("--jpeg-quality", options->jpeg_quality,
+                  "JPEG quality of the colour sent (0: raw BGR, lossless; native protocol)")
+      ->capture_default_str();
   cmd->add_option("--name", options->client_name, "client name shown by the server")
       ->capture_default_str();
   cmd->add_flag("--quiet,-q", *quiet, "no progress output");

@@ -32,8 +32,10 @@ Status ReplayOptions::Validate() const {
   if (first_frame < 0 || max_frames < 0 || frame_stride < 1) {
     return InvalidArgumentError("first_frame and max_frames must be >= 0 and frame_stride >= 1");
   }
-  if (jpeg_quality < 1 || jpeg_quality > 100)
-    return InvalidArgumentError("jpeg_quality must be in 1..100");
+  if (jpeg_quality < 0 || jpeg_quality > 100)
+    return InvalidArgumentError("jpeg_quality must be in 0..100 (0: raw, lossless)");
+  if (jpeg_quality == 0 && protocol != "native")
+    return InvalidArgumentError("jpeg_quality 0 (raw colour) needs the native protocol");
   return Status::Ok();
 }
 

@@ -31,7 +31,7 @@ struct ReplayOptions {
   int max_in_flight = 4;  // native protocol
   std::string access_token;
   std::string client_name = "hybridmap-replay";
-  int jpeg_quality = 90;
+  int jpeg_quality = 90;   // 0: raw BGR (lossless; the original protocol's uncompressed layout)
   int timeout_ms = 60000;  // for acks, and for the end-of-stream answer (the server fuses first)
   Status Validate() const;
 };

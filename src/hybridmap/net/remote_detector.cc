@@ -69,13 +69,7 @@ StatusOr<std::vector<people::DetectedPerson>> RemoteSkeletonDetector::Ask(
   request.frame.world_from_camera = frame.world_from_camera;
   if (options_.image_encoding == "raw") {
     request.frame.color_encoding = ImageEncoding::kRawBgr;
-    const ColorImage& c = *frame.color;
-    request.frame.color_bytes.resize(c.size() * 3);
-    for (size_t i = 0; i < c.size(); ++i) {
-      request.frame.color_bytes[3 * i] = c.data()[i].b;
-      request.frame.color_bytes[3 * i + 1] = c.data()[i].g;
-      request.frame.color_bytes[3 * i + 2] = c.data()[i].r;
-    }
+    request.frame.color_bytes = EncodeRawBgr(*frame.color);
   } else {
     request.frame.color_encoding = ImageEncoding::kJpeg;
     HM_ASSIGN_OR_RETURN(request.frame.color_bytes, EncodeJpeg(*frame.color, options_.jpeg_quality));

@@ -87,13 +87,28 @@ StatusOr<Frame> DecodeWireFrame(const WireFrame& wire, const SessionCalibration&
   return frame;
 }
 
+std::vector<std::uint8_t> EncodeRawBgr(const ColorImage& image) {
+  std::vector<std::uint8_t> bytes(image.size() * 3);
+  for (size_t i = 0; i < image.size(); ++i) {
+    bytes[3 * i] = image.data()[i].b;
+    bytes[3 * i + 1] = image.data()[i].g;
+    bytes[3 * i + 2] = image.data()[i].r;
+  }
+  return bytes;
+}
+
 StatusOr<WireFrame> EncodeWireFrame(const Frame& frame, int jpeg_quality) {
   WireFrame wire;
   wire.index = frame.index;
   wire.timestamp_s = frame.timestamp_s;
   wire.world_from_camera = frame.world_from_camera;
-  wire.color_encoding = ImageEncoding::kJpeg;
-  HM_ASSIGN_OR_RETURN(wire.color_bytes, EncodeJpeg(frame.color, jpeg_quality));
+  if (jpeg_quality == 0) {
+    wire.color_encoding = ImageEncoding::kRawBgr;
+    wire.color_bytes = EncodeRawBgr(frame.color);
+  } else {
+    wire.color_encoding = ImageEncoding::kJpeg;
+    HM_ASSIGN_OR_RETURN(wire.color_bytes, EncodeJpeg(frame.color, jpeg_quality));
+  }
   if (frame.depth) {
     wire.depth_encoding = ImageEncoding::kPng;
     HM_ASSIGN_OR_RETURN(wire.depth_bytes, EncodePng16(*frame.depth));

@@ -58,7 +58,11 @@ inline StatusOr<Rigid3d> ValidatePose(const Eigen::Matrix4d& world_from_camera) 
 /// (what monocular clients of the original system send) becomes "no depth".
 StatusOr<Frame> DecodeWireFrame(const WireFrame& wire, const SessionCalibration& calibration);
 
-/// Encodes a frame's images (JPEG quality 90 colour, 16-bit PNG depth) into a WireFrame.
+/// Encodes a frame's images (JPEG colour of `jpeg_quality`, or raw BGR when it is 0: lossless;
+/// 16-bit PNG depth) into a WireFrame.
 StatusOr<WireFrame> EncodeWireFrame(const Frame& frame, int jpeg_quality = 90);
+
+/// The bytes of ImageEncoding::kRawBgr for `image`.
+std::vector<std::uint8_t> EncodeRawBgr(const ColorImage& image);
 
 }  // namespace hybridmap::net

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/core/config.h"
@@ -139,6 +140,7 @@ class Session {
         detector_(detector),
         floor_known_(floor_known),
         mask_people_(detector != nullptr && config.people_masks == "skeletons"),
+        min_keypoint_score_(config.detection.min_keypoint_score),
         masker_(config.bounding_volumes),
         tracker_(config.tracking),
         started_(Clock::now()) {
@@ -253,10 +255,30 @@ class Session {
       }
       std::optional<DepthImage> depth;
       PinholeCamera depth_camera;
-      if (frame->depth) {
+      const bool sensor_depth = frame->depth.has_value();
+      if (sensor_depth) {
         depth = std::move(frame->depth);
         depth_camera = frame->depth_camera;
-      } else if (use_mvs_) {
+      }
+      // The people of this very frame (the live worker's result may belong to a newer frame)
+      // are detected while its depth is estimated; the future joins before `frame` goes.
+      std::future<StatusOr<std::vector<people::DetectedPerson>>> found_future;
+      if (mask_people_) {
+        const DepthImage* known_depth = depth && depth->width() == frame->color.width() &&
+                                                depth->height() == frame->color.height()
+                                            ? &*depth
+                                            : nullptr;
+        found_future = std::async(std::launch::async, [this, &frame, known_depth] {
+          people::DetectorFrame in;
+          in.color = &frame->color;
+          in.camera = frame->color_camera;
+          in.world_from_camera = frame->world_from_camera;
+          in.floor_known = floor_known_;
+          in.depth = known_depth;
+          return detector_->Detect(in);
+        });
+      }
+      if (!sensor_depth && use_mvs_) {
         StatusOr<std::optional<DepthImage>> estimated = EstimateDepth(*frame, &depth_camera);
         if (!estimated.ok()) {
           rejected_++;
@@ -272,20 +294,20 @@ class Session {
         without_depth_++;
         continue;
       }
-      if (mask_people_) {
-        // The people of this very frame, masked out before fusion (the live worker's result may
-        // belong to a newer frame).
-        people::DetectorFrame in;
-        in.color = &frame->color;
-        in.camera = frame->color_camera;
-        in.world_from_camera = frame->world_from_camera;
-        in.floor_known = floor_known_;
-        if (depth->width() == frame->color.width() && depth->height() == frame->color.height())
-          in.depth = &*depth;
-        StatusOr<std::vector<people::DetectedPerson>> found = detector_->Detect(in);
+      if (found_future.valid()) {
+        StatusOr<std::vector<people::DetectedPerson>> found = found_future.get();
         if (found.ok()) {
+          const bool estimated_depth = !sensor_depth && depth->width() == frame->color.width() &&
+                                       depth->height() == frame->color.height();
           std::vector<people::Skeleton> skeletons;
           for (people::DetectedPerson& p : *found) {
+            // Detected before the estimated depth existed: placed again with it.
+            if (estimated_depth && p.image.keypoint_set == people::KeypointSetId::kCoco17) {
+              std::optional<people::Skeleton> placed =
+                  people::PlaceAtDepth(p.image, frame->color_camera, frame->world_from_camera,
+                                       *depth, min_keypoint_score_);
+              if (placed) p.world = std::move(placed);
+            }
             if (p.world) skeletons.push_back(std::move(*p.world));
           }
           StatusOr<Mask> mask = masker_.MakeMask(*frame, skeletons);
@@ -395,6 +417,7 @@ class Session {
   const people::SkeletonDetector* const detector_;  // null: no live skeletons
   const bool floor_known_;
   const bool mask_people_;
+  const double min_keypoint_score_;
   const people::BoundingVolumeMasker masker_;
   std::atomic<std::uint64_t> depopulated_{0};
   people::SkeletonTracker tracker_;  // skeleton worker only

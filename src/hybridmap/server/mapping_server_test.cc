@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
@@ -493,6 +494,132 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
               static_cast<unsigned long long>(s.skeleton_frames),
               static_cast<unsigned long long>(s.received),
               static_cast<unsigned long long>(s.skeletons), tracks.size(), s.skeleton_hz);
+  fs::remove_all(out);
+}
+
+/// Per ground-truth person of a sim sequence seen well (at least 8 visible COCO-17 keypoints)
+/// in a frame that `skeletons_jsonl` has: in how many such frames, how many of them had a
+/// detection within 0.5 m (mid-hip, horizontally), and the most frames one track id covered.
+struct PersonTracking {
+  int seen = 0, matched = 0, longest_track = 0;
+};
+std::map<int, PersonTracking> TrackEveryPerson(const fs::path& truth, const fs::path& skeletons) {
+  std::map<int, std::vector<nlohmann::json>> detected;  // frame -> people
+  std::ifstream lines(skeletons);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const nlohmann::json j = nlohmann::json::parse(line);
+    detected[j["frame"].get<int>()] = j["people"].get<std::vector<nlohmann::json>>();
+  }
+  std::ifstream in(truth);
+  const nlohmann::json gt = nlohmann::json::parse(in);
+  std::map<int, PersonTracking> out;
+  std::map<int, std::map<int, int>> track_frames;  // person -> track -> frames
+  auto mid_hip = [](const nlohmann::json& points) {
+    return Eigen::Vector2d((points[11][0].get<double>() + points[12][0].get<double>()) / 2,
+                           (points[11][1].get<double>() + points[12][1].get<double>()) / 2);
+  };
+  for (const auto& f : gt["frames"]) {
+    const auto d = detected.find(f["index"].get<int>());
+    if (d == detected.end()) continue;
+    for (const auto& p : f["people"]) {
+      int visible = 0;
+      for (const auto& v : p["coco17_visible"]) visible += v.get<bool>();
+      if (visible < 8) continue;
+      PersonTracking& t = out[p["id"].get<int>()];
+      t.seen++;
+      const Eigen::Vector2d truth_hip = mid_hip(p["coco17"]);
+      double best = 1e9;
+      int best_track = -1;
+      for (const auto& q : d->second) {
+        const double e = (mid_hip(q["keypoints"]) - truth_hip).norm();
+        if (e < best) {
+          best = e;
+          best_track = q["track_id"].get<int>();
+        }
+      }
+      if (best < 0.5) {
+        t.matched++;
+        int& n = track_frames[p["id"].get<int>()][best_track];
+        t.longest_track = std::max(t.longest_track, ++n);
+      }
+    }
+  }
+  return out;
+}
+
+// The end-to-end check: a populated synthetic sequence served in wait mode (lossless
+// colour on the wire) gives the offline run's mesh, people masked out by the same detector, and
+// a track for every person in view, live as offline.
+TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPerPerson) {
+  if (!people::MakeSkeletonDetector(people::SkeletonDetectorOptions()).ok()) {
+    GTEST_SKIP() << "no skeleton detector (models not set up)";
+  }
+  const fs::path out = TempDir("populated");
+  sim::SimOptions sim;
+  sim.seed = 1;
+  sim.people = 3;
+  sim.frames = 60;
+  sim.fps = 10;
+  sim.width = 480;
+  sim.height = 360;
+  sim.trajectory = "handheld";
+  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
+  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+  ASSERT_TRUE(sim::WriteSimSequence(sim, out / "seq").ok());
+  auto source = OpenSequence(out / "seq");
+  ASSERT_TRUE(source.ok());
+
+  RunConfig run;
+  run.people.detector = "movenet";
+  run.people.floor_known = true;
+  run.people_masks = "skeletons";
+  run.maps.use_octree = false;
+  run.picture.width_px = 320;
+  run.picture.height_px = 240;
+  const auto offline = RunOffline(**source, run, out / "offline");
+  ASSERT_TRUE(offline.ok()) << offline.status().ToString();
+
+  ServeConfig config = TestConfig(out / "serve");
+  config.skeleton_detector = "movenet";
+  config.people_masks = "skeletons";
+  config.maps.use_octree = false;
+  auto server = MappingServer::Start(config);
+  ASSERT_TRUE(server.ok()) << server.status().ToString();
+  ReplayOptions options;
+  options.port = (*server)->native_port();
+  options.gravity_aligned = true;
+  options.jpeg_quality = 0;  // raw colour: the detector sees exactly the offline run's pixels
+  auto result = Replay(**source, options);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  EXPECT_EQ(result->server_fused, 60u);
+  const SessionStats stats = (*server)->Sessions().at(0);
+  (*server)->Shutdown();
+  EXPECT_GT(stats.depopulated_pixels, 10000u);
+
+  const fs::path session_dir = out / "serve" / ("session-" + std::to_string(result->session_id));
+  auto a = ReadPlyMesh(out / "offline" / "mesh.ply");
+  auto b = ReadPlyMesh(session_dir / "mesh.ply");
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->vertices.size(), b->vertices.size());
+  ASSERT_EQ(a->triangles.size(), b->triangles.size());
+  double max_error = 0;
+  for (size_t i = 0; i < a->vertices.size(); ++i)
+    max_error = std::max(max_error, double((a->vertices[i] - b->vertices[i]).norm()));
+  EXPECT_LT(max_error, 1e-5);
+
+  for (const auto& [where, file] : {std::pair{"offline", out / "offline" / "skeletons.jsonl"},
+                                    std::pair{"served", session_dir / "skeletons.jsonl"}}) {
+    const std::map<int, PersonTracking> tracking =
+        TrackEveryPerson(out / "seq" / "skeletons.json", file);
+    EXPECT_EQ(tracking.size(), 3u) << where << ": every person is in view at some point";
+    for (const auto& [person, t] : tracking) {
+      std::printf("%s: person %d seen in %d frames, detected in %d, longest track %d frames\n",
+                  where, person, t.seen, t.matched, t.longest_track);
+      EXPECT_GE(t.matched, 0.7 * t.seen) << where << ": person " << person;
+      EXPECT_GE(t.longest_track, std::max(2, t.seen / 4)) << where << ": person " << person;
+    }
+  }
   fs::remove_all(out);
 }
 
