@@ -3,23 +3,60 @@
 /// the maps' files (mesh.ply, mesh.glb, octree.bt, octree.ot) and map.png.
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "hybridmap/mapping/map_set.h"
+#include "hybridmap/people/skeleton.h"
 #include "hybridmap/server/offline_run.h"
 
 namespace hybridmap {
 
+/// The people drawn over the static map in map.png: every track's path (the mid-hip, or the
+/// keypoints' mean, over time) in the track's colour, the latest skeleton (its bones) of the
+/// tracks still seen in the last second, and optionally posed body meshes (world, vertex
+/// colours) rendered with the map.
+struct PeopleOverlay {
+  struct Track {
+    int id = -1;  // picks the colour
+    people::Skeleton last;
+    double last_seen_s = 0;
+    std::vector<Eigen::Vector3d> path;
+  };
+  std::vector<Track> tracks;
+  std::vector<TriangleMesh> bodies;
+  double latest_s = 0;  // the newest frame's time
+  bool empty() const { return tracks.empty() && bodies.empty(); }
+};
+
+/// Collects a PeopleOverlay from the tracked skeletons of successive frames (untracked ones,
+/// track id -1, are not drawn). Not thread-safe.
+class PeopleHistory {
+ public:
+  /// `source` tells apart the trackers of several sources (sessions of one shared map).
+  void Add(double timestamp_s, const std::vector<people::Skeleton>& skeletons, int source = 0);
+  const PeopleOverlay& overlay() const { return overlay_; }
+
+ private:
+  PeopleOverlay overlay_;
+  std::map<std::pair<int, int>, size_t> index_;  // (source, track id) -> in overlay_.tracks
+};
+
 /// Saves every map of `maps` and, when it has a TSDF, a picture of its mesh seen from above
 /// along the cameras' mean viewing direction (`poses`: the fused frames' world_from_camera).
 /// Appends the names of the files written to `outputs`.
+/// `people` (optional) is drawn over it.
 Status WriteMapOutputs(MapSet& maps, const std::vector<Rigid3d>& poses,
                        const PictureOptions& picture, const std::filesystem::path& directory,
-                       std::vector<std::string>* outputs);
+                       std::vector<std::string>* outputs, const PeopleOverlay* people = nullptr);
 
 /// The overview picture alone.
 Status WriteMapPicture(const TriangleMesh& mesh, const std::vector<Rigid3d>& poses,
-                       const PictureOptions& options, const std::filesystem::path& path);
+                       const PictureOptions& options, const std::filesystem::path& path,
+                       const PeopleOverlay* people = nullptr);
+/// The overview picture as an image.
+ColorImage RenderMapPicture(const TriangleMesh& mesh, const std::vector<Rigid3d>& poses,
+                            const PictureOptions& options, const PeopleOverlay* people = nullptr);
 
 }  // namespace hybridmap

@@ -98,6 +98,8 @@ struct MapSink {
   std::vector<Rigid3d> poses;    // guarded by mutex: of the fused frames
   StageStats stats;
   std::uint64_t fused = 0;  // guarded by mutex
+  std::mutex people_mutex;  // apart from `mutex`: the skeleton workers must not wait on fusion
+  PeopleHistory people;     // guarded by people_mutex: drawn in map.png
 };
 
 namespace {
@@ -374,6 +376,10 @@ class Session {
         if (p.world) skeletons.push_back(std::move(*p.world));
       }
       tracker_.Update(frame->timestamp_s, &skeletons);
+      {
+        std::lock_guard<std::mutex> lock(sink_->people_mutex);
+        sink_->people.Add(frame->timestamp_s, skeletons, static_cast<int>(id_));
+      }
       const nlohmann::json line = {{"session", id_},
                                    {"frame", frame->index},
                                    {"timestamp_s", frame->timestamp_s},
@@ -616,9 +622,15 @@ nlohmann::json SessionJson(const SessionStats& s) {
 
 Status SaveSink(MapSink& sink, const PictureOptions& picture,
                 const std::vector<SessionStats>& sessions) {
+  PeopleOverlay people;
+  {
+    std::lock_guard<std::mutex> lock(sink.people_mutex);
+    people = sink.people.overlay();
+  }
   std::lock_guard<std::mutex> lock(sink.mutex);
   std::vector<std::string> outputs;
-  HM_RETURN_IF_ERROR(WriteMapOutputs(*sink.maps, sink.poses, picture, sink.directory, &outputs));
+  HM_RETURN_IF_ERROR(
+      WriteMapOutputs(*sink.maps, sink.poses, picture, sink.directory, &outputs, &people));
   nlohmann::json metrics;
   metrics["frames_fused"] = sink.fused;
   nlohmann::json maps = nlohmann::json::object();

@@ -125,6 +125,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       return IoError("cannot write '" + (output_dir / "skeletons.jsonl").string() + "'");
   }
   const people::BoundingVolumeMasker masker(config.people.bounding_volumes);
+  PeopleHistory people_history;  // drawn in map.png
   const bool postprocess = use_mvs || config.postprocess_sensor_depth;
   // Depth quality against the sequence's own depth, when it has some and depth is estimated.
   DepthMetricsAccumulator raw_metrics, fused_metrics;
@@ -190,6 +191,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
         if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
       }
       tracker->Update(frame->timestamp_s, &skeletons);
+      people_history.Add(frame->timestamp_s, skeletons);
       result.skeletons += skeletons.size();
       for (const people::Skeleton& s : skeletons)
         result.tracks = std::max(result.tracks, s.track_id + 1);
@@ -289,7 +291,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     result.outputs.emplace_back("map.png");
     ScopedTimer t(&stats, "picture");
     HM_RETURN_IF_ERROR(WriteMapPicture(maps->tsdf()->ExtractMesh(), poses, config.picture,
-                                       output_dir / "map.png"));
+                                       output_dir / "map.png", &people_history.overlay()));
   }
   result.wall_time_s = wall.ElapsedS();
   result.depth_source = use_mvs ? "mvs" : "sensor";
