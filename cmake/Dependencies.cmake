@@ -9,6 +9,7 @@ find_package(CLI11 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(octomap REQUIRED)
 find_package(nanoflann REQUIRED)
+find_package(ZLIB REQUIRED)
 
 if(HYBRIDMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -6,15 +6,10 @@
 #include <map>
 #include <sstream>
 
-#include "hybridmap/io/json_io.h"
-
 namespace hybridmap::sim {
 namespace {
 
 namespace fs = std::filesystem;
-
-// OBJ decimetres to metres.
-constexpr float kObjScale = 0.1f;
 
 // Rig bone <- BVH joint (CMU 3ds-max release names). Bones not listed follow their parent.
 const std::map<std::string, std::string>& RetargetMap() {
@@ -55,28 +50,6 @@ Eigen::Matrix3d ObjToWorld() {
   return m;
 }
 
-StatusOr<BodyModel::Target> ReadTarget(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) return NotFoundError("cannot open shape target '" + path.string() + "'");
-  BodyModel::Target t;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream s(line);
-    int i;
-    float x, y, z;
-    if (!(s >> i >> x >> y >> z)) {
-      return DataLossError("shape target '" + path.string() + "' line " + std::to_string(line_no) +
-                           " is not 'index dx dy dz'");
-    }
-    t.index.push_back(i);
-    t.offset.emplace_back(x * kObjScale, y * kObjScale, z * kObjScale);
-  }
-  return t;
-}
-
 Eigen::Vector3d Mean(const std::vector<Eigen::Vector3f>& v, const std::vector<int>& ids) {
   Eigen::Vector3d s = Eigen::Vector3d::Zero();
   for (int i : ids) s += v[static_cast<size_t>(i)].cast<double>();
@@ -108,206 +81,6 @@ const std::array<const char*, kCoco17Count>& Coco17Names() {
       "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist", "left_hip",
       "right_hip",      "left_knee",  "right_knee",  "left_ankle", "right_ankle"};
   return names;
-}
-
-int BodyModel::BoneIndex(const std::string& name) const {
-  for (size_t i = 0; i < bones.size(); ++i) {
-    if (bones[i].name == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
-StatusOr<BodyModel> BodyModel::Load(const fs::path& dir) {
-  BodyModel model;
-  // Mesh.
-  const fs::path obj_path = dir / "base.obj";
-  std::ifstream obj(obj_path);
-  if (!obj) return NotFoundError("cannot open body mesh '" + obj_path.string() + "'");
-  std::map<std::string, std::vector<int>> group_vertices;
-  std::vector<std::array<int, 4>> quads;  // -1 in [3] for a triangle
-  std::vector<int> quad_group;            // 0 body, 1 left eye, 2 right eye, -1 other
-  std::string line, group;
-  int line_no = 0;
-  while (std::getline(obj, line)) {
-    ++line_no;
-    if (line.size() < 2) continue;
-    if (line[0] == 'v' && line[1] == ' ') {
-      std::istringstream s(line.substr(2));
-      float x, y, z;
-      if (!(s >> x >> y >> z)) {
-        return DataLossError("'" + obj_path.string() + "' line " + std::to_string(line_no) +
-                             ": bad vertex");
-      }
-      model.vertices.emplace_back(x * kObjScale, y * kObjScale, z * kObjScale);
-    } else if (line[0] == 'g' && line[1] == ' ') {
-      group = line.substr(2);
-    } else if (line[0] == 'f' && line[1] == ' ') {
-      std::istringstream s(line.substr(2));
-      std::string item;
-      std::array<int, 4> f{-1, -1, -1, -1};
-      int n = 0;
-      while (s >> item && n < 4) {
-        const int v = std::atoi(item.c_str()) - 1;
-        if (v < 0 || v >= static_cast<int>(model.vertices.size())) {
-          return DataLossError("'" + obj_path.string() + "' line " + std::to_string(line_no) +
-                               ": face vertex out of range");
-        }
-        f[static_cast<size_t>(n++)] = v;
-      }
-      if (n < 3) continue;
-      for (int k = 0; k < n; ++k) group_vertices[group].push_back(f[static_cast<size_t>(k)]);
-      const int g = group == "body"           ? 0
-                    : group == "helper-l-eye" ? 1
-                    : group == "helper-r-eye" ? 2
-                                              : -1;
-      if (g >= 0) {
-        quads.push_back(f);
-        quad_group.push_back(g);
-      }
-    }
-  }
-  if (quads.empty()) return DataLossError("'" + obj_path.string() + "' has no 'body' group");
-  std::vector<int> compact(model.vertices.size(), -1);
-  auto use = [&](int v) {
-    if (compact[static_cast<size_t>(v)] < 0) {
-      compact[static_cast<size_t>(v)] = static_cast<int>(model.render_vertices.size());
-      model.render_vertices.push_back(v);
-    }
-    return compact[static_cast<size_t>(v)];
-  };
-  for (size_t q = 0; q < quads.size(); ++q) {
-    const auto& f = quads[q];
-    const int a = use(f[0]), b = use(f[1]), c = use(f[2]);
-    model.triangles.emplace_back(a, b, c);
-    model.triangle_is_eye.push_back(quad_group[q] != 0);
-    if (f[3] >= 0) {
-      model.triangles.emplace_back(a, c, use(f[3]));
-      model.triangle_is_eye.push_back(quad_group[q] != 0);
-    }
-    if (quad_group[q] > 0) {
-      for (int v : f) {
-        if (v >= 0) model.eye_vertices[quad_group[q] - 1].push_back(v);
-      }
-    }
-  }
-  for (auto& e : model.eye_vertices) {
-    std::sort(e.begin(), e.end());
-    e.erase(std::unique(e.begin(), e.end()), e.end());
-  }
-
-  // Rig.
-  const fs::path rig_path = dir / "rig.cmu_mb.json";
-  HM_ASSIGN_OR_RETURN(const nlohmann::json rig, ReadJsonFile(rig_path));
-  const std::string rig_name = std::string("'").append(rig_path.string()).append("'");
-  auto joint_vertices = [&](const nlohmann::json& j, const std::string& bone,
-                            std::vector<int>* out) -> Status {
-    const std::string strategy = j.value("strategy", "");
-    if (strategy == "CUBE") {
-      const std::string cube = j.value("cube_name", "");
-      auto it = group_vertices.find(cube);
-      if (it == group_vertices.end()) {
-        return DataLossError(rig_name + " bone '" + bone + "': cube '" + cube +
-                             "' is not a group of base.obj");
-      }
-      *out = it->second;
-      std::sort(out->begin(), out->end());
-      out->erase(std::unique(out->begin(), out->end()), out->end());
-    } else if (strategy == "MEAN") {
-      for (const auto& v : j.at("vertex_indices")) out->push_back(v.get<int>());
-    } else {
-      return DataLossError(rig_name + " bone '" + bone + "': unknown strategy '" + strategy + "'");
-    }
-    return Status::Ok();
-  };
-  // Order bones parents first (std::map iteration is by name: deterministic).
-  std::map<std::string, std::string> parent_of;
-  try {
-    for (const auto& [name, bone] : rig.items())
-      parent_of[name] = bone.at("parent").get<std::string>();
-  } catch (const nlohmann::json::exception& e) {
-    return DataLossError(rig_name + ": " + e.what());
-  }
-  while (model.bones.size() < parent_of.size()) {
-    const size_t before = model.bones.size();
-    for (const auto& [name, parent] : parent_of) {
-      if (model.BoneIndex(name) >= 0) continue;
-      const int p = parent.empty() ? -1 : model.BoneIndex(parent);
-      if (!parent.empty() && p < 0) continue;
-      Bone b;
-      b.name = name;
-      b.parent = p;
-      try {
-        HM_RETURN_IF_ERROR(joint_vertices(rig.at(name).at("head"), name, &b.head_vertices));
-        HM_RETURN_IF_ERROR(joint_vertices(rig.at(name).at("tail"), name, &b.tail_vertices));
-      } catch (const nlohmann::json::exception& e) {
-        return DataLossError(rig_name + " bone '" + name + "': " + e.what());
-      }
-      model.bones.push_back(std::move(b));
-    }
-    if (model.bones.size() == before) {
-      return DataLossError(rig_name + ": bone parents form a cycle or are missing");
-    }
-  }
-
-  // Weights: the 4 largest per render vertex, normalised.
-  const fs::path weights_path = dir / "weights.cmu_mb.json";
-  HM_ASSIGN_OR_RETURN(const nlohmann::json weights_json, ReadJsonFile(weights_path));
-  std::vector<std::vector<std::pair<float, int>>> per_vertex(model.render_vertices.size());
-  try {
-    for (const auto& [name, list] : weights_json.at("weights").items()) {
-      const int b = model.BoneIndex(name);
-      if (b < 0) {
-        return DataLossError("'" + weights_path.string() + "': bone '" + name +
-                             "' is not in the rig");
-      }
-      for (const auto& pair : list) {
-        const int v = pair.at(0).get<int>();
-        if (v < 0 || v >= static_cast<int>(compact.size())) continue;
-        const int c = compact[static_cast<size_t>(v)];
-        if (c >= 0) per_vertex[static_cast<size_t>(c)].push_back({pair.at(1).get<float>(), b});
-      }
-    }
-  } catch (const nlohmann::json::exception& e) {
-    return DataLossError("'" + weights_path.string() + "': " + e.what());
-  }
-  const int head_bone = model.BoneIndex("Head");
-  model.influences.resize(model.render_vertices.size());
-  for (size_t v = 0; v < per_vertex.size(); ++v) {
-    auto& list = per_vertex[v];
-    std::sort(list.begin(), list.end(), [](const auto& a, const auto& b) {
-      return a.first != b.first ? a.first > b.first : a.second < b.second;
-    });
-    Influence& inf = model.influences[v];
-    float sum = 0.0f;
-    for (size_t k = 0; k < 4 && k < list.size(); ++k) sum += list[k].first;
-    if (list.empty() || sum <= 0.0f) {
-      inf.bone[0] = std::max(head_bone, 0);
-      inf.weight[0] = 1.0f;
-      continue;
-    }
-    for (size_t k = 0; k < 4 && k < list.size(); ++k) {
-      inf.bone[k] = list[k].second;
-      inf.weight[k] = list[k].first / sum;
-    }
-  }
-
-  // Targets.
-  const char* genders[2] = {"female", "male"};
-  for (int g = 0; g < 2; ++g) {
-    HM_ASSIGN_OR_RETURN(model.weight_max[g], ReadTarget(dir / "targets" /
-                                                        (std::string("universal-") + genders[g] +
-                                                         "-young-averagemuscle-maxweight.target")));
-    HM_ASSIGN_OR_RETURN(model.weight_min[g], ReadTarget(dir / "targets" /
-                                                        (std::string("universal-") + genders[g] +
-                                                         "-young-averagemuscle-minweight.target")));
-  }
-  HM_ASSIGN_OR_RETURN(
-      model.height_max,
-      ReadTarget(dir / "targets" / "male-young-averagemuscle-averageweight-maxheight.target"));
-  HM_ASSIGN_OR_RETURN(
-      model.height_min,
-      ReadTarget(dir / "targets" / "male-young-averagemuscle-averageweight-minheight.target"));
-  return model;
 }
 
 Appearance RandomAppearance(std::mt19937_64& rng) {
@@ -401,7 +174,9 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
     : model_(&model), walk_(walk) {
   // Shape: blend the targets into the full vertex set (the joint cubes move with it).
   std::vector<Eigen::Vector3f> v = model.vertices;
-  auto apply = [&](const BodyModel::Target& t, double w) {
+  auto apply = [&](const char* target, double w) {
+    const ShapeDirection& t =
+        model.shapes[static_cast<size_t>(std::max(model.ShapeIndex(target), 0))];
     if (w <= 0.0) return;
     for (size_t i = 0; i < t.index.size(); ++i) {
       const int k = t.index[i];
@@ -410,29 +185,30 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
     }
   };
   const int g = std::clamp(shape.gender, 0, 1);
-  apply(model.weight_max[g], shape.weight);
-  apply(model.weight_min[g], -shape.weight);
-  apply(model.height_max, shape.height);
-  apply(model.height_min, -shape.height);
-  rest_.resize(model.render_vertices.size());
+  const std::string gender = g == 0 ? "female" : "male";
+  apply(("universal-" + gender + "-young-averagemuscle-maxweight").c_str(), shape.weight);
+  apply(("universal-" + gender + "-young-averagemuscle-minweight").c_str(), -shape.weight);
+  apply("male-young-averagemuscle-averageweight-maxheight", shape.height);
+  apply("male-young-averagemuscle-averageweight-minheight", -shape.height);
+  rest_.resize(model.mesh_vertices.size());
   for (size_t i = 0; i < rest_.size(); ++i)
-    rest_[i] = v[static_cast<size_t>(model.render_vertices[i])];
-  const size_t nb = model.bones.size();
+    rest_[i] = v[static_cast<size_t>(model.mesh_vertices[i])];
+  const size_t nb = model.joints.size();
   head_rest_.resize(nb);
   tail_rest_.resize(nb);
   bvh_joint_.assign(nb, -1);
   alignment_.assign(nb, Eigen::Quaterniond::Identity());
   for (size_t b = 0; b < nb; ++b) {
-    head_rest_[b] = Mean(v, model.bones[b].head_vertices);
-    tail_rest_[b] = Mean(v, model.bones[b].tail_vertices);
-    auto it = RetargetMap().find(model.bones[b].name);
+    head_rest_[b] = model.joints[b].head.Apply(v);
+    tail_rest_[b] = model.joints[b].tail.Apply(v);
+    auto it = RetargetMap().find(model.joints[b].name);
     if (it == RetargetMap().end() || walk.clip == nullptr) continue;
     const int j = walk.clip->JointIndex(it->second);
     if (j < 0) continue;
     bvh_joint_[b] = j;
     const Eigen::Vector3d d_bvh = walk.clip->joints[static_cast<size_t>(j)].rest_direction;
     const Eigen::Vector3d d_rig = tail_rest_[b] - head_rest_[b];
-    if (model.bones[b].parent >= 0 && d_bvh.norm() > 1e-6 && d_rig.norm() > 1e-6) {
+    if (model.joints[b].parent >= 0 && d_bvh.norm() > 1e-6 && d_rig.norm() > 1e-6) {
       alignment_[b] = Eigen::Quaterniond::FromTwoVectors(d_rig, d_bvh);
     }
   }
@@ -444,7 +220,7 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
   height_m_ = max_y - min_y;
 
   // Face keypoints on the rest mesh.
-  const auto& rv = model.render_vertices;
+  const auto& rv = model.mesh_vertices;
   std::vector<int> compact(model.vertices.size(), -1);
   for (size_t i = 0; i < rv.size(); ++i) compact[static_cast<size_t>(rv[i])] = static_cast<int>(i);
   Eigen::Vector3d eye_centre[2];
@@ -484,10 +260,10 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
   face_vertex_[4] = ear_r;
 
   // Appearance per triangle from the dominant bone and the rest height.
-  const int hips = model.BoneIndex("Hips");
+  const int hips = model.JointIndex("Hips");
   const double waist_y = head_rest_[static_cast<size_t>(std::max(hips, 0))].y() + 0.12;
   const double head_centre_z =
-      head_rest_[static_cast<size_t>(std::max(model.BoneIndex("Head"), 0))].z();
+      head_rest_[static_cast<size_t>(std::max(model.JointIndex("Head"), 0))].z();
   std::mt19937_64 rng(0x5EED0000u + static_cast<std::uint64_t>(appearance.shirt.r) * 65536u +
                       appearance.shirt.g * 256u + appearance.shirt.b);
   std::uniform_real_distribution<float> noise(0.94f, 1.06f);
@@ -502,7 +278,7 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
       col = (c.z() > centre.z() + 0.009) ? Rgb8{50, 35, 25} : Rgb8{235, 235, 230};
     } else {
       const std::string& bone =
-          model.bones[static_cast<size_t>(model.influences[static_cast<size_t>(tri[0])].bone[0])]
+          model.joints[static_cast<size_t>(model.influences[static_cast<size_t>(tri[0])].joint[0])]
               .name;
       auto is = [&](std::initializer_list<const char*> names) {
         for (const char* n : names) {
@@ -511,7 +287,7 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
         return false;
       };
       const auto bone_index = [&](const char* n) {
-        return static_cast<size_t>(std::max(model.BoneIndex(n), 0));
+        return static_cast<size_t>(std::max(model.JointIndex(n), 0));
       };
       if (is({"Head", "Neck1"})) {
         const bool hair =
@@ -553,7 +329,7 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
 void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double yaw_rad,
                   PosedBody* out) const {
   const BodyModel& model = *model_;
-  const size_t nb = model.bones.size();
+  const size_t nb = model.joints.size();
   std::vector<Eigen::Quaterniond> delta(nb, Eigen::Quaterniond::Identity());
   std::vector<Eigen::Vector3d> head(nb);
   Eigen::Vector3d sway = Eigen::Vector3d::Zero();
@@ -575,13 +351,13 @@ void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double ya
       const int j = bvh_joint_[b];
       if (j >= 0) {
         delta[b] = walk_.heading_fix * rot[static_cast<size_t>(j)] * alignment_[b];
-      } else if (model.bones[b].parent >= 0) {
-        delta[b] = delta[static_cast<size_t>(model.bones[b].parent)];
+      } else if (model.joints[b].parent >= 0) {
+        delta[b] = delta[static_cast<size_t>(model.joints[b].parent)];
       }
     }
   }
   for (size_t b = 0; b < nb; ++b) {
-    const int p = model.bones[b].parent;
+    const int p = model.joints[b].parent;
     head[b] = p < 0 ? head_rest_[b] + sway
                     : head[static_cast<size_t>(p)] +
                           delta[static_cast<size_t>(p)] *
@@ -598,11 +374,11 @@ void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double ya
   std::vector<Eigen::Vector3f> posed(rest_.size());
   float min_y = 1e9f;
   for (size_t i = 0; i < rest_.size(); ++i) {
-    const BodyModel::Influence& inf = model.influences[i];
+    const SkinInfluence& inf = model.influences[i];
     Eigen::Vector3f p = Eigen::Vector3f::Zero();
     for (int k = 0; k < 4; ++k) {
       if (inf.weight[k] == 0.0f) continue;
-      const size_t b = static_cast<size_t>(inf.bone[k]);
+      const size_t b = static_cast<size_t>(inf.joint[k]);
       p += inf.weight[k] * (rot_f[b] * rest_[i] + trans_f[b]);
     }
     posed[i] = p;
@@ -629,25 +405,20 @@ void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double ya
   auto to_world = [&](const Eigen::Vector3d& p_obj) {
     return Eigen::Vector3d(world_from_obj * p_obj + offset);
   };
-  auto joint = [&](const char* bone) {
-    return to_world(head[static_cast<size_t>(std::max(model.BoneIndex(bone), 0))]);
-  };
   auto vertex = [&](int i) { return out->vertices[static_cast<size_t>(i)].cast<double>(); };
-  auto tail = [&](const char* bone) {
-    const size_t b = static_cast<size_t>(std::max(model.BoneIndex(bone), 0));
-    return to_world(head[b] + delta[b] * (tail_rest_[b] - head_rest_[b]));
-  };
-  const std::array<Eigen::Vector3d, kSmpl24Count> smpl = {
-      joint("Hips"),      joint("LeftUpLeg"),    joint("RightUpLeg"),    joint("LowerBack"),
-      joint("LeftLeg"),   joint("RightLeg"),     joint("Spine"),         joint("LeftFoot"),
-      joint("RightFoot"), joint("Spine1"),       joint("LeftToeBase"),   joint("RightToeBase"),
-      joint("Neck"),      joint("LeftShoulder"), joint("RightShoulder"), joint("Head"),
-      joint("LeftArm"),   joint("RightArm"),     joint("LeftForeArm"),   joint("RightForeArm"),
-      joint("LeftHand"),  joint("RightHand"),    tail("LeftHand"),       tail("RightHand")};
+  std::array<Eigen::Vector3d, kSmpl24Count> smpl;
+  for (int k = 0; k < kSmpl24Count; ++k) {
+    const BodyModel::JointRef& ref = model.smpl24[static_cast<size_t>(k)];
+    const size_t b = static_cast<size_t>(ref.joint);
+    smpl[static_cast<size_t>(k)] =
+        ref.tail ? to_world(head[b] + delta[b] * (tail_rest_[b] - head_rest_[b]))
+                 : to_world(head[b]);
+  }
   out->smpl24 = smpl;
   // COCO hips sit above the femoral heads (about 5 % of the height, as detectors place them).
   const Eigen::Vector3d hip_up =
-      (delta[static_cast<size_t>(std::max(model.BoneIndex("Hips"), 0))] * Eigen::Vector3d::UnitY());
+      (delta[static_cast<size_t>(std::max(model.JointIndex("Hips"), 0))] *
+       Eigen::Vector3d::UnitY());
   const Eigen::Vector3d hip_lift = world_from_obj * hip_up * (0.05 * height_m_);
   out->coco17 = {vertex(face_vertex_[0]),
                  vertex(face_vertex_[1]),

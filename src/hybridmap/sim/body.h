@@ -16,6 +16,7 @@
 
 #include "hybridmap/core/image.h"
 #include "hybridmap/core/status.h"
+#include "hybridmap/io/body_model.h"
 #include "hybridmap/sim/bvh.h"
 
 namespace hybridmap::sim {
@@ -27,38 +28,9 @@ const std::array<const char*, kSmpl24Count>& Smpl24Names();
 /// COCO-17 keypoint names, in order.
 const std::array<const char*, kCoco17Count>& Coco17Names();
 
-/// The loaded asset: rest mesh (metres, the OBJ's frame: y up, facing +z, left at +x), the rig
-/// and weights, and shape targets.
-class BodyModel {
- public:
-  /// Loads base.obj, rig.cmu_mb.json, weights.cmu_mb.json and targets/*.target from `dir`.
-  static StatusOr<BodyModel> Load(const std::filesystem::path& dir);
-
-  struct Bone {
-    std::string name;
-    int parent = -1;
-    std::vector<int> head_vertices, tail_vertices;  // their mean is the joint (rest mesh)
-  };
-  struct Influence {
-    std::array<int, 4> bone{0, 0, 0, 0};
-    std::array<float, 4> weight{0, 0, 0, 0};
-  };
-
-  std::vector<Eigen::Vector3f> vertices;   // all OBJ vertices (metres)
-  std::vector<int> render_vertices;        // OBJ indices of the skinned (rendered) vertices
-  std::vector<Eigen::Vector3i> triangles;  // indices into render_vertices
-  std::vector<bool> triangle_is_eye;       // per triangle
-  std::vector<Influence> influences;       // per render vertex
-  std::vector<Bone> bones;                 // parents before children
-  std::vector<int> eye_vertices[2];        // OBJ indices of the left (0) / right (1) eyeball
-  /// Shape targets: OBJ vertex index and offset (metres).
-  struct Target {
-    std::vector<int> index;
-    std::vector<Eigen::Vector3f> offset;
-  };
-  Target weight_max[2], weight_min[2], height_max, height_min;  // [0] female, [1] male
-  int BoneIndex(const std::string& name) const;
-};
+/// The MPFB2 body asset (io/body_model.h, LoadMpfb2BodyModel): rest mesh in the OBJ's frame (y
+/// up, facing +z, left at +x), the cmu_mb rig ("bones" are its joints), weights and shape targets.
+using BodyModel = ::hybridmap::BodyModel;
 
 /// Body shape (the macro targets): gender 0 female / 1 male, weight and height in [-1, 1].
 struct BodyShape {

@@ -28,9 +28,9 @@ SimOptions PeopleOptions(int seed) {
 }
 
 TEST(BodyTest, LoadsSkinsAndStandsOnTheFloor) {
-  auto model = BodyModel::Load(kData / "body-model");
+  auto model = LoadMpfb2BodyModel(kData / "body-model");
   ASSERT_TRUE(model.ok()) << model.status().ToString();
-  EXPECT_EQ(model->bones.size(), 31u);
+  EXPECT_EQ(model->joints.size(), 31u);
   EXPECT_GT(model->triangles.size(), 20000u);
   auto clip = ReadBvh(kData / "cmu-mocap" / "scaled_131_01.bvh");
   ASSERT_TRUE(clip.ok()) << clip.status().ToString();

@@ -118,7 +118,7 @@ StatusOr<std::unique_ptr<Simulator>> Simulator::Create(const SimOptions& options
 
   const double duration = options.frames / options.fps + 2.0;
   if (options.people > 0) {
-    HM_ASSIGN_OR_RETURN(BodyModel model, BodyModel::Load(options.body_model_dir));
+    HM_ASSIGN_OR_RETURN(BodyModel model, LoadMpfb2BodyModel(options.body_model_dir));
     sim->body_model_ = std::make_unique<BodyModel>(std::move(model));
     for (const char* name : kClipFiles) {
       HM_ASSIGN_OR_RETURN(BvhClip clip, ReadBvh(fs::path(options.mocap_dir) / name));
