@@ -7,5 +7,5 @@ hybridmap_module(io
 
 hybridmap_test(io_test
   SOURCES image_io_test.cc json_io_test.cc sequence_test.cc ply_test.cc gltf_test.cc
-          octree_io_test.cc
+          octree_io_test.cc body_model_test.cc
   DEPS hybridmap::io)
