@@ -7,15 +7,20 @@ endif()
 
 hybridmap_module(people
   SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc skeleton_detector.cc tracker.cc
-          people_masker.cc
+          people_masker.cc body_fitting.cc body_silhouette_masker.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE
   HYBRIDMAP_HAVE_ONNXRUNTIME=$<BOOL:${OnnxRuntime_FOUND}>
-  HYBRIDMAP_DEFAULT_MODEL_DIR="${HYBRIDMAP_MODEL_DIR}")
+  HYBRIDMAP_DEFAULT_MODEL_DIR="${HYBRIDMAP_MODEL_DIR}"
+  HYBRIDMAP_DEFAULT_BODY_MODEL="${PROJECT_SOURCE_DIR}/data/body-model")
 
 hybridmap_test(people_test
   SOURCES keypoint_set_test.cc skeleton_detector_test.cc tracker_test.cc people_masker_test.cc
+  DEPS hybridmap::people)
+
+hybridmap_test(body_fitting_test
+  SOURCES body_fitting_test.cc
   DEPS hybridmap::people)
 
 # Model tests: need the converted models of tools/models/setup_models.sh (they skip, naming

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "hybridmap/core/rasterizer.h"
+#include "hybridmap/people/body_silhouette_masker.h"
 
 namespace hybridmap::people {
 
@@ -162,9 +163,14 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
 
 StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
                                                          const BoundingVolumeOptions& options) {
+  if (type == "body_silhouettes") {
+    BodySilhouetteOptions body;
+    body.dilation_px = options.dilation_px;
+    return MakeBodySilhouetteMasker(body);
+  }
   if (type != "bounding_volumes") {
     return InvalidArgumentError("people masker '" + type +
-                                "' is not built (available: bounding_volumes)");
+                                "' is not built (available: bounding_volumes, body_silhouettes)");
   }
   HM_RETURN_IF_ERROR(options.Validate());
   return std::unique_ptr<PeopleMasker>(new BoundingVolumeMasker(options));

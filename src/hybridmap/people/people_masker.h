@@ -71,7 +71,8 @@ class BoundingVolumeMasker final : public PeopleMasker {
   BoundingVolumeOptions options_;
 };
 
-/// "bounding_volumes" is the only type so far.
+/// "bounding_volumes", or "body_silhouettes" (body_silhouette_masker.h: the default body model,
+/// `options.dilation_px`).
 StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
                                                          const BoundingVolumeOptions& options);
 
