@@ -24,3 +24,8 @@ hybridmap_test(run_people_test
   SOURCES run_people_test.cc
   DEPS hybridmap::server hybridmap::sim hybridmap::eval
   LABELS "integration;model")
+
+hybridmap_test(body_fitting_sim_test
+  SOURCES body_fitting_test.cc
+  DEPS hybridmap::people hybridmap::sim hybridmap::eval
+  LABELS integration)

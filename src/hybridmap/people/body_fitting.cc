@@ -58,12 +58,17 @@ struct FrameDef {
   int drives;
   int origin, target, k0, k1, k2;
   bool vector_n;
+  // Drives the parent bone of SMPL joint `drives` instead (MPFB2's LHipJoint / RHipJoint
+  // between the pelvis and the hips; skipped where that parent is the pelvis itself).
+  bool parent_bone = false;
 };
 
 constexpr FrameDef kSmplFrames[] = {
     {kPelvis, kPelvis, kSpine1, kRHip, kLHip, kSpine1, false},  // first: the pelvis
     {kLHip, kLHip, kLKnee, kRHip, kLHip, kSpine1, false},
     {kRHip, kRHip, kRKnee, kRHip, kLHip, kSpine1, false},
+    {kLHip, kPelvis, kLHip, kRHip, kLHip, kSpine1, false, true},
+    {kRHip, kPelvis, kRHip, kRHip, kLHip, kSpine1, false, true},
     {kLKnee, kLKnee, kLAnkle, kRHip, kLHip, kSpine1, false},
     {kRKnee, kRKnee, kRAnkle, kRHip, kLHip, kSpine1, false},
     {kLAnkle, kLAnkle, kLFoot, kRHip, kLHip, 0, true},
@@ -92,6 +97,8 @@ constexpr FrameDef kCocoFrames[] = {
     {kLKnee, kLKnee, kLAnkle, kRHipDet, kLHipDet, kNeck, false},
     {kRKnee, kRKnee, kRAnkle, kRHipDet, kLHipDet, kNeck, false},
     {kSpine1, kNeck, kMidHip, kLShoulder, kRShoulder, kMidHip, false},  // kTorsoFrame
+    {kLHip, kPelvis, kLHip, kRHipDet, kLHipDet, kNeck, false, true},
+    {kRHip, kPelvis, kRHip, kRHipDet, kLHipDet, kNeck, false, true},
     {kLShoulder, kLShoulder, kLElbow, kLShoulder, kLHipDet, kLWrist, false},
     {kRShoulder, kRShoulder, kRElbow, kRShoulder, kRWrist, kRHipDet, false},
     {kLElbow, kLElbow, kLWrist, kLElbow, kLHipDet, kLWrist, false},
@@ -172,6 +179,9 @@ Eigen::Vector3d Interp(const Eigen::Vector3d& base, const Eigen::Vector3d& pos,
   return s >= 0 ? Eigen::Vector3d(base + s * pos) : Eigen::Vector3d(base - s * neg);
 }
 
+// MPFB2's torso stretch: up to this many metres either way.
+constexpr double kMaxTorsoStretchM = 0.25;
+
 }  // namespace
 
 Status BodyFittingOptions::Validate() const {
@@ -245,6 +255,14 @@ StatusOr<BodyFitter> BodyFitter::Create(std::shared_ptr<const BodyModel> model,
     }
   }
   f.has_shape_ = pos != nullptr;
+  for (int hip : {kLHip, kRHip}) {
+    const BodyModel::JointRef& r = m.smpl24[static_cast<size_t>(hip)];
+    const int parent = m.joints[static_cast<size_t>(r.joint)].parent;
+    f.hip_bones_ =
+        !r.tail && parent > 0 && m.joints[static_cast<size_t>(parent)].parent == 0 &&
+        (m.joints[static_cast<size_t>(parent)].head_rest - m.joints[0].head_rest).norm() < 1e-3;
+    if (!f.hip_bones_) break;
+  }
   auto shaped = [&](const ShapeDirection* d, double w) {
     std::vector<Eigen::Vector3f> v = m.vertices;
     if (d == nullptr) return v;
@@ -292,18 +310,59 @@ StatusOr<BodyFitter> BodyFitter::Create(std::shared_ptr<const BodyModel> model,
     }
   }
   for (size_t s = 0; s < 3; ++s) f.height_[s] = nv == 0 ? 0.0 : max_y[s] - min_y[s];
+
+  // MPFB2's torso stretch (step 3): 1 m up for spine3 (Spine1) and everything above it, the
+  // spine between the pelvis and spine3 ramping from 0 to 1 with the rest height, and the skin
+  // following its bones' share.
+  f.head_torso_.assign(nj, Eigen::Vector3d::Zero());
+  f.tail_torso_.assign(nj, Eigen::Vector3d::Zero());
+  f.mesh_torso_.assign(nv, Eigen::Vector3f::Zero());
+  if (m.kind == BodyModelKind::kMpfb2 && !m.smpl24[kSpine3].tail && m.smpl24[kSpine3].joint > 0) {
+    const size_t s3 = static_cast<size_t>(m.smpl24[kSpine3].joint);
+    const double y0 = f.head0_[0].y(), y1 = f.head0_[s3].y();
+    std::vector<int> kind(nj, 0);  // 0 fixed, 1 ramps (root and spine), 2 moves by 1
+    for (size_t j = 0; j < nj; ++j) {
+      for (int a = static_cast<int>(j); a >= 0; a = m.joints[static_cast<size_t>(a)].parent) {
+        if (static_cast<size_t>(a) == s3) kind[j] = 2;
+      }
+    }
+    for (int a = m.joints[s3].parent; a >= 0; a = m.joints[static_cast<size_t>(a)].parent)
+      kind[static_cast<size_t>(a)] = 1;
+    if (y1 > y0 + 0.05) {
+      auto ramp = [&](double y) { return std::clamp((y - y0) / (y1 - y0), 0.0, 1.0); };
+      for (size_t j = 0; j < nj; ++j) {
+        if (kind[j] == 2) {
+          f.head_torso_[j] = f.tail_torso_[j] = Eigen::Vector3d::UnitY();
+        } else if (kind[j] == 1) {
+          f.head_torso_[j] = Eigen::Vector3d::UnitY() * ramp(f.head0_[j].y());
+          f.tail_torso_[j] = Eigen::Vector3d::UnitY() * ramp(f.tail0_[j].y());
+        }
+      }
+      for (size_t i = 0; i < nv; ++i) {
+        const SkinInfluence& inf = m.influences[i];
+        double up = 0.0;
+        for (size_t k = 0; k < 4; ++k) {
+          const int c = kind[static_cast<size_t>(inf.joint[k])];
+          up += inf.weight[k] * (c == 2 ? 1.0 : c == 1 ? ramp(f.mesh0_[i].y()) : 0.0);
+        }
+        f.mesh_torso_[i] = Eigen::Vector3f(0.0f, static_cast<float>(up), 0.0f);
+      }
+      f.has_torso_ = true;
+    }
+  }
   return f;
 }
 
-Eigen::Vector3d BodyFitter::HeadAt(size_t j, double s) const {
-  return Interp(head0_[j], head_pos_[j], head_neg_[j], s);
+Eigen::Vector3d BodyFitter::HeadAt(size_t j, double s, double t) const {
+  return Interp(head0_[j], head_pos_[j], head_neg_[j], s) + t * head_torso_[j];
 }
-Eigen::Vector3d BodyFitter::TailAt(size_t j, double s) const {
-  return Interp(tail0_[j], tail_pos_[j], tail_neg_[j], s);
+Eigen::Vector3d BodyFitter::TailAt(size_t j, double s, double t) const {
+  return Interp(tail0_[j], tail_pos_[j], tail_neg_[j], s) + t * tail_torso_[j];
 }
-double BodyFitter::HeightAt(double s) const {
-  return s >= 0 ? height_[1] + s * (height_[2] - height_[1])
-                : height_[1] - s * (height_[0] - height_[1]);
+double BodyFitter::HeightAt(double s, double t) const {
+  return (s >= 0 ? height_[1] + s * (height_[2] - height_[1])
+                 : height_[1] - s * (height_[0] - height_[1])) +
+         t;
 }
 double BodyFitter::ClampShape(double s) const {
   if (!has_shape_) return 0.0;
@@ -324,18 +383,21 @@ FittedBody BodyFitter::Pose(const BodyPose& pose) const {
   HM_CHECK(pose.local_rotations.size() == nj)
       << pose.local_rotations.size() << " rotations for " << nj << " joints";
   const double s = ClampShape(pose.shape);
+  const double t =
+      has_torso_ ? std::clamp(pose.torso_stretch_m, -kMaxTorsoStretchM, kMaxTorsoStretchM) : 0.0;
   FittedBody out;
   out.pose = pose;
   out.pose.shape = s;
+  out.pose.torso_stretch_m = t;
   out.model = model_;
-  out.height_m = HeightAt(s);
+  out.height_m = HeightAt(s, t);
   std::vector<Eigen::Matrix3d> g(nj);
   std::vector<Eigen::Vector3d> head_rest(nj);
   out.joints_world.resize(nj);
   for (size_t j = 0; j < nj; ++j) {
     const int p = m.joints[j].parent;
     const Eigen::Matrix3d l = pose.local_rotations[j].normalized().toRotationMatrix();
-    head_rest[j] = HeadAt(j, s);
+    head_rest[j] = HeadAt(j, s, t);
     if (p < 0) {
       g[j] = l;
       out.joints_world[j] = pose.root_world;
@@ -349,7 +411,7 @@ FittedBody BodyFitter::Pose(const BodyPose& pose) const {
     const BodyModel::JointRef& r = m.smpl24[static_cast<size_t>(k)];
     const size_t j = static_cast<size_t>(r.joint);
     out.smpl24_world[static_cast<size_t>(k)] =
-        r.tail ? Eigen::Vector3d(out.joints_world[j] + g[j] * (TailAt(j, s) - head_rest[j]))
+        r.tail ? Eigen::Vector3d(out.joints_world[j] + g[j] * (TailAt(j, s, t) - head_rest[j]))
                : out.joints_world[j];
   }
   // Linear blend skinning.
@@ -361,10 +423,11 @@ FittedBody BodyFitter::Pose(const BodyPose& pose) const {
   }
   const size_t nv = mesh0_.size();
   out.vertices_world.resize(nv);
-  const float sf = static_cast<float>(s);
+  const float sf = static_cast<float>(s), tf = static_cast<float>(t);
   for (size_t i = 0; i < nv; ++i) {
-    const Eigen::Vector3f v = sf >= 0 ? Eigen::Vector3f(mesh0_[i] + sf * mesh_pos_[i])
-                                      : Eigen::Vector3f(mesh0_[i] - sf * mesh_neg_[i]);
+    const Eigen::Vector3f v = (sf >= 0 ? Eigen::Vector3f(mesh0_[i] + sf * mesh_pos_[i])
+                                       : Eigen::Vector3f(mesh0_[i] - sf * mesh_neg_[i])) +
+                              tf * mesh_torso_[i];
     const SkinInfluence& inf = m.influences[i];
     Eigen::Vector3f p = Eigen::Vector3f::Zero();
     for (int k = 0; k < 4; ++k) {
@@ -434,6 +497,7 @@ StatusOr<FittedBody> BodyFitter::Fit(const Skeleton& skeleton) const {
   // Torso length of a point set: the paper's mid-hip to neck (mid-shoulder) distance; for
   // SMPL-24 the length of the spine chain pelvis - spine1 - spine2 - spine3 - neck, which the
   // spine's pose does not change.
+  bool torso_from_pelvis = false;
   auto torso = [&](const Points& q, const Have& h, double* l) {
     if (smpl_style) {
       if (!h[kPelvis] || !h[kSpine1] || !h[kSpine2] || !h[kSpine3] || !h[kSmplNeck]) return false;
@@ -441,21 +505,23 @@ StatusOr<FittedBody> BodyFitter::Fit(const Skeleton& skeleton) const {
            (q[kSpine3] - q[kSpine2]).norm() + (q[kSmplNeck] - q[kSpine3]).norm();
       return true;
     }
-    if (!h[kMidHip] || !h[kNeck]) return false;
-    *l = (q[kMidHip] - q[kNeck]).norm();
+    // With MPFB2's hip bones the pelvis is estimated (below): from there.
+    const int base = torso_from_pelvis ? kPelvis : kMidHip;
+    if (!h[base] || !h[kNeck]) return false;
+    *l = (q[base] - q[kNeck]).norm();
     return true;
   };
-  // The body's canonical points at rest with shape s.
+  // The body's canonical points at rest with shape s and torso stretch t.
   Have all;
   all.fill(true);
-  auto rest_points = [&](double s) {
+  auto rest_points = [&](double s, double t) {
     Points q;
     for (int k = 0; k < BodyModel::kSmpl24Joints; ++k) {
       const BodyModel::JointRef& r = m.smpl24[static_cast<size_t>(k)];
-      q[static_cast<size_t>(k)] = r.tail ? TailAt(static_cast<size_t>(r.joint), s)
-                                         : HeadAt(static_cast<size_t>(r.joint), s);
+      q[static_cast<size_t>(k)] = r.tail ? TailAt(static_cast<size_t>(r.joint), s, t)
+                                         : HeadAt(static_cast<size_t>(r.joint), s, t);
     }
-    const Eigen::Vector3d up = Eigen::Vector3d::UnitY() * (lift * HeightAt(s));
+    const Eigen::Vector3d up = Eigen::Vector3d::UnitY() * (lift * HeightAt(s, t));
     q[kLHipDet] = q[kLHip] + up;
     q[kRHipDet] = q[kRHip] + up;
     q[kMidHip] = 0.5 * (q[kLHipDet] + q[kRHipDet]);
@@ -463,55 +529,109 @@ StatusOr<FittedBody> BodyFitter::Fit(const Skeleton& skeleton) const {
     return q;
   };
 
-  // Step 3 first (the rest frames depend on the shape): the torso length.
-  double s = 0.0, l_skeleton = 0.0;
-  if (options_.fit_shape && has_shape_ && torso(p, have, &l_skeleton)) {
-    auto l_body = [&](double v) {
+  // Step 3 first (the rest frames depend on the shape).
+  double s = 0.0, t = 0.0, l_skeleton = 0.0;
+  if (options_.fit_shape && m.kind == BodyModelKind::kMpfb2 && has_shape_) {
+    // MPFB2's size: the height-target weight whose limb bones (as long as in any pose) add up
+    // to the skeleton's.
+    static constexpr std::pair<int, int> kLimbs[] = {
+        {kLHip, kLKnee},       {kRHip, kRKnee},       {kLKnee, kLAnkle},  {kRKnee, kRAnkle},
+        {kLShoulder, kLElbow}, {kRShoulder, kRElbow}, {kLElbow, kLWrist}, {kRElbow, kRWrist}};
+    double l_limbs = 0.0;
+    std::vector<std::pair<int, int>> seen;
+    for (const auto& [a, b] : kLimbs) {
+      // COCO-like hips are not the joints (they are found after the pelvis frame).
+      if (!smpl_style && (a == kLHip || a == kRHip)) continue;
+      if (!have[static_cast<size_t>(a)] || !have[static_cast<size_t>(b)]) continue;
+      l_limbs += (p[static_cast<size_t>(a)] - p[static_cast<size_t>(b)]).norm();
+      seen.emplace_back(a, b);
+    }
+    auto limbs_at = [&](double v) {
+      const Points q = rest_points(v, 0.0);
       double l = 0.0;
-      torso(rest_points(v), all, &l);
+      for (const auto& [a, b] : seen)
+        l += (q[static_cast<size_t>(a)] - q[static_cast<size_t>(b)]).norm();
       return l;
     };
-    if (m.kind == BodyModelKind::kSmpl) {
-      s = options_.smpl_kappa * (l_skeleton - l_body(0.0));
-    } else if (l_body(-1.0) >= l_skeleton) {
-      s = -1.0;
-    } else if (l_body(1.0) <= l_skeleton) {
-      s = 1.0;
-    } else {
-      double lo = -1.0, hi = 1.0;
-      for (int it = 0; it < 40; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (l_body(mid) < l_skeleton ? lo : hi) = mid;
+    if (!seen.empty()) {
+      if (limbs_at(-1.0) >= l_limbs) {
+        s = -1.0;
+      } else if (limbs_at(1.0) <= l_limbs) {
+        s = 1.0;
+      } else {
+        double lo = -1.0, hi = 1.0;
+        for (int it = 0; it < 40; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (limbs_at(mid) < l_limbs ? lo : hi) = mid;
+        }
+        s = 0.5 * (lo + hi);
       }
-      s = 0.5 * (lo + hi);
     }
-    s = ClampShape(s);
   }
-  const Points rest = rest_points(s);
 
-  // Step 1: frames; the pelvis first (its forward axis is the fallback twist of the others).
+  // Step 1 for the pelvis, at the shape so far: its orientation places the COCO-like hip joints
+  // (below the detector's hips) and, for a model with hip bones (MPFB2's LHipJoint / RHipJoint,
+  // which take the skeleton's hip width), the pelvis.
   const std::span<const FrameDef> defs =
       smpl_style ? std::span<const FrameDef>(kSmplFrames) : std::span<const FrameDef>(kCocoFrames);
   std::vector<Eigen::Matrix3d> world(defs.size()), rest_frame(defs.size());
   std::vector<bool> ok(defs.size(), false);
   if (!MakeFrame(defs[0], p, have, Eigen::Vector3d::Zero(), &world[0]) ||
-      !MakeFrame(defs[0], rest, all, Eigen::Vector3d::UnitZ(), &rest_frame[0])) {
+      !MakeFrame(defs[0], rest_points(s, 0.0), all, Eigen::Vector3d::UnitZ(), &rest_frame[0])) {
     return FailedPreconditionError(
         fmt::format("body fitting: the {} skeleton lacks the keypoints of the pelvis frame ({})",
                     set.name, smpl_style ? "pelvis, hips, spine1" : "hips and shoulders"));
   }
-  ok[0] = true;
-  const Eigen::Matrix3d g_root = world[0] * rest_frame[0].transpose();
-  // The hip joints of COCO-like sets: below the detector's hips along the pelvis' up axis.
   if (!smpl_style) {
-    const Eigen::Vector3d down = g_root * Eigen::Vector3d::UnitY() * (lift * HeightAt(s));
+    const Eigen::Matrix3d g0 = world[0] * rest_frame[0].transpose();
+    const Eigen::Vector3d down = g0 * Eigen::Vector3d::UnitY() * (lift * HeightAt(s, 0.0));
     for (auto [joint, det] : {std::pair{kLHip, kLHipDet}, std::pair{kRHip, kRHipDet}}) {
       if (have[det]) {
         p[joint] = p[det] - down;
         have[joint] = true;
       }
     }
+    if (hip_bones_ && have[kLHip] && have[kRHip]) {
+      // The pelvis above the hip joints' midpoint, as far as the hip bones reach.
+      const Points q = rest_points(s, 0.0);
+      const Eigen::Vector3d mid_rest = 0.5 * (q[kLHip] + q[kRHip]);
+      const double reach = 0.5 * ((q[kLHip] - q[kPelvis]).norm() + (q[kRHip] - q[kPelvis]).norm());
+      const double half = 0.5 * (p[kLHip] - p[kRHip]).norm();
+      const double up = std::sqrt(std::max(0.0, reach * reach - half * half));
+      p[kPelvis] = 0.5 * (p[kLHip] + p[kRHip]) +
+                   g0 * Eigen::Vector3d(0.0, up, q[kPelvis].z() - mid_rest.z());
+      have[kPelvis] = true;
+    }
   }
+  // Step 3: the torso length.
+  torso_from_pelvis = !smpl_style && have[kPelvis];
+  if (options_.fit_shape && torso(p, have, &l_skeleton)) {
+    auto l_body = [&](double v, double w) {
+      double l = 0.0;
+      torso(rest_points(v, w), all, &l);
+      return l;
+    };
+    if (m.kind == BodyModelKind::kSmpl) {
+      // The paper: beta_2 = kappa (l_skeleton - l_body).
+      if (has_shape_) s = ClampShape(options_.smpl_kappa * (l_skeleton - l_body(0.0, 0.0)));
+    } else if (has_torso_) {
+      // The same with MPFB2's torso stretch, kappa = 1 / (dl / dt) of the model (about 1).
+      for (int it = 0; it < 2; ++it) {
+        const double slope = (l_body(s, t + 0.01) - l_body(s, t)) / 0.01;
+        if (!(slope > 0.1)) break;
+        t = std::clamp(t + (l_skeleton - l_body(s, t)) / slope, -kMaxTorsoStretchM,
+                       kMaxTorsoStretchM);
+      }
+    }
+  }
+  const Points rest = rest_points(s, t);
+
+  // Step 1 at the final shape; the pelvis first (its forward axis is the fallback twist).
+  if (!MakeFrame(defs[0], rest, all, Eigen::Vector3d::UnitZ(), &rest_frame[0])) {
+    return InternalError("body fitting: degenerate rest pelvis frame of '" + m.source + "'");
+  }
+  ok[0] = true;
+  const Eigen::Matrix3d g_root = world[0] * rest_frame[0].transpose();
   for (size_t i = 1; i < defs.size(); ++i) {
     bool fell_back = false;
     ok[i] = MakeFrame(defs[i], p, have, world[0].col(2), &world[i], false, &fell_back) &&
@@ -531,10 +651,16 @@ StatusOr<FittedBody> BodyFitter::Fit(const Skeleton& skeleton) const {
     if (drives == kSmplNeck) neck_frame = static_cast<int>(i);
     const BodyModel::JointRef& r = m.smpl24[static_cast<size_t>(drives)];
     if (r.tail) continue;
-    driver[static_cast<size_t>(r.joint)] = static_cast<int>(i);
+    int joint = r.joint;
+    if (defs[i].parent_bone) {
+      joint = m.joints[static_cast<size_t>(joint)].parent;
+      if (joint <= 0) continue;  // the pelvis itself (SMPL): it has its own frame
+    }
+    driver[static_cast<size_t>(joint)] = static_cast<int>(i);
   }
   BodyPose pose;
   pose.shape = s;
+  pose.torso_stretch_m = t;
   pose.local_rotations.resize(nj);
   for (size_t j = 0; j < nj; ++j) {
     const int parent = m.joints[j].parent;
@@ -554,10 +680,11 @@ StatusOr<FittedBody> BodyFitter::Fit(const Skeleton& skeleton) const {
     }
     pose.local_rotations[j] = Eigen::Quaterniond(local).normalized();
   }
-  // Placement: the pelvis frame's origin on the skeleton's.
-  const int anchor = defs[0].origin;
-  pose.root_world =
-      p[static_cast<size_t>(anchor)] - g_root * (rest[static_cast<size_t>(anchor)] - HeadAt(0, s));
+  // Placement: the pelvis on the skeleton's (given or estimated), else the pelvis frame's
+  // origin (the COCO mid-hip) on the skeleton's.
+  const int anchor = have[kPelvis] ? kPelvis : defs[0].origin;
+  pose.root_world = p[static_cast<size_t>(anchor)] -
+                    g_root * (rest[static_cast<size_t>(anchor)] - HeadAt(0, s, t));
   return Pose(pose);
 }
 

@@ -86,6 +86,8 @@ struct BodyPose {
   Eigen::Vector3d root_world = Eigen::Vector3d::Zero();
   /// SMPL: beta_2; MPFB2: the height-target weight h in [-1, 1].
   double shape = 0.0;
+  /// MPFB2 only: the torso stretch (metres, in [-0.25, 0.25]).
+  double torso_stretch_m = 0.0;
 };
 
 /// A posed body in the world frame (metres).
@@ -134,9 +136,9 @@ class BodyFitter {
  private:
   BodyFitter() = default;
   // Rest heads / tails / mesh vertices at shape s.
-  Eigen::Vector3d HeadAt(size_t joint, double s) const;
-  Eigen::Vector3d TailAt(size_t joint, double s) const;
-  double HeightAt(double s) const;
+  Eigen::Vector3d HeadAt(size_t joint, double s, double t) const;
+  Eigen::Vector3d TailAt(size_t joint, double s, double t) const;
+  double HeightAt(double s, double t) const;
   double ClampShape(double s) const;
 
   std::shared_ptr<const BodyModel> model_;
@@ -144,6 +146,12 @@ class BodyFitter {
   // Shape: value(s) = base + (s >= 0 ? s * pos : -s * neg).
   std::vector<Eigen::Vector3d> head0_, head_pos_, head_neg_, tail0_, tail_pos_, tail_neg_;
   std::vector<Eigen::Vector3f> mesh0_, mesh_pos_, mesh_neg_;
+  // MPFB2's torso stretch: offsets per metre.
+  std::vector<Eigen::Vector3d> head_torso_, tail_torso_;
+  std::vector<Eigen::Vector3f> mesh_torso_;
+  bool has_torso_ = false;
+  // Bones between the pelvis and the hips, from the pelvis' head (MPFB2's LHipJoint, RHipJoint).
+  bool hip_bones_ = false;
   std::array<double, 3> height_{};  // at s = -1, 0, 1
   bool has_shape_ = false;
   int root_ = 0;

@@ -51,6 +51,7 @@ BodyPose RandomPose(const BodyFitter& fitter, std::mt19937_64& rng, double scale
   pose.local_rotations[0] = Upright(M_PI * u(rng)) * Rotation(rng, 10 * scale);
   pose.root_world = Eigen::Vector3d(2.0 + u(rng), 3.0 + u(rng), 0.95);
   pose.shape = 0.6 * u(rng);
+  pose.torso_stretch_m = 0.06 * u(rng);  // MPFB2 only (ignored for SMPL)
   for (int k = 1; k < BodyModel::kSmpl24Joints; ++k) {
     const BodyModel::JointRef& r = m.smpl24[static_cast<size_t>(k)];
     if (r.tail) continue;
@@ -97,7 +98,8 @@ TEST(BodyFittingTest, RecoversKnownPosesFromSmpl24Keypoints) {
     worst_mean = std::max(worst_mean, e.mean_m);
     worst_max = std::max(worst_max, e.max_m);
     worst_vertex = std::max(worst_vertex, MeanVertexError(*fit, truth));
-    worst_shape = std::max(worst_shape, std::abs(fit->pose.shape - truth.pose.shape));
+    worst_shape = std::max({worst_shape, std::abs(fit->pose.shape - truth.pose.shape),
+                            std::abs(fit->pose.torso_stretch_m - truth.pose.torso_stretch_m)});
   }
   std::printf(
       "SMPL-24 keypoints of 20 random poses: worst mean joint error %.2f mm, worst joint "
@@ -139,10 +141,10 @@ TEST(BodyFittingTest, RecoversKnownPosesFromCoco17Keypoints) {
   // COCO-17 has no keypoints for the spine, neck and head, collars, ankles and wrists: those
   // joints keep their rest pose relative to their parents, so the feet (about 15 cm from the
   // ankle, turned by up to 20 degrees) miss by about 5 cm and the head by 1-2 cm, and the
-  // shoulders move with the unobserved spine; measured 13.5 mm mean, 10.9 mm on the observed
+  // shoulders move with the unobserved spine; measured 9.7 mm mean, 6.0 mm on the observed
   // joints.
-  EXPECT_LT(mean, 0.025);
-  EXPECT_LT(limbs, 0.02);
+  EXPECT_LT(mean, 0.02);
+  EXPECT_LT(limbs, 0.012);
 }
 
 // A pose whose upper body is twisted 30 degrees about the spine and the head bowed 40,
@@ -202,20 +204,22 @@ TEST(BodyFittingTest, RetargetingLeavesJointsWithoutKeypointsAtTheIdentity) {
   auto angle = [](const Eigen::Quaterniond& q) {
     return q.angularDistance(Eigen::Quaterniond::Identity());
   };
-  // COCO-17: the spine above spine1, neck, head, collars, wrists, ankles and MPFB2's helper
-  // bones have no keypoints.
+  // COCO-17: the spine above spine1, neck, head, collars, wrists, ankles and the fingers have
+  // no keypoints.
   auto coco = fitter.Keypoints(truth, KeypointSetId::kCoco17);
   ASSERT_TRUE(coco.ok());
   auto fit = fitter.Fit(*coco);
   ASSERT_TRUE(fit.ok());
   for (const char* bone :
        {"Spine", "Spine1", "Neck", "Neck1", "Head", "LeftShoulder", "RightShoulder", "LeftHand",
-        "RightHand", "LeftFoot", "RightFoot", "LeftToeBase", "LHipJoint", "RThumb"}) {
+        "RightHand", "LeftFoot", "RightFoot", "LeftToeBase", "RThumb"}) {
     const int j = m.JointIndex(bone);
     ASSERT_GE(j, 0) << bone;
     EXPECT_LT(angle(fit->pose.local_rotations[static_cast<size_t>(j)]), 1e-9) << bone;
   }
-  for (const char* bone : {"LowerBack", "LeftUpLeg", "LeftLeg", "LeftArm", "RightForeArm"}) {
+  // Driven: the pelvis' children take the hips (MPFB2's hip bones), and the limbs.
+  for (const char* bone :
+       {"LowerBack", "LHipJoint", "LeftUpLeg", "LeftLeg", "LeftArm", "RightForeArm"}) {
     EXPECT_GT(angle(fit->pose.local_rotations[static_cast<size_t>(m.JointIndex(bone))]), 1e-3)
         << bone;
   }
