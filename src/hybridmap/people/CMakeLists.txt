@@ -33,3 +33,7 @@ hybridmap_test(people_model_test
 hybridmap_benchmark(people_benchmark
   SOURCES people_benchmark.cc
   DEPS hybridmap::people)
+
+hybridmap_benchmark(body_fitting_benchmark
+  SOURCES body_fitting_benchmark.cc
+  DEPS hybridmap::people)

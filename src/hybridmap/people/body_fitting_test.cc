@@ -322,6 +322,7 @@ TEST(BodyFittingTest, FitsAnSmplModelAndItsTorsoLength) {
                                    BodyFittingOptions());
   ASSERT_TRUE(fitter.ok()) << fitter.status().ToString();
   std::mt19937_64 rng(8);
+  double worst_joint = 0, worst_beta = 0, worst_coco = 0;
   for (int trial = 0; trial < 5; ++trial) {
     BodyPose pose = RandomPose(*fitter, rng);
     pose.shape = 3.0 * (trial - 2);  // beta_2: the fixture's torso grows 1 cm per unit
@@ -339,7 +340,14 @@ TEST(BodyFittingTest, FitsAnSmplModelAndItsTorsoLength) {
     auto fit_coco = fitter->Fit(*coco);
     ASSERT_TRUE(fit_coco.ok());
     EXPECT_LT(JointErrors(*fit_coco, truth).mean_m, 0.03);
+    worst_joint = std::max(worst_joint, JointErrors(*fit, truth).max_m);
+    worst_beta = std::max(worst_beta, std::abs(fit->pose.shape - pose.shape));
+    worst_coco = std::max(worst_coco, JointErrors(*fit_coco, truth).mean_m);
   }
+  std::printf(
+      "SMPL fixture, beta_2 in [-6, 6]: SMPL-24 worst joint %.2f mm, worst beta_2 error "
+      "%.3f; COCO-17 worst mean joint error %.1f mm\n",
+      1e3 * worst_joint, worst_beta, 1e3 * worst_coco);
 }
 
 TEST(BodyFittingTest, BadInputIsAnError) {
