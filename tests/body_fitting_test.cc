@@ -150,7 +150,7 @@ TEST(BodySilhouetteSimTest, SilhouettesOfTrueSkeletonsAgainstTheTrueMasks) {
                     grown = runs[2].metrics.Mean(), bv = runs[3].metrics.Mean();
   RecordProperty("silhouette_coco17_iou", std::to_string(coco.iou));
   RecordProperty("bounding_volume_iou", std::to_string(bv.iou));
-  // Measured: SMPL-24 IoU 0.929, coverage 0.940; COCO-17 0.900, 0.929; dilated 2 px coverage
+  // Measured: SMPL-24 IoU 0.929, coverage 0.940; COCO-17 0.900, 0.930; dilated 2 px coverage
   // 0.998 (the rasterised outline misses the silhouette's edge pixels).
   EXPECT_GT(smpl.iou, 0.88);
   EXPECT_GT(smpl.coverage, 0.9);

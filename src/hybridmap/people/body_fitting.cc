@@ -582,30 +582,33 @@ StatusOr<FittedBody> BodyFitter::Fit(const Skeleton& skeleton) const {
         fmt::format("body fitting: the {} skeleton lacks the keypoints of the pelvis frame ({})",
                     set.name, smpl_style ? "pelvis, hips, spine1" : "hips and shoulders"));
   }
-  if (!smpl_style) {
-    const Eigen::Matrix3d g0 = world[0] * rest_frame[0].transpose();
-    const Eigen::Vector3d down = g0 * Eigen::Vector3d::UnitY() * (lift * HeightAt(s, 0.0));
-    for (auto [joint, det] : {std::pair{kLHip, kLHipDet}, std::pair{kRHip, kRHipDet}}) {
-      if (have[det]) {
-        p[joint] = p[det] - down;
-        have[joint] = true;
+  const Eigen::Matrix3d g0 = world[0] * rest_frame[0].transpose();
+  // Two passes: the hip lift and the pelvis depend on the height, which step 3 changes.
+  for (int pass = 0; pass < 2; ++pass) {
+    if (!smpl_style) {
+      const Eigen::Vector3d down = g0 * Eigen::Vector3d::UnitY() * (lift * HeightAt(s, t));
+      for (auto [joint, det] : {std::pair{kLHip, kLHipDet}, std::pair{kRHip, kRHipDet}}) {
+        if (have[det]) {
+          p[joint] = p[det] - down;
+          have[joint] = true;
+        }
+      }
+      if (hip_bones_ && have[kLHip] && have[kRHip]) {
+        // The pelvis above the hip joints' midpoint, as far as the hip bones reach.
+        const Points q = rest_points(s, t);
+        const Eigen::Vector3d mid_rest = 0.5 * (q[kLHip] + q[kRHip]);
+        const double reach =
+            0.5 * ((q[kLHip] - q[kPelvis]).norm() + (q[kRHip] - q[kPelvis]).norm());
+        const double half = 0.5 * (p[kLHip] - p[kRHip]).norm();
+        const double up = std::sqrt(std::max(0.0, reach * reach - half * half));
+        p[kPelvis] = 0.5 * (p[kLHip] + p[kRHip]) +
+                     g0 * Eigen::Vector3d(0.0, up, q[kPelvis].z() - mid_rest.z());
+        have[kPelvis] = true;
       }
     }
-    if (hip_bones_ && have[kLHip] && have[kRHip]) {
-      // The pelvis above the hip joints' midpoint, as far as the hip bones reach.
-      const Points q = rest_points(s, 0.0);
-      const Eigen::Vector3d mid_rest = 0.5 * (q[kLHip] + q[kRHip]);
-      const double reach = 0.5 * ((q[kLHip] - q[kPelvis]).norm() + (q[kRHip] - q[kPelvis]).norm());
-      const double half = 0.5 * (p[kLHip] - p[kRHip]).norm();
-      const double up = std::sqrt(std::max(0.0, reach * reach - half * half));
-      p[kPelvis] = 0.5 * (p[kLHip] + p[kRHip]) +
-                   g0 * Eigen::Vector3d(0.0, up, q[kPelvis].z() - mid_rest.z());
-      have[kPelvis] = true;
-    }
-  }
-  // Step 3: the torso length.
-  torso_from_pelvis = !smpl_style && have[kPelvis];
-  if (options_.fit_shape && torso(p, have, &l_skeleton)) {
+    // Step 3: the torso length.
+    torso_from_pelvis = !smpl_style && have[kPelvis];
+    if (!options_.fit_shape || !torso(p, have, &l_skeleton)) break;
     auto l_body = [&](double v, double w) {
       double l = 0.0;
       torso(rest_points(v, w), all, &l);

@@ -141,7 +141,7 @@ TEST(BodyFittingTest, RecoversKnownPosesFromCoco17Keypoints) {
   // COCO-17 has no keypoints for the spine, neck and head, collars, ankles and wrists: those
   // joints keep their rest pose relative to their parents, so the feet (about 15 cm from the
   // ankle, turned by up to 20 degrees) miss by about 5 cm and the head by 1-2 cm, and the
-  // shoulders move with the unobserved spine; measured 9.7 mm mean, 6.0 mm on the observed
+  // shoulders move with the unobserved spine; measured 9.6 mm mean, 5.8 mm on the observed
   // joints.
   EXPECT_LT(mean, 0.02);
   EXPECT_LT(limbs, 0.012);
