@@ -16,12 +16,21 @@
 ///     assume SMPL's T-pose, so MPFB2's A-pose works), and the shoulders are relative to their
 ///     parent in the body's chain (spine3 -> collar), not to the neck frame whose rotation the
 ///     body never applies to them (`original_shoulder_chain` reproduces the original).
-///  3. Shape from the torso length l (|mean(shoulders) - mid-hip|) of skeleton and body: for SMPL
-///     beta_2 = kappa (l_skeleton - l_body), kappa = 100 (the paper's); for MPFB2, which has no
-///     torso shape direction, the weight h in [-1, 1] of its height targets
-///     (averageweight-maxheight for h > 0, -minheight for h < 0) for which the body's torso
-///     length equals the skeleton's (solved by bisection; the equivalent of kappa is the inverse
-///     slope dh/dl of the model, about 1 / 0.05 m at h = 0).
+///  3. Shape from the torso length l of skeleton and body (the paper's mid-hip to neck =
+///     mid-shoulder distance; for SMPL-24 skeletons the spine chain pelvis - spine1 - spine2 -
+///     spine3 - neck, which the spine's pose does not change): for SMPL
+///     beta_2 = kappa (l_skeleton - l_body), kappa = 100 (the paper's). MPFB2 has no torso shape
+///     direction; its equivalent is two parameters: the size, the weight h in [-1, 1] of its
+///     height targets (averageweight-maxheight for h > 0, -minheight for h < 0) for which the
+///     observed limb bones add up to the skeleton's (bisection), and the paper's torso step as
+///     a torso stretch t (metres, |t| <= 0.25: spine3 and all above it up by t, the spine below
+///     ramping) with t = kappa (l_skeleton - l_body), kappa = 1 / (dl/dt) of the model (about 1
+///     per metre). MPFB2's hip bones (LHipJoint, RHipJoint) take the skeleton's hip joints;
+///     for COCO-like sets the pelvis is then estimated above the hip joints' midpoint, as far
+///     as the hip bones reach, and l runs from it.
+///
+/// A frame needs its keypoint and y-target; a missing twist keypoint (or a degenerate triangle)
+/// takes the twist from the pelvis' forward axis instead (the original skipped the frame).
 ///
 /// Supported keypoint sets: SMPL-24 (every SMPL joint with a child keypoint gets a frame), and
 /// COCO-17, BlazePose-33, LCR-Net 15, XNect 19 (by keypoint name: pelvis from the hips and the
