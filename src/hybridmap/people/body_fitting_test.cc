@@ -408,7 +408,9 @@ TEST(BodySilhouetteMaskerTest, MasksTheFittedBody) {
   size_t on_grown = 0;
   for (size_t i = 0; i < grown->size(); ++i) {
     on_grown += grown->data()[i] != 0;
-    if (mask->data()[i]) ASSERT_TRUE(grown->data()[i]);
+    if (mask->data()[i]) {
+      ASSERT_TRUE(grown->data()[i]);
+    }
   }
   EXPECT_GT(on_grown, on);
   Skeleton nobody = *keypoints;
