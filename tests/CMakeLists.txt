@@ -31,3 +31,8 @@ hybridmap_test(people_masks_test
   DEPS hybridmap::server hybridmap::people hybridmap::sim hybridmap::eval hybridmap::io
        nlohmann_json::nlohmann_json
   LABELS model)
+
+hybridmap_test(body_fitting_sim_test
+  SOURCES body_fitting_test.cc
+  DEPS hybridmap::people hybridmap::sim hybridmap::eval
+  LABELS integration)

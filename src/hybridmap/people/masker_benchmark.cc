@@ -10,8 +10,8 @@
 
 #include "hybridmap/core/config.h"
 #include "hybridmap/io/image_io.h"
+#include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/model_testing.h"
-#include "hybridmap/people/people_masker.h"
 
 namespace hybridmap::people {
 namespace {

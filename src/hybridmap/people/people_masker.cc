@@ -8,6 +8,8 @@
 #include <unordered_map>
 
 #include "hybridmap/core/rasterizer.h"
+#include "hybridmap/people/body_silhouette_masker.h"
+#include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/segmentation_masker.h"
 
 namespace hybridmap::people {
@@ -67,7 +69,7 @@ Status SegmentationMaskerOptions::Validate() const {
 
 namespace {
 
-constexpr std::string_view kMaskerTypes = "bounding_volumes, segmentation, union";
+constexpr std::string_view kMaskerTypes = "bounding_volumes, segmentation, body_silhouettes, union";
 
 // The comma-separated names of `list`, trimmed; empty names are kept (and then rejected).
 std::vector<std::string> SplitList(const std::string& list) {
@@ -85,7 +87,7 @@ std::vector<std::string> SplitList(const std::string& list) {
 }
 
 bool KnownSingleType(const std::string& type) {
-  return type == "bounding_volumes" || type == "segmentation";
+  return type == "bounding_volumes" || type == "segmentation" || type == "body_silhouettes";
 }
 
 }  // namespace
@@ -110,7 +112,7 @@ Status PeopleMaskerOptions::Validate() const {
       if (t == "union" || !KnownSingleType(t)) {
         return InvalidArgumentError(
             fmt::format("masker.union_of = '{}': '{}' is not one of bounding_volumes, "
-                        "segmentation",
+                        "segmentation, body_silhouettes",
                         union_of, t));
       }
     }
@@ -121,6 +123,8 @@ Status PeopleMaskerOptions::Validate() const {
   for (const std::string& t : types) {
     if (t == "bounding_volumes") HM_RETURN_IF_ERROR(bounding_volumes.Validate());
     if (t == "segmentation") HM_RETURN_IF_ERROR(segmentation.Validate());
+    if (t == "body_silhouettes")
+      HM_RETURN_IF_ERROR(body_silhouettes.Validate().WithContext("masker.body_silhouettes"));
   }
   return Status::Ok();
 }
@@ -367,7 +371,7 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakeSingleMasker(const std::string& type
                         SegmentationMasker::Create(options.segmentation));
     return std::unique_ptr<PeopleMasker>(std::move(masker));
   }
-  // "body_silhouettes" (the fitted bodies' silhouettes) joins here, and in KnownSingleType.
+  if (type == "body_silhouettes") return MakeBodySilhouetteMasker(options.body_silhouettes);
   return InvalidArgumentError(
       fmt::format("people masker '{}' is not built (available: {})", type, kMaskerTypes));
 }
@@ -392,6 +396,15 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptio
     masker = std::make_unique<DilatedMasker>(std::move(masker), options.dilation_px);
   }
   return masker;
+}
+
+StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
+                                                         const BoundingVolumeOptions& volumes) {
+  PeopleMaskerOptions options;
+  options.type = type;
+  options.bounding_volumes = volumes;
+  options.body_silhouettes.dilation_px = volumes.dilation_px;
+  return MakePeopleMasker(options);
 }
 
 }  // namespace hybridmap::people

@@ -2,12 +2,14 @@
 /// People maskers: a frame and the world-space skeletons of the people in it in, a people mask
 /// (0/255, the colour image's size) out. The mask depopulates the frame's depth before fusion.
 ///
-/// One interface (PeopleMasker), one options struct with a type (PeopleMaskerOptions), one
-/// factory (MakePeopleMasker), the only place that names the concrete maskers (DESIGN section 4).
-/// Types:
+/// One interface (PeopleMasker), one options struct with a type (PeopleMaskerOptions,
+/// masker_options.h), one factory (MakePeopleMasker), the only place that names the concrete
+/// maskers (DESIGN section 4). Types:
 ///   "bounding_volumes"  capsules and spheres around the skeletons' bones (BoundingVolumeMasker)
 ///   "segmentation"      a learned person segmentation on a crop around each skeleton's
 ///                       projection (SegmentationMasker, segmentation_masker.h)
+///   "body_silhouettes"  the silhouettes of bodies fitted to the skeletons (BodySilhouetteMasker,
+///                       body_silhouette_masker.h)
 ///   "union"             the OR of the maskers named in `union_of`, or with `union_fallback_share`
 ///                       the first of them, and the others only for the limbs and people it misses
 /// and `dilation_px` grows the mask of any of them.
@@ -120,54 +122,8 @@ struct SegmentationMaskerOptions {
   Status Validate() const;
 };
 
-/// Which masker, and the options of every type (only the chosen ones are used).
-struct PeopleMaskerOptions {
-  /// "bounding_volumes", "segmentation" or "union" (see the top of this file).
-  std::string type = "bounding_volumes";
-  /// type "union": the maskers ORed, comma-separated (any types but "union").
-  std::string union_of = "segmentation,bounding_volumes";
-  /// type union: 0 = the OR of every part. Above 0: the first part's mask, and each piece of
-  /// the others (one bounding volume: a limb, the torso, the head; for other maskers one
-  /// person's mask) where the first's mask covers less than this share of it (a fallback for
-  /// the people and limbs that, say, the segmentation misses).
-  double union_fallback_share = 0.0;
-  /// The fallback's pieces: "parts" (each bounding volume, for the other maskers each person)
-  /// or "people" (each person's mask).
-  std::string union_fallback_pieces = "parts";
-  /// Square dilation of the final mask (pixels; 0 = none).
-  int dilation_px = 0;
-  BoundingVolumeOptions bounding_volumes;
-  SegmentationMaskerOptions segmentation;
-
-  template <typename V>
-  void Visit(V& v) {
-    VisitSelection(v);
-    v("bounding_volumes", bounding_volumes, "type bounding_volumes: the volumes");
-  }
-  /// Every field but `bounding_volumes` (hybridmap run keeps those at people.bounding_volumes,
-  /// where they were before maskers had types; see PeopleMaskerSelection).
-  template <typename V>
-  void VisitSelection(V& v) {
-    v("type", type, "people masker: bounding_volumes, segmentation or union");
-    v("union_of", union_of, "type union: the maskers ORed, comma-separated");
-    v("union_fallback_share", union_fallback_share,
-      "type union: 0 = OR all; else the first, the others' pieces where it covers less (0-1)");
-    v("union_fallback_pieces", union_fallback_pieces,
-      "type union: fallback pieces: parts (each volume) or people");
-    v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
-    v("segmentation", segmentation, "type segmentation: the learned person segmentation");
-  }
-  Status Validate() const;
-};
-
-/// A config section of the PeopleMaskerOptions fields other than `bounding_volumes`.
-struct PeopleMaskerSelection {
-  PeopleMaskerOptions* options;
-  template <typename V>
-  void Visit(V& v) {
-    options->VisitSelection(v);
-  }
-};
+/// Which masker, and the options of every type: masker_options.h.
+struct PeopleMaskerOptions;
 
 /// `mask` grown by a (2 px + 1)-pixel square (px = 0: unchanged).
 Mask DilateMask(const Mask& mask, int px);
@@ -236,8 +192,15 @@ class DilatedMasker final : public PeopleMasker {
   int dilation_px_;
 };
 
-/// Makes the masker `options.type`: InvalidArgument for an unknown type or bad options,
-/// NotFound naming a missing model file, FailedPrecondition when built without ONNX Runtime.
+/// Makes the masker `options.type` (PeopleMaskerOptions: masker_options.h): InvalidArgument
+/// for an unknown type or bad options, NotFound naming a missing model or body-model file,
+/// FailedPrecondition when built without ONNX Runtime.
 StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptions& options);
+
+/// The same with the default options of every type but the volumes: "bounding_volumes",
+/// "segmentation", "union", or "body_silhouettes" (body_silhouette_masker.h: the default body
+/// model, `volumes.dilation_px`).
+StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
+                                                         const BoundingVolumeOptions& volumes);
 
 }  // namespace hybridmap::people

@@ -4,6 +4,7 @@
 
 #include <set>
 
+#include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/segmentation_masker.h"
 
 namespace hybridmap::people {

@@ -13,6 +13,7 @@
 
 #include "hybridmap/core/config.h"
 #include "hybridmap/io/image_io.h"
+#include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/model_testing.h"
 
 namespace hybridmap::people {

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <fstream>
+#include <future>
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/core/config.h"
@@ -68,11 +69,13 @@ Status ServeConfig::Validate() const {
   HM_RETURN_IF_ERROR(mvs.Validate());
   HM_RETURN_IF_ERROR(postprocess.Validate());
   if (skeleton_detector != "none" && skeleton_detector != "movenet" &&
-      skeleton_detector != "movenet_blazepose") {
+      skeleton_detector != "movenet_blazepose" && skeleton_detector != "remote") {
     return InvalidArgumentError("skeleton_detector = '" + skeleton_detector +
-                                "' is not one of none, movenet, movenet_blazepose");
+                                "' is not one of none, movenet, movenet_blazepose, remote");
   }
   HM_RETURN_IF_ERROR(detection.Validate());
+  if (skeleton_detector == "remote")
+    HM_RETURN_IF_ERROR(remote_detector.Validate().WithContext("remote_detector"));
   HM_RETURN_IF_ERROR(tracking.Validate());
   if (people_masks != "none" && people_masks != "skeletons") {
     return InvalidArgumentError("people_masks = '" + people_masks +
@@ -95,6 +98,8 @@ struct MapSink {
   std::vector<Rigid3d> poses;    // guarded by mutex: of the fused frames
   StageStats stats;
   std::uint64_t fused = 0;  // guarded by mutex
+  std::mutex people_mutex;  // apart from `mutex`: the skeleton workers must not wait on fusion
+  PeopleHistory people;     // guarded by people_mutex: drawn in map.png
 };
 
 namespace {
@@ -137,6 +142,7 @@ class Session {
         detector_(detector),
         floor_known_(floor_known),
         mask_people_(detector != nullptr && config.people_masks == "skeletons"),
+        min_keypoint_score_(config.detection.min_keypoint_score),
         masker_(config.bounding_volumes),
         tracker_(config.tracking),
         started_(Clock::now()) {
@@ -251,10 +257,30 @@ class Session {
       }
       std::optional<DepthImage> depth;
       PinholeCamera depth_camera;
-      if (frame->depth) {
+      const bool sensor_depth = frame->depth.has_value();
+      if (sensor_depth) {
         depth = std::move(frame->depth);
         depth_camera = frame->depth_camera;
-      } else if (use_mvs_) {
+      }
+      // The people of this very frame (the live worker's result may belong to a newer frame)
+      // are detected while its depth is estimated; the future joins before `frame` goes.
+      std::future<StatusOr<std::vector<people::DetectedPerson>>> found_future;
+      if (mask_people_) {
+        const DepthImage* known_depth = depth && depth->width() == frame->color.width() &&
+                                                depth->height() == frame->color.height()
+                                            ? &*depth
+                                            : nullptr;
+        found_future = std::async(std::launch::async, [this, &frame, known_depth] {
+          people::DetectorFrame in;
+          in.color = &frame->color;
+          in.camera = frame->color_camera;
+          in.world_from_camera = frame->world_from_camera;
+          in.floor_known = floor_known_;
+          in.depth = known_depth;
+          return detector_->Detect(in);
+        });
+      }
+      if (!sensor_depth && use_mvs_) {
         StatusOr<std::optional<DepthImage>> estimated = EstimateDepth(*frame, &depth_camera);
         if (!estimated.ok()) {
           rejected_++;
@@ -270,20 +296,20 @@ class Session {
         without_depth_++;
         continue;
       }
-      if (mask_people_) {
-        // The people of this very frame, masked out before fusion (the live worker's result may
-        // belong to a newer frame).
-        people::DetectorFrame in;
-        in.color = &frame->color;
-        in.camera = frame->color_camera;
-        in.world_from_camera = frame->world_from_camera;
-        in.floor_known = floor_known_;
-        if (depth->width() == frame->color.width() && depth->height() == frame->color.height())
-          in.depth = &*depth;
-        StatusOr<std::vector<people::DetectedPerson>> found = detector_->Detect(in);
+      if (found_future.valid()) {
+        StatusOr<std::vector<people::DetectedPerson>> found = found_future.get();
         if (found.ok()) {
+          const bool estimated_depth = !sensor_depth && depth->width() == frame->color.width() &&
+                                       depth->height() == frame->color.height();
           std::vector<people::Skeleton> skeletons;
           for (people::DetectedPerson& p : *found) {
+            // Detected before the estimated depth existed: placed again with it.
+            if (estimated_depth && p.image.keypoint_set == people::KeypointSetId::kCoco17) {
+              std::optional<people::Skeleton> placed =
+                  people::PlaceAtDepth(p.image, frame->color_camera, frame->world_from_camera,
+                                       *depth, min_keypoint_score_);
+              if (placed) p.world = std::move(placed);
+            }
             if (p.world) skeletons.push_back(std::move(*p.world));
           }
           StatusOr<Mask> mask = masker_.MakeMask(*frame, skeletons);
@@ -350,6 +376,10 @@ class Session {
         if (p.world) skeletons.push_back(std::move(*p.world));
       }
       tracker_.Update(frame->timestamp_s, &skeletons);
+      {
+        std::lock_guard<std::mutex> lock(sink_->people_mutex);
+        sink_->people.Add(frame->timestamp_s, skeletons, static_cast<int>(id_));
+      }
       const nlohmann::json line = {{"session", id_},
                                    {"frame", frame->index},
                                    {"timestamp_s", frame->timestamp_s},
@@ -393,6 +423,7 @@ class Session {
   const people::SkeletonDetector* const detector_;  // null: no live skeletons
   const bool floor_known_;
   const bool mask_people_;
+  const double min_keypoint_score_;
   const people::BoundingVolumeMasker masker_;
   std::atomic<std::uint64_t> depopulated_{0};
   people::SkeletonTracker tracker_;  // skeleton worker only
@@ -438,7 +469,8 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
   if (config.skeleton_detector != "none") {
     people::SkeletonDetectorOptions detection = config.detection;
     detection.type = config.skeleton_detector;
-    HM_ASSIGN_OR_RETURN(server->detector_, people::MakeSkeletonDetector(detection));
+    HM_ASSIGN_OR_RETURN(server->detector_,
+                        net::MakeSkeletonDetector(detection, config.remote_detector));
   }
   if (config.native_port >= 0) {
     HM_ASSIGN_OR_RETURN(server->native_listener_,
@@ -590,9 +622,15 @@ nlohmann::json SessionJson(const SessionStats& s) {
 
 Status SaveSink(MapSink& sink, const PictureOptions& picture,
                 const std::vector<SessionStats>& sessions) {
+  PeopleOverlay people;
+  {
+    std::lock_guard<std::mutex> lock(sink.people_mutex);
+    people = sink.people.overlay();
+  }
   std::lock_guard<std::mutex> lock(sink.mutex);
   std::vector<std::string> outputs;
-  HM_RETURN_IF_ERROR(WriteMapOutputs(*sink.maps, sink.poses, picture, sink.directory, &outputs));
+  HM_RETURN_IF_ERROR(
+      WriteMapOutputs(*sink.maps, sink.poses, picture, sink.directory, &outputs, &people));
   nlohmann::json metrics;
   metrics["frames_fused"] = sink.fused;
   nlohmann::json maps = nlohmann::json::object();

@@ -35,11 +35,13 @@ Status PictureOptions::Validate() const {
 }
 
 Status PeopleRunOptions::Validate() const {
-  if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose") {
+  if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose" &&
+      detector != "remote") {
     return InvalidArgumentError("people.detector = '" + detector +
-                                "' is not one of none, movenet, movenet_blazepose");
+                                "' is not one of none, movenet, movenet_blazepose, remote");
   }
   HM_RETURN_IF_ERROR(detection.Validate());
+  if (detector == "remote") HM_RETURN_IF_ERROR(remote.Validate().WithContext("people.remote"));
   HM_RETURN_IF_ERROR(tracking.Validate());
   return masker.Validate();
 }
@@ -116,7 +118,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (config.people.detector != "none") {
     people::SkeletonDetectorOptions detection = config.people.detection;
     detection.type = config.people.detector;
-    HM_ASSIGN_OR_RETURN(detector, people::MakeSkeletonDetector(detection));
+    HM_ASSIGN_OR_RETURN(detector, net::MakeSkeletonDetector(detection, config.people.remote));
     tracker.emplace(config.people.tracking);
     skeletons_file.open(output_dir / "skeletons.jsonl");
     if (!skeletons_file)
@@ -126,6 +128,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (config.people_masks == "skeletons") {
     HM_ASSIGN_OR_RETURN(masker, people::MakePeopleMasker(config.people.masker));
   }
+  PeopleHistory people_history;  // drawn in map.png
   const bool postprocess = use_mvs || config.postprocess_sensor_depth;
   // Depth quality against the sequence's own depth, when it has some and depth is estimated.
   DepthMetricsAccumulator raw_metrics, fused_metrics;
@@ -191,6 +194,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
         if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
       }
       tracker->Update(frame->timestamp_s, &skeletons);
+      people_history.Add(frame->timestamp_s, skeletons);
       result.skeletons += skeletons.size();
       for (const people::Skeleton& s : skeletons)
         result.tracks = std::max(result.tracks, s.track_id + 1);
@@ -294,7 +298,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     result.outputs.emplace_back("map.png");
     ScopedTimer t(&stats, "picture");
     HM_RETURN_IF_ERROR(WriteMapPicture(maps->tsdf()->ExtractMesh(), poses, config.picture,
-                                       output_dir / "map.png"));
+                                       output_dir / "map.png", &people_history.overlay()));
   }
   result.wall_time_s = wall.ElapsedS();
   result.depth_source = use_mvs ? "mvs" : "sensor";

@@ -13,7 +13,8 @@
 #include "hybridmap/depth/postprocess.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/mapping/map_set.h"
-#include "hybridmap/people/people_masker.h"
+#include "hybridmap/net/remote_detector.h"
+#include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
 
@@ -36,12 +37,14 @@ struct PictureOptions {
 /// Everything `hybridmap run` can be configured with (YAML file and --set key=value).
 /// The people half of a run: detection, tracking, and masks from the skeletons.
 struct PeopleRunOptions {
-  /// "none", "movenet" or "movenet_blazepose" (see people::SkeletonDetectorOptions).
+  /// "none", "movenet", "movenet_blazepose" (see people::SkeletonDetectorOptions) or "remote" (a
+  /// detector service in another process, net/remote_detector.h).
   std::string detector = "none";
   /// World z points up and z = 0 is the floor (as in `sim` sequences): lets the detector stand
   /// people on the floor when there is no depth.
   bool floor_known = false;
   people::SkeletonDetectorOptions detection;
+  net::RemoteDetectorOptions remote;
   people::SkeletonTrackerOptions tracking;
   /// people_masks = skeletons: the masker (type, union_of, dilation_px, segmentation: the
   /// section `masker`); its bounding volumes are the section `bounding_volumes`.
@@ -51,9 +54,10 @@ struct PeopleRunOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("detector", detector, "skeleton detector: none, movenet or movenet_blazepose");
+    v("detector", detector, "skeleton detector: none, movenet, movenet_blazepose or remote");
     v("floor_known", floor_known, "world z up and z = 0 the floor (sim sequences)");
     v("detection", detection, "skeleton detector options");
+    v("remote", remote, "detector = remote: the detector service (hybridmap detect-serve)");
     v("tracking", tracking, "skeleton tracker options");
     v("bounding_volumes", masker.bounding_volumes, "people_masks = skeletons: the volumes");
     people::PeopleMaskerSelection selection{&masker};

@@ -1,0 +1,65 @@
+#pragma once
+/// The options of every people masker, with the type that MakePeopleMasker (people_masker.h)
+/// makes. Apart from people_masker.h because the body-silhouette masker's options need the
+/// masker interface.
+
+#include <string>
+
+#include "hybridmap/core/status.h"
+#include "hybridmap/people/body_silhouette_masker.h"
+#include "hybridmap/people/people_masker.h"
+
+namespace hybridmap::people {
+
+/// Which masker, and the options of every type (only the chosen ones are used).
+struct PeopleMaskerOptions {
+  /// "bounding_volumes", "segmentation", "body_silhouettes" or "union" (people_masker.h).
+  std::string type = "bounding_volumes";
+  /// type "union": the maskers ORed, comma-separated (any types but "union").
+  std::string union_of = "segmentation,bounding_volumes";
+  /// type union: 0 = the OR of every part. Above 0: the first part's mask, and each piece of
+  /// the others (one bounding volume: a limb, the torso, the head; for other maskers one
+  /// person's mask) where the first's mask covers less than this share of it (a fallback for
+  /// the people and limbs that, say, the segmentation misses).
+  double union_fallback_share = 0.0;
+  /// The fallback's pieces: "parts" (each bounding volume, for the other maskers each person)
+  /// or "people" (each person's mask).
+  std::string union_fallback_pieces = "parts";
+  /// Square dilation of the final mask (pixels; 0 = none).
+  int dilation_px = 0;
+  BoundingVolumeOptions bounding_volumes;
+  SegmentationMaskerOptions segmentation;
+  BodySilhouetteOptions body_silhouettes;
+
+  template <typename V>
+  void Visit(V& v) {
+    VisitSelection(v);
+    v("bounding_volumes", bounding_volumes, "type bounding_volumes: the volumes");
+  }
+  /// Every field but `bounding_volumes` (hybridmap run keeps those at people.bounding_volumes,
+  /// where they were before maskers had types; see PeopleMaskerSelection).
+  template <typename V>
+  void VisitSelection(V& v) {
+    v("type", type, "people masker: bounding_volumes, segmentation, body_silhouettes or union");
+    v("union_of", union_of, "type union: the maskers ORed, comma-separated");
+    v("union_fallback_share", union_fallback_share,
+      "type union: 0 = OR all; else the first, the others' pieces where it covers less (0-1)");
+    v("union_fallback_pieces", union_fallback_pieces,
+      "type union: fallback pieces: parts (each volume) or people");
+    v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
+    v("segmentation", segmentation, "type segmentation: the learned person segmentation");
+    v("body_silhouettes", body_silhouettes, "type body_silhouettes: the fitted bodies");
+  }
+  Status Validate() const;
+};
+
+/// A config section of the PeopleMaskerOptions fields other than `bounding_volumes`.
+struct PeopleMaskerSelection {
+  PeopleMaskerOptions* options;
+  template <typename V>
+  void Visit(V& v) {
+    options->VisitSelection(v);
+  }
+};
+
+}  // namespace hybridmap::people
