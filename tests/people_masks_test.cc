@@ -7,7 +7,7 @@
 //
 // By default it generates one short sequence. To print the table of docs/evaluation.md on other
 // `hybridmap sim` sequences: HYBRIDMAP_MASK_SEQUENCES=dir1:dir2:... (colon-separated), and
-// optionally HYBRIDMAP_MASKERS="name:key=value,key=value;name2:..." (keys of
+// optionally HYBRIDMAP_MASKERS="name:key=value key=value;name2:..." (keys of
 // people::PeopleMaskerOptions) to measure other variants; HYBRIDMAP_MASK_SOURCES=truth,movenet,none
 // picks the skeleton sources; HYBRIDMAP_MASK_VERBOSE=1 prints every frame; HYBRIDMAP_MASK_DUMP=dir
 // writes every mask as dir/SOURCE/VARIANT/SEQUENCE-INDEX/frame-NNNNNN.mask.png (for a look, or
@@ -84,7 +84,8 @@ std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std:
 
 std::vector<TableVariant> TableVariants() {
   const std::string d = "dilation_px=3", people = "union_fallback_pieces=people",
-                    frame = "segmentation.full_frame=true";
+                    frame = "segmentation.full_frame=true",
+                    silhouettes = "union_of=segmentation,body_silhouettes";
   const std::string bp = "segmentation.model=blazepose", sf = "segmentation.model=selfie",
                     both = "segmentation.model=blazepose+selfie";
   auto share = [](const char* s) { return std::string("union_fallback_share=") + s; };
@@ -115,6 +116,15 @@ std::vector<TableVariant> TableVariants() {
        true},
       {{"blazepose+selfie + whole frame, body-sized volumes fallback per volume, dilated",
         Join({"type=union", both, frame, share("0.2"), d}, kBodyVolumes)}},
+      {{"body silhouettes", {"type=body_silhouettes"}}},
+      {{"body silhouettes, dilated", {"type=body_silhouettes", d}}},
+      {{"blazepose OR body silhouettes", {"type=union", bp, silhouettes}}},
+      {{"blazepose, body-silhouette fallback", {"type=union", bp, silhouettes, share("0.5")}},
+       true},
+      {{"blazepose+selfie + whole frame OR body silhouettes",
+        {"type=union", both, frame, silhouettes}}},
+      {{"blazepose+selfie + whole frame, body-silhouette fallback",
+        {"type=union", both, frame, silhouettes, share("0.5")}}},
   };
 }
 
@@ -132,7 +142,7 @@ std::vector<Variant> Variants(bool table) {
     const size_t colon = item.find(':');
     Variant v;
     v.name = item.substr(0, colon);
-    if (colon != std::string::npos) v.overrides = Split(item.substr(colon + 1), ',');
+    if (colon != std::string::npos) v.overrides = Split(item.substr(colon + 1), ' ');
     out.push_back(std::move(v));
   }
   return out;
@@ -363,6 +373,10 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   EXPECT_GT(body.iou, blazepose.iou - 0.02);
   EXPECT_GT(per_volume.coverage, body.coverage - 0.01);
   EXPECT_GT(per_volume.iou, blazepose.iou - 0.05);
+  const MaskMetrics& silhouettes =
+      at("truth", "blazepose, body-silhouette fallback");  // 0.860, 0.912
+  EXPECT_GT(silhouettes.coverage, blazepose.coverage + 0.05);
+  EXPECT_GT(silhouettes.iou, blazepose.iou - 0.02);
   const MaskMetrics& best = at(  // 0.855, 0.990
       "truth", "blazepose+selfie + whole frame, body-sized volumes fallback per volume");
   EXPECT_GT(best.coverage, body.coverage);
