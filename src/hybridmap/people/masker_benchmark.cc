@@ -100,6 +100,8 @@ HM_MASKER_BENCHMARK(blazepose_volumes_fallback_per_person,
 HM_MASKER_BENCHMARK(segmentation_selfie_whole_frame,
                     "type=segmentation segmentation.model=selfie segmentation.full_frame=true");
 HM_MASKER_BENCHMARK(blazepose_dilated, "type=segmentation dilation_px=3");
+HM_MASKER_BENCHMARK(blazepose_body_silhouette_fallback,
+                    "type=union union_of=segmentation,body_silhouettes union_fallback_share=0.5");
 // The best of docs/evaluation.md: BlazePose and selfie crops, the selfie on the whole frame, and
 // body-sized volumes, volume by volume, for the limbs and people they miss.
 HM_MASKER_BENCHMARK(

@@ -177,7 +177,9 @@ TEST(PeopleMaskerConformanceTest, EveryTypeBehavesAlike) {
       {"type=segmentation", "segmentation.model=selfie", "segmentation.full_frame=true"},
       {"type=union"},
       {"type=union", "union_fallback_share=0.2"},
-      {"type=union", "union_fallback_share=0.2", "union_fallback_pieces=people"}};
+      {"type=union", "union_fallback_share=0.2", "union_fallback_pieces=people"},
+      {"type=body_silhouettes"},
+      {"type=union", "union_of=segmentation,body_silhouettes", "union_fallback_share=0.5"}};
   for (const auto& overrides : types) {
     PeopleMaskerOptions options;
     std::string name;
