@@ -1,4 +1,4 @@
-add_executable(hybridmap main.cc run_command.cc eval_command.cc eval_depth_command.cc sim_command.cc serve_command.cc)
+add_executable(hybridmap main.cc run_command.cc eval_command.cc eval_depth_command.cc eval_skeletons_command.cc sim_command.cc serve_command.cc)
 target_link_libraries(hybridmap PRIVATE hybridmap::server hybridmap::eval hybridmap::depth hybridmap::sim hybridmap::client CLI11::CLI11)
 target_compile_definitions(hybridmap PRIVATE
   HYBRIDMAP_DEFAULT_INPUT="${PROJECT_SOURCE_DIR}/data/hololens-000-subset")

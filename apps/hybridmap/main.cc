@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   hybridmap::AddEvalReconstructionCommand(app, &exit_code);
   hybridmap::AddEvalDepthCommand(app, &exit_code);
   hybridmap::AddEvalMasksCommand(app, &exit_code);
+  hybridmap::AddEvalSkeletonsCommand(app, &exit_code);
   hybridmap::AddSimCommand(app, &exit_code);
   hybridmap::AddServeCommand(app, &exit_code);
   hybridmap::AddReplayCommand(app, &exit_code);

@@ -7,7 +7,7 @@ endif()
 
 hybridmap_module(people
   SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc skeleton_detector.cc tracker.cc
-          people_masker.cc
+          people_masker.cc ground_truth_detector.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE
@@ -16,6 +16,7 @@ target_compile_definitions(hybridmap_people PRIVATE
 
 hybridmap_test(people_test
   SOURCES keypoint_set_test.cc skeleton_detector_test.cc tracker_test.cc people_masker_test.cc
+          ground_truth_detector_test.cc
   DEPS hybridmap::people)
 
 # Model tests: need the converted models of tools/models/setup_models.sh (they skip, naming

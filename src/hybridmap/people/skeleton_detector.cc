@@ -4,6 +4,8 @@
 #include <cmath>
 #include <utility>
 
+#include "hybridmap/people/ground_truth_detector.h"
+
 namespace hybridmap::people {
 namespace {
 
@@ -23,6 +25,7 @@ class MoveNetDetector final : public SkeletonDetector {
       : net_(std::move(net)),
         blazepose_(std::move(blazepose)),
         min_keypoint_score_(options.min_keypoint_score),
+        use_depth_(options.use_depth),
         blazepose_max_people_(options.blazepose_max_people),
         blazepose_min_presence_(options.blazepose_min_presence) {}
 
@@ -32,6 +35,7 @@ class MoveNetDetector final : public SkeletonDetector {
                                    frame.depth->height() != frame.color->height())) {
       return InvalidArgumentError("DetectorFrame: depth and colour differ in size");
     }
+    const DepthImage* depth = use_depth_ ? frame.depth : nullptr;
     HM_ASSIGN_OR_RETURN(std::vector<Skeleton2d> people, net_->Detect(*frame.color));
     std::vector<DetectedPerson> out;
     int lifted = 0;
@@ -43,13 +47,13 @@ class MoveNetDetector final : public SkeletonDetector {
           HM_ASSIGN_OR_RETURN(BlazePoseResult pose, blazepose_->Run(*frame.color, *roi));
           if (pose.presence >= blazepose_min_presence_) {
             d.world = PlaceMetricSkeleton(pose, *roi, frame.camera, frame.world_from_camera,
-                                          frame.floor_known, frame.depth, min_keypoint_score_);
+                                          frame.floor_known, depth, min_keypoint_score_);
           }
         }
       }
-      if (!d.world && frame.depth != nullptr) {
-        d.world = PlaceAtDepth(p, frame.camera, frame.world_from_camera, *frame.depth,
-                               min_keypoint_score_);
+      if (!d.world && depth != nullptr) {
+        d.world =
+            PlaceAtDepth(p, frame.camera, frame.world_from_camera, *depth, min_keypoint_score_);
       }
       if (!d.world && frame.floor_known) {
         d.world = PlaceOnFloor(p, frame.camera, frame.world_from_camera, min_keypoint_score_);
@@ -67,6 +71,7 @@ class MoveNetDetector final : public SkeletonDetector {
   std::unique_ptr<MoveNetMultiPose> net_;
   std::unique_ptr<BlazePose> blazepose_;  // null for "movenet"
   double min_keypoint_score_;
+  bool use_depth_;
   int blazepose_max_people_;
   double blazepose_min_presence_;
 };
@@ -74,9 +79,20 @@ class MoveNetDetector final : public SkeletonDetector {
 }  // namespace
 
 Status SkeletonDetectorOptions::Validate() const {
-  if (type != "movenet" && type != "movenet_blazepose") {
+  if (type != "movenet" && type != "movenet_blazepose" && type != "ground_truth") {
     return InvalidArgumentError("type: unknown skeleton detector '" + type +
-                                "' (known: movenet, movenet_blazepose)");
+                                "' (known: movenet, movenet_blazepose, ground_truth)");
+  }
+  if (type == "ground_truth" && ground_truth_file.empty()) {
+    return InvalidArgumentError("type ground_truth needs ground_truth_file (a skeletons.json)");
+  }
+  if (!(ground_truth_noise_m >= 0.0 && ground_truth_noise_m <= 10.0)) {
+    return InvalidArgumentError("ground_truth_noise_m must be in [0, 10], got " +
+                                std::to_string(ground_truth_noise_m));
+  }
+  if (ground_truth_min_visible < 0 || ground_truth_min_visible > 17) {
+    return InvalidArgumentError("ground_truth_min_visible must be in [0, 17], got " +
+                                std::to_string(ground_truth_min_visible));
   }
   if (blazepose_max_people < 0 || blazepose_max_people > 6) {
     return InvalidArgumentError("blazepose_max_people must be in [0, 6], got " +
@@ -99,6 +115,14 @@ Status SkeletonDetectorOptions::Validate() const {
 StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
     const SkeletonDetectorOptions& options) {
   HM_RETURN_IF_ERROR(options.Validate().WithContext("SkeletonDetectorOptions"));
+  if (options.type == "ground_truth") {
+    GroundTruthDetectorOptions truth;
+    truth.file = options.ground_truth_file;
+    truth.noise_m = options.ground_truth_noise_m;
+    truth.seed = static_cast<std::uint64_t>(options.ground_truth_seed);
+    truth.min_visible = options.ground_truth_min_visible;
+    return MakeGroundTruthDetector(truth);
+  }
   const std::filesystem::path dir =
       options.model_dir.empty() ? DefaultModelDir() : std::filesystem::path(options.model_dir);
   OnnxModelOptions runtime;

@@ -16,6 +16,9 @@
 ///              landmarks, placed by a least-squares fit to the 2D keypoints and scaled to the
 ///              depth image or else the floor (PlaceMetricSkeleton); other people fall back to
 ///              the "movenet" placement (COCO-17). `image` stays MoveNet's COCO-17.
+///   "ground_truth"  replays a simulator sequence's skeletons.json (`ground_truth_file`) for the
+///              frame `frame_index`, optionally with seeded noise (ground_truth_detector.h);
+///              needs no model.
 
 #include <memory>
 #include <optional>
@@ -40,6 +43,10 @@ struct DetectorFrame {
   const DepthImage* depth = nullptr;  // metres, same size as `color`; optional
   /// True when world z points up and z = 0 is the floor (the session metadata says so).
   bool floor_known = false;
+  /// The frame's index in its sequence (-1 = unknown) and time; the "ground_truth" detector
+  /// needs the index.
+  int frame_index = -1;
+  double timestamp_s = 0.0;
 };
 
 struct DetectedPerson {
@@ -66,21 +73,36 @@ struct SkeletonDetectorOptions {
   int threads = 1;
   /// Keypoints below this score do not count for the world placement.
   double min_keypoint_score = 0.3;
+  /// Place people with the frame's depth image when it has one (false: the floor only).
+  bool use_depth = true;
   MoveNetOptions movenet;
   /// movenet_blazepose: at most this many people (the best) get BlazePose, ~7 ms each.
   int blazepose_max_people = 6;
   /// movenet_blazepose: BlazePose results with a lower presence flag are not used.
   double blazepose_min_presence = 0.5;
+  /// ground_truth: the simulator's skeletons.json to replay, the noise added to its world
+  /// points (m, standard deviation per coordinate), the noise's seed, and the visible COCO-17
+  /// keypoints a person needs to be returned.
+  std::string ground_truth_file;
+  double ground_truth_noise_m = 0.0;
+  int ground_truth_seed = 1;
+  int ground_truth_min_visible = 5;
 
   template <typename V>
   void Visit(V& v) {
-    v("type", type, "skeleton detector: movenet or movenet_blazepose");
+    v("type", type, "skeleton detector: movenet, movenet_blazepose or ground_truth");
     v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
     v("threads", threads, "ONNX Runtime intra-op threads per model (1-16)");
     v("min_keypoint_score", min_keypoint_score, "keypoints below do not place the person (0-1)");
+    v("use_depth", use_depth, "place people with the frame's depth image (false: floor only)");
     v("movenet", movenet, "MoveNet MultiPose");
     v("blazepose_max_people", blazepose_max_people, "people per frame given BlazePose (0-6)");
     v("blazepose_min_presence", blazepose_min_presence, "BlazePose presence needed (0-1)");
+    v("ground_truth_file", ground_truth_file, "ground_truth: a sim sequence's skeletons.json");
+    v("ground_truth_noise_m", ground_truth_noise_m, "ground_truth: noise per coordinate (m)");
+    v("ground_truth_seed", ground_truth_seed, "ground_truth: seed of the noise");
+    v("ground_truth_min_visible", ground_truth_min_visible,
+      "ground_truth: visible COCO-17 keypoints a person needs (0-17)");
   }
   Status Validate() const;
 };

@@ -1,6 +1,6 @@
 hybridmap_module(server
-  SOURCES offline_run.cc map_outputs.cc mapping_server.cc
-  DEPS hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
+  SOURCES offline_run.cc map_outputs.cc mapping_server.cc skeleton_evaluation.cc
+  DEPS hybridmap::eval hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test
   SOURCES pooled_queue_test.cc

@@ -278,6 +278,7 @@ class Session {
         in.camera = frame->color_camera;
         in.world_from_camera = frame->world_from_camera;
         in.floor_known = floor_known_;
+        in.frame_index = frame->index, in.timestamp_s = frame->timestamp_s;
         if (depth->width() == frame->color.width() && depth->height() == frame->color.height())
           in.depth = &*depth;
         StatusOr<std::vector<people::DetectedPerson>> found = detector_->Detect(in);
@@ -335,6 +336,7 @@ class Session {
       in.camera = frame->color_camera;
       in.world_from_camera = frame->world_from_camera;
       in.floor_known = floor_known_;
+      in.frame_index = frame->index, in.timestamp_s = frame->timestamp_s;
       if (frame->depth && frame->depth->width() == frame->color.width() &&
           frame->depth->height() == frame->color.height()) {
         in.depth = &*frame->depth;

@@ -35,9 +35,10 @@ Status PictureOptions::Validate() const {
 }
 
 Status PeopleRunOptions::Validate() const {
-  if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose") {
+  if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose" &&
+      detector != "ground_truth") {
     return InvalidArgumentError("people.detector = '" + detector +
-                                "' is not one of none, movenet, movenet_blazepose");
+                                "' is not one of none, movenet, movenet_blazepose, ground_truth");
   }
   HM_RETURN_IF_ERROR(detection.Validate());
   HM_RETURN_IF_ERROR(tracking.Validate());
@@ -179,6 +180,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       in.camera = frame->color_camera;
       in.world_from_camera = frame->world_from_camera;
       in.floor_known = config.people.floor_known;
+      in.frame_index = frame->index, in.timestamp_s = frame->timestamp_s;
       if (depth.has_value() && depth->width() == frame->color.width() &&
           depth->height() == frame->color.height()) {
         in.depth = &*depth;

@@ -1,0 +1,214 @@
+#include "hybridmap/server/skeleton_evaluation.h"
+
+#include <map>
+
+#include "hybridmap/eval/skeleton_files.h"
+#include "hybridmap/people/keypoint_set.h"
+
+namespace hybridmap {
+namespace {
+
+// COCO-17 indices scored by each evaluation set.
+StatusOr<std::vector<int>> EvaluatedCocoJoints(const std::string& name) {
+  std::vector<int> joints;
+  if (name == "coco17") {
+    for (int k = 0; k < people::coco17::kCount; ++k) joints.push_back(k);
+  } else if (name == "body12") {
+    for (int k = people::coco17::kLeftShoulder; k < people::coco17::kCount; ++k) {
+      joints.push_back(k);
+    }
+  } else {
+    return InvalidArgumentError("keypoint set '" + name +
+                                "' cannot be evaluated (known: coco17, body12)");
+  }
+  return joints;
+}
+
+// For each evaluated joint, its index in `set` (by name), or -1.
+class JointMapper {
+ public:
+  explicit JointMapper(std::vector<int> coco_joints) : coco_joints_(std::move(coco_joints)) {}
+
+  StatusOr<const std::vector<int>*> For(const std::string& set_name) {
+    auto it = cache_.find(set_name);
+    if (it != cache_.end()) return &it->second;
+    HM_ASSIGN_OR_RETURN(const people::KeypointSetId id, people::ParseKeypointSet(set_name));
+    const people::KeypointSet& set = people::GetKeypointSet(id);
+    const people::KeypointSet& coco = people::GetKeypointSet(people::KeypointSetId::kCoco17);
+    std::vector<int> index;
+    int found = 0;
+    for (int k : coco_joints_) {
+      index.push_back(set.Find(coco.names[static_cast<size_t>(k)]));
+      found += index.back() >= 0 ? 1 : 0;
+    }
+    if (found == 0) {
+      return InvalidArgumentError("keypoint set '" + set_name +
+                                  "' shares no keypoint with the evaluated ones");
+    }
+    return &cache_.emplace(set_name, std::move(index)).first->second;
+  }
+
+ private:
+  std::vector<int> coco_joints_;
+  std::map<std::string, std::vector<int>> cache_;
+};
+
+}  // namespace
+
+StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
+    const std::filesystem::path& detections_path, const std::filesystem::path& truth_path,
+    const SkeletonEvaluationOptions& options) {
+  if (!(options.metrics.pck_threshold_m > 0.0) || !(options.metrics.match_gate_m > 0.0)) {
+    return InvalidArgumentError("the PCK threshold and the match gate must be > 0");
+  }
+  if (options.min_visible < 0 || options.min_visible > people::coco17::kCount) {
+    return InvalidArgumentError("min_visible must be in [0, 17], got " +
+                                std::to_string(options.min_visible));
+  }
+  HM_ASSIGN_OR_RETURN(const std::vector<int> coco_joints,
+                      EvaluatedCocoJoints(options.keypoint_set));
+  HM_ASSIGN_OR_RETURN(const std::vector<FileSkeletonFrame> detected,
+                      ReadDetectionsJsonl(detections_path));
+  HM_ASSIGN_OR_RETURN(const std::vector<FileSkeletonFrame> truth,
+                      ReadGroundTruthSkeletons(truth_path));
+  std::map<int, const FileSkeletonFrame*> truth_by_frame;
+  for (const FileSkeletonFrame& f : truth) truth_by_frame[f.frame] = &f;
+  JointMapper mapper(coco_joints);
+  SkeletonSequenceEvaluation out;
+  for (const FileSkeletonFrame& det_frame : detected) {
+    const auto t = truth_by_frame.find(det_frame.frame);
+    if (t == truth_by_frame.end()) {
+      return NotFoundError(detections_path.string() + ": frame " + std::to_string(det_frame.frame) +
+                           " is not in " + truth_path.string());
+    }
+    std::vector<SkeletonPose> gt_poses;
+    for (const FilePerson& p : t->second->people) {
+      const auto set = p.sets.find("coco17");
+      if (set == p.sets.end()) {
+        return DataLossError(truth_path.string() + ": frame " + std::to_string(det_frame.frame) +
+                             ", person " + std::to_string(p.id) + ": no coco17 keypoints");
+      }
+      const KeypointList& k = set->second;
+      if (k.points.size() != people::coco17::kCount) {
+        return DataLossError(truth_path.string() + ": frame " + std::to_string(det_frame.frame) +
+                             ", person " + std::to_string(p.id) + ": coco17 has " +
+                             std::to_string(k.points.size()) + " keypoints, not 17");
+      }
+      int visible = 0;
+      for (float c : k.confidence) visible += c > 0.5f ? 1 : 0;
+      if (visible == 0) continue;  // out of view
+      SkeletonPose pose;
+      pose.evaluate = visible >= options.min_visible;
+      for (int j : coco_joints) {
+        pose.points.push_back(k.points[static_cast<size_t>(j)]);
+        pose.valid.push_back(!options.visible_joints_only ||
+                             k.confidence[static_cast<size_t>(j)] > 0.5f);
+      }
+      gt_poses.push_back(std::move(pose));
+    }
+    std::vector<SkeletonPose> det_poses;
+    for (const FilePerson& p : det_frame.people) {
+      for (const auto& [set_name, k] : p.sets) {
+        StatusOr<const std::vector<int>*> index = mapper.For(set_name);
+        if (!index.ok()) {
+          return index.status().WithContext(detections_path.string() + ": frame " +
+                                            std::to_string(det_frame.frame));
+        }
+        const int size =
+            static_cast<int>(people::GetKeypointSet(*people::ParseKeypointSet(set_name)).size());
+        if (static_cast<int>(k.points.size()) != size) {
+          return DataLossError(detections_path.string() + ": frame " +
+                               std::to_string(det_frame.frame) + ": a " + set_name +
+                               " person has " + std::to_string(k.points.size()) +
+                               " keypoints, not " + std::to_string(size));
+        }
+        SkeletonPose pose;
+        for (int src : **index) {
+          const bool ok = src >= 0 && k.confidence[static_cast<size_t>(src)] >= options.min_score;
+          pose.points.push_back(src >= 0 ? k.points[static_cast<size_t>(src)]
+                                         : Eigen::Vector3d::Zero());
+          pose.valid.push_back(ok);
+        }
+        det_poses.push_back(std::move(pose));
+      }
+    }
+    FrameSkeletonMetrics m = EvaluateSkeletonFrame(det_poses, gt_poses, options.metrics);
+    m.frame = det_frame.frame;
+    out.frames.push_back(std::move(m));
+  }
+  if (out.frames.empty()) {
+    return DataLossError(detections_path.string() + ": no frames (an empty skeletons.jsonl)");
+  }
+  out.summary = SummariseFrames(out.frames);
+  return out;
+}
+
+nlohmann::json ToJson(const SkeletonSummary& s) {
+  return {{"frames", s.frames},
+          {"scored_frames", s.scored_frames},
+          {"truth_people", s.truth_people},
+          {"detections", s.detections},
+          {"matched", s.matched},
+          {"false_positives", s.false_positives},
+          {"recall", s.recall},
+          {"precision", s.precision},
+          {"mpjpe_m", s.mpjpe_m},
+          {"pck_matched", s.pck_matched},
+          {"pck_all", s.pck_all}};
+}
+
+StatusOr<nlohmann::json> EvaluateSkeletonFilesJson(
+    const std::vector<std::filesystem::path>& detections,
+    const std::vector<std::filesystem::path>& ground_truth,
+    const SkeletonEvaluationOptions& options) {
+  if (detections.empty() || detections.size() != ground_truth.size()) {
+    return InvalidArgumentError("give one ground-truth file per detections file (got " +
+                                std::to_string(detections.size()) + " and " +
+                                std::to_string(ground_truth.size()) + ")");
+  }
+  nlohmann::json sequences = nlohmann::json::array();
+  std::vector<SkeletonSummary> summaries;
+  for (size_t i = 0; i < detections.size(); ++i) {
+    HM_ASSIGN_OR_RETURN(const SkeletonSequenceEvaluation e,
+                        EvaluateSkeletonFiles(detections[i], ground_truth[i], options));
+    nlohmann::json j = ToJson(e.summary);
+    j["detections_file"] = detections[i].string();
+    j["ground_truth_file"] = ground_truth[i].string();
+    if (options.per_frame) {
+      nlohmann::json frames = nlohmann::json::array();
+      for (const FrameSkeletonMetrics& f : e.frames) {
+        nlohmann::json fj = {{"frame", f.frame},
+                             {"truth_people", f.truth_people},
+                             {"detections", f.detections},
+                             {"matched", f.matched},
+                             {"false_positives", f.false_positives},
+                             {"matched_joints", f.matched_joints},
+                             {"truth_joints", f.truth_joints},
+                             {"pck_all", f.pck_all}};
+        if (f.matched_joints > 0) {
+          fj["mpjpe_m"] = f.mpjpe_m;
+          fj["pck_matched"] = f.pck_matched;
+        }
+        frames.push_back(std::move(fj));
+      }
+      j["per_frame"] = std::move(frames);
+    }
+    sequences.push_back(std::move(j));
+    summaries.push_back(e.summary);
+  }
+  nlohmann::json overall = ToJson(SummariseSequences(summaries));
+  overall.erase("frames");
+  overall.erase("scored_frames");
+  overall["sequences"] = summaries.size();
+  return nlohmann::json{{"options",
+                         {{"keypoint_set", options.keypoint_set},
+                          {"pck_threshold_m", options.metrics.pck_threshold_m},
+                          {"match_gate_m", options.metrics.match_gate_m},
+                          {"min_visible", options.min_visible},
+                          {"visible_joints_only", options.visible_joints_only},
+                          {"min_score", options.min_score}}},
+                        {"sequences", std::move(sequences)},
+                        {"overall", std::move(overall)}};
+}
+
+}  // namespace hybridmap
