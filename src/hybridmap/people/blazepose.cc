@@ -4,7 +4,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <opencv2/imgproc.hpp>
+#include <tuple>
 #include <vector>
 
 #include "hybridmap/people/keypoint_set.h"
@@ -20,6 +23,11 @@ constexpr int kFootPoints[] = {29, 30, 31, 32};  // heels, foot indices (toes)
 constexpr double kFootHeightM = 0.02;
 // Plausible range of the body-size correction that the floor may apply.
 constexpr double kMinScale = 0.7, kMaxScale = 1.5;
+// Heights above the floor of an upright adult's (1.7 m) mid-hip (COCO/BlazePose hips, a few
+// centimetres above the femoral heads) and mid-shoulder, standing or walking (m).
+constexpr double kMidHipHeightM = 0.98, kMidShoulderHeightM = 1.40;
+// A keypoint's own depth farther than this from its body's is not its own (m).
+constexpr double kOwnDepthBandM = 0.35;
 
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
@@ -43,19 +51,23 @@ std::optional<PersonRoi> RoiFromCoco17(const Skeleton2d& person, double min_scor
     return std::nullopt;
   }
   auto ok = [&](int k) { return person.scores[k] >= min_score; };
-  if (!ok(coco17::kLeftHip) || !ok(coco17::kRightHip) || !ok(coco17::kLeftShoulder) ||
-      !ok(coco17::kRightShoulder)) {
-    return std::nullopt;
-  }
-  const Eigen::Vector2d hip =
-      0.5 * (person.points_px[coco17::kLeftHip] + person.points_px[coco17::kRightHip]);
-  const Eigen::Vector2d shoulder =
-      0.5 * (person.points_px[coco17::kLeftShoulder] + person.points_px[coco17::kRightShoulder]);
+  if (!ok(coco17::kLeftHip) || !ok(coco17::kRightHip)) return std::nullopt;
+  auto mid = [&](int a, int b) -> Eigen::Vector2d {
+    return 0.5 * (person.points_px[a] + person.points_px[b]);
+  };
+  const Eigen::Vector2d hip = mid(coco17::kLeftHip, coco17::kRightHip);
   double radius = 0.0;
   for (int k = 0; k < coco17::kCount; ++k) {
     if (ok(k)) radius = std::max(radius, (person.points_px[k] - hip).norm());
   }
-  const Eigen::Vector2d up = shoulder - hip;
+  // Up: to the mid-shoulder; without the shoulders (a person cut by the image's top or seen
+  // from close above), from the mid-knee, or else the image's up.
+  Eigen::Vector2d up(0.0, -1.0);
+  if (ok(coco17::kLeftShoulder) && ok(coco17::kRightShoulder)) {
+    up = mid(coco17::kLeftShoulder, coco17::kRightShoulder) - hip;
+  } else if (ok(coco17::kLeftKnee) && ok(coco17::kRightKnee)) {
+    up = hip - mid(coco17::kLeftKnee, coco17::kRightKnee);
+  }
   if (radius < 4.0 || up.norm() < 1.0) return std::nullopt;
   PersonRoi roi;
   roi.centre_px = hip;
@@ -193,15 +205,43 @@ std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const P
       if (lambda > kMinScale && lambda < kMaxScale) scale = lambda;
     }
   }
-  if (scale == 0.0 && floor_known) {
+  // The floor holds the feet only where the model saw them: confident and inside the image
+  // (feet it guesses outside the image put the person anywhere).
+  auto seen = [&](int k) {
+    const Eigen::Vector2d& p = pose.image.points_px[k];
+    return pose.image.scores[k] >= min_score && p.x() >= 0.0 && p.y() >= 0.0 &&
+           p.x() <= camera.width - 1.0 && p.y() <= camera.height - 1.0;
+  };
+  bool foot_seen = false;
+  for (int k : kFootPoints) foot_seen = foot_seen || seen(k);
+  // Height above the camera of keypoint k of the body at scale 1.
+  auto drop = [&](int k) { return (r_wc * (a[k] + t)).z(); };
+  if (scale == 0.0 && floor_known && foot_seen) {
     // The lowest foot point on the floor.
     int lowest = kFootPoints[0];
     for (int k : kFootPoints) {
-      if ((r_wc * (a[k] + t)).z() < (r_wc * (a[lowest] + t)).z()) lowest = k;
+      if (drop(k) < drop(lowest)) lowest = k;
     }
-    const double drop = (r_wc * (a[lowest] + t)).z();  // foot height relative to the camera
-    if (drop < -1e-6) {
-      const double lambda = (kFootHeightM - c.z()) / drop;
+    if (drop(lowest) < -1e-6) {
+      const double lambda = (kFootHeightM - c.z()) / drop(lowest);
+      if (lambda > kMinScale && lambda < kMaxScale) scale = lambda;
+    }
+  }
+  if (scale == 0.0 && floor_known) {
+    // Feet out of sight: an upright adult's mid-hip and mid-shoulder stand at about known
+    // heights; the scale that best puts them there (least squares over lambda, where
+    // lambda * drop = height - camera height; keypoints near the camera's height say little
+    // and weigh little).
+    double num = 0.0, den = 0.0;
+    for (const auto& [k0, k1, height] :
+         {std::tuple{23, 24, kMidHipHeightM}, std::tuple{11, 12, kMidShoulderHeightM}}) {
+      if (!seen(k0) || !seen(k1)) continue;
+      const double d = 0.5 * (drop(k0) + drop(k1));
+      num += d * (height - c.z());
+      den += d * d;
+    }
+    if (den > 1e-6) {
+      const double lambda = num / den;
       if (lambda > kMinScale && lambda < kMaxScale) scale = lambda;
     }
   }
@@ -209,7 +249,28 @@ std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const P
   Skeleton s;
   s.keypoint_set = KeypointSetId::kBlazePose33;
   s.scores = pose.image.scores;
-  for (int k = 0; k < n; ++k) s.points_world.push_back(world_from_camera * (scale * (a[k] + t)));
+  for (int k = 0; k < n; ++k) {
+    Eigen::Vector3d p = scale * (a[k] + t);  // camera frame
+    // With depth: a seen keypoint whose own depth agrees with the body's goes halfway onto its
+    // own ray at that depth plus the joint's depth below the surface (limbs reach in front of
+    // and behind the torso, which the model's shape gets only roughly; the depth at a thin
+    // limb's pixel is noisy, so the model's point keeps half the say).
+    if (depth != nullptr && seen(k)) {
+      const int x = static_cast<int>(std::lround(pose.image.points_px[k].x()));
+      const int y = static_cast<int>(std::lround(pose.image.points_px[k].y()));
+      const float dk = depth->Contains(x, y) ? (*depth)(x, y) : 0.0f;
+      const double under = k <= 10                           ? kHeadSurfaceM
+                           : (k <= 12 || k == 23 || k == 24) ? kTorsoSurfaceM
+                                                             : kLimbSurfaceM;
+      if (dk > 0.0f && std::abs(dk + under - p.z()) < kOwnDepthBandM) {
+        const double own = dk + under;
+        const Eigen::Vector3d q =
+            camera.Unproject(pose.image.points_px[k].x(), pose.image.points_px[k].y(), own);
+        p = 0.5 * (p + q);
+      }
+    }
+    s.points_world.push_back(world_from_camera * p);
+  }
   return s;
 }
 

@@ -29,7 +29,8 @@ struct PersonRoi {
 
 /// MediaPipe's rule on a COCO-17 person: centre at the mid-hip, side 2.5 x the distance from
 /// it to the farthest confident keypoint (x 1.15 for the top of the head), rotated so that the
-/// mid-shoulder lies straight above the mid-hip. Empty without confident hips and shoulders.
+/// mid-shoulder lies straight above the mid-hip (without confident shoulders: the mid-knee
+/// straight below, or else no rotation). Empty without confident hips.
 std::optional<PersonRoi> RoiFromCoco17(const Skeleton2d& person, double min_score);
 
 /// One person from BlazePose: 33 keypoints in image pixels with visibility scores, the metric
@@ -70,7 +71,10 @@ std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const P
                                             const Rigid3d& world_from_camera, bool floor_known,
                                             const DepthImage* depth, double min_score);
 
-/// How far a torso joint lies behind the body surface seen at its pixel (m).
+/// How far a torso joint lies behind the body surface seen at its pixel (m), a head keypoint
+/// (the face's points are near its surface) and a limb joint.
 inline constexpr double kTorsoSurfaceM = 0.1;
+inline constexpr double kHeadSurfaceM = 0.03;
+inline constexpr double kLimbSurfaceM = 0.05;
 
 }  // namespace hybridmap::people

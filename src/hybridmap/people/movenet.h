@@ -22,7 +22,7 @@ struct MoveNetOptions {
   /// Long side of the network input (px); the short side is rounded up to a multiple of 32.
   int input_long_side_px = 256;
   /// People below this score are dropped.
-  double min_person_score = 0.25;
+  double min_person_score = 0.15;
 
   template <typename V>
   void Visit(V& v) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <utility>
 
 #include "hybridmap/people/ground_truth_detector.h"
@@ -12,6 +13,18 @@ namespace {
 constexpr double kMaxFloorDistanceM = 20.0;
 // Height of the ankle joint above the floor when standing (adult anthropometry: 7-9 cm).
 constexpr double kAnkleHeightM = 0.08;
+// Heights above the floor of an upright adult's (1.7 m) mid-hip (COCO hips, a few centimetres
+// above the femoral heads) and mid-shoulder, standing or walking (m).
+constexpr double kMidHipHeightM = 0.98, kMidShoulderHeightM = 1.40;
+// Rays flatter than this (sine of the angle to the horizontal, 8.6 degrees) do not place by a
+// height: 5 cm off the usual height would move the person by more than 0.33 m.
+constexpr double kMinSlope = 0.15;
+// Keypoints this close to the image border (fraction of its height) are not taken as seen.
+constexpr double kBorderFraction = 0.01;
+// How far a hip or shoulder may stand from its usual height for the body to count as upright.
+constexpr double kUprightToleranceM = 0.3;
+// A keypoint's own depth farther than this from its body's is not its own (m).
+constexpr double kOwnDepthBandM = 0.35;
 
 Eigen::Vector3d RayWorld(const PinholeCamera& camera, const Rigid3d& world_from_camera,
                          const Eigen::Vector2d& px) {
@@ -57,6 +70,9 @@ class MoveNetDetector final : public SkeletonDetector {
       }
       if (!d.world && frame.floor_known) {
         d.world = PlaceOnFloor(p, frame.camera, frame.world_from_camera, min_keypoint_score_);
+      }
+      if (d.world && frame.floor_known && d.world->keypoint_set == KeypointSetId::kCoco17) {
+        CompleteUpright(p, frame.camera, min_keypoint_score_, &*d.world);
       }
       d.image = std::move(p);
       out.push_back(std::move(d));
@@ -140,39 +156,126 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,
                                      const Rigid3d& world_from_camera, double min_score) {
   const int n = static_cast<int>(person.points_px.size());
-  auto ok = [&](int k) { return k < n && person.scores[k] >= min_score; };
-  Eigen::Vector2d foot_px;
-  double foot_height_m = 0.0;
-  const bool coco = person.keypoint_set == KeypointSetId::kCoco17;
-  if (coco && ok(coco17::kLeftAnkle) && ok(coco17::kRightAnkle)) {
-    foot_px = 0.5 * (person.points_px[coco17::kLeftAnkle] + person.points_px[coco17::kRightAnkle]);
-    foot_height_m = kAnkleHeightM;
-  } else if (coco && (ok(coco17::kLeftAnkle) || ok(coco17::kRightAnkle))) {
-    foot_px = person.points_px[ok(coco17::kLeftAnkle) ? coco17::kLeftAnkle : coco17::kRightAnkle];
-    foot_height_m = kAnkleHeightM;
-  } else {
-    return std::nullopt;  // without a foot in view the floor says nothing about the depth
-  }
+  if (person.keypoint_set != KeypointSetId::kCoco17 || n != coco17::kCount) return std::nullopt;
+  // A keypoint at the image border is where a model puts a body part outside the image.
+  const double margin = kBorderFraction * camera.height;
+  auto seen = [&](int k) {
+    const Eigen::Vector2d& p = person.points_px[k];
+    return person.scores[k] >= min_score && p.x() >= margin && p.y() >= margin &&
+           p.x() <= camera.width - 1.0 - margin && p.y() <= camera.height - 1.0 - margin;
+  };
   const Eigen::Vector3d c = world_from_camera.translation();
-  const Eigen::Vector3d ray = RayWorld(camera, world_from_camera, foot_px);
-  // The ray must reach the ankles' height ahead of the camera.
-  if (ray.z() >= -1e-6 || c.z() <= foot_height_m) return std::nullopt;
-  const double t = (foot_height_m - c.z()) / ray.z();
-  const Eigen::Vector3d foot = c + t * ray;
-  Eigen::Vector3d normal(foot.x() - c.x(), foot.y() - c.y(), 0.0);  // horizontal, to the person
+  // A point on the person's vertical axis: where the ray of a keypoint of known height above
+  // the floor reaches that height.
+  auto reach = [&](const Eigen::Vector2d& px, double height) -> std::optional<Eigen::Vector3d> {
+    const Eigen::Vector3d ray = RayWorld(camera, world_from_camera, px);
+    if (std::abs(ray.z()) < 1e-6) return std::nullopt;
+    const double t = (height - c.z()) / ray.z();
+    if (t <= 0.0) return std::nullopt;
+    return c + t * ray;
+  };
+  std::optional<Eigen::Vector3d> foot;
+  const int la = coco17::kLeftAnkle, ra = coco17::kRightAnkle;
+  if (seen(la) || seen(ra)) {
+    const Eigen::Vector2d px =
+        seen(la) && seen(ra) ? Eigen::Vector2d(0.5 * (person.points_px[la] + person.points_px[ra]))
+                             : person.points_px[seen(la) ? la : ra];
+    // The ray must reach the ankles' height ahead of the camera.
+    if (c.z() <= kAnkleHeightM) return std::nullopt;
+    foot = reach(px, kAnkleHeightM);
+    if (!foot) return std::nullopt;
+  } else {
+    // Feet out of sight: an upright adult's mid-hip and mid-shoulder stand at about known
+    // heights. Each seen pair gives a point on the vertical axis; a ray nearly level with its
+    // height says little, so each weighs by its squared slope.
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double weight = 0.0;
+    for (const auto& [k0, k1, height] :
+         {std::tuple{coco17::kLeftHip, coco17::kRightHip, kMidHipHeightM},
+          std::tuple{coco17::kLeftShoulder, coco17::kRightShoulder, kMidShoulderHeightM}}) {
+      if (!seen(k0) || !seen(k1)) continue;
+      const Eigen::Vector2d px = 0.5 * (person.points_px[k0] + person.points_px[k1]);
+      const Eigen::Vector3d ray = RayWorld(camera, world_from_camera, px).normalized();
+      const auto p = reach(px, height);
+      if (!p || std::abs(ray.z()) < kMinSlope) continue;
+      const double w = ray.z() * ray.z();
+      sum += w * Eigen::Vector3d(p->x(), p->y(), 0.0);
+      weight += w;
+    }
+    if (weight <= 0.0) return std::nullopt;  // nothing of known height in view
+    foot = sum / weight;
+  }
+  Eigen::Vector3d normal(foot->x() - c.x(), foot->y() - c.y(), 0.0);  // horizontal, to the person
   if (normal.norm() > kMaxFloorDistanceM) return std::nullopt;
   if (normal.norm() < 1e-3) return std::nullopt;  // straight below: the plane is undefined
   normal.normalize();
   Skeleton s;
   s.keypoint_set = person.keypoint_set;
   s.scores = person.scores;
+  const double plane = (*foot - c).dot(normal);
   for (int k = 0; k < n; ++k) {
     const Eigen::Vector3d r = RayWorld(camera, world_from_camera, person.points_px[k]);
     const double denom = r.dot(normal);
-    const double tk = denom > 1e-6 ? (foot - c).dot(normal) / denom : t;
+    // A ray parallel to the plane (never for a keypoint of the person seen): the plane's
+    // distance along the ray's own direction.
+    const double tk = denom > 1e-6 ? plane / denom : plane / std::max(r.norm(), 1e-6);
     s.points_world.push_back(c + tk * r);
   }
   return s;
+}
+
+bool CompleteUpright(const Skeleton2d& person, const PinholeCamera& camera, double min_score,
+                     Skeleton* skeleton) {
+  if (person.keypoint_set != KeypointSetId::kCoco17 || skeleton == nullptr ||
+      skeleton->keypoint_set != KeypointSetId::kCoco17 ||
+      static_cast<int>(person.points_px.size()) != coco17::kCount ||
+      static_cast<int>(skeleton->points_world.size()) != coco17::kCount) {
+    return false;
+  }
+  const double margin = kBorderFraction * camera.height;
+  auto seen = [&](int k) {
+    const Eigen::Vector2d& p = person.points_px[k];
+    return person.scores[k] >= min_score && p.x() >= margin && p.y() >= margin &&
+           p.x() <= camera.width - 1.0 - margin && p.y() <= camera.height - 1.0 - margin;
+  };
+  std::vector<Eigen::Vector3d>& w = skeleton->points_world;
+  bool changed = false;
+  // Each side's leg hangs from its hip, each arm from its shoulder, when the joint above was
+  // seen at a plausible height.
+  struct Chain {
+    int root, joints[2];
+    double root_height, heights[2];  // usual heights: of the root, and of the joints below it
+  };
+  const Chain chains[] = {
+      {coco17::kLeftHip, {coco17::kLeftKnee, coco17::kLeftAnkle}, kMidHipHeightM, {0.50, 0.08}},
+      {coco17::kRightHip, {coco17::kRightKnee, coco17::kRightAnkle}, kMidHipHeightM, {0.50, 0.08}},
+      {coco17::kLeftShoulder,
+       {coco17::kLeftElbow, coco17::kLeftWrist},
+       kMidShoulderHeightM,
+       {1.10, 0.85}},
+      {coco17::kRightShoulder,
+       {coco17::kRightElbow, coco17::kRightWrist},
+       kMidShoulderHeightM,
+       {1.10, 0.85}}};
+  for (const Chain& chain : chains) {
+    if (!seen(chain.root)) continue;
+    const Eigen::Vector3d root = w[chain.root];
+    if (std::abs(root.z() - chain.root_height) > kUprightToleranceM) continue;  // not upright
+    Eigen::Vector3d above = root;  // the nearest joint above, seen or completed
+    for (int i = 0; i < 2; ++i) {
+      const int k = chain.joints[i];
+      // The usual height, scaled to this person's root height.
+      const double z = chain.heights[i] * root.z() / chain.root_height;
+      if (seen(k) && w[k].z() > z - kUprightToleranceM && w[k].z() < above.z()) {
+        above = w[k];
+        continue;
+      }
+      w[k] = Eigen::Vector3d(above.x(), above.y(), std::min(z, above.z()));
+      above = w[k];
+      changed = true;
+    }
+  }
+  return changed;
 }
 
 std::optional<Skeleton> PlaceAtDepth(const Skeleton2d& person, const PinholeCamera& camera,
@@ -202,9 +305,22 @@ std::optional<Skeleton> PlaceAtDepth(const Skeleton2d& person, const PinholeCame
   Skeleton s;
   s.keypoint_set = person.keypoint_set;
   s.scores = person.scores;
+  const bool coco = person.keypoint_set == KeypointSetId::kCoco17 && n == coco17::kCount;
   for (int k = 0; k < n; ++k) {
-    s.points_world.push_back(world_from_camera *
-                             camera.Unproject(person.points_px[k].x(), person.points_px[k].y(), z));
+    // A confident COCO-17 keypoint whose own depth agrees with the body's takes its own (arms
+    // and legs reach in front of and behind the torso), plus the depth of the joint below the
+    // surface of its part; elsewhere (background, another person) the body's.
+    double zk = z;
+    if (coco && person.scores[k] >= min_score) {
+      const float dk = depth_at(k);
+      const double under = k <= coco17::kRightEar                            ? kHeadSurfaceM
+                           : k <= coco17::kRightShoulder                     ? kTorsoSurfaceM
+                           : k == coco17::kLeftHip || k == coco17::kRightHip ? kTorsoSurfaceM
+                                                                             : kLimbSurfaceM;
+      if (dk > 0.0f && std::abs(dk + under - z) < kOwnDepthBandM) zk = dk + under;
+    }
+    s.points_world.push_back(
+        world_from_camera * camera.Unproject(person.points_px[k].x(), person.points_px[k].y(), zk));
   }
   return s;
 }

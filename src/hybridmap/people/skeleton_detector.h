@@ -119,6 +119,15 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,
                                      const Rigid3d& world_from_camera, double min_score);
 
+/// Completes an upright COCO-17 person's world skeleton (world z up, z = 0 the floor) where the
+/// image did not show it: a knee or ankle not seen (below `min_score`, or at the image border)
+/// under a seen hip goes straight below that hip at the usual height (scaled by the hip's own
+/// height), and so do an elbow or wrist under a seen shoulder; joints below the first seen
+/// one stay. Only for roots within 0.3 m of an adult's usual hip (0.98 m) or shoulder height
+/// (1.40 m). True when it moved a joint.
+bool CompleteUpright(const Skeleton2d& person, const PinholeCamera& camera, double min_score,
+                     Skeleton* skeleton);
+
 /// Places a 2D person at the median depth of its confident torso keypoints (shoulders, hips)
 /// plus kTorsoSurfaceM (the joints lie behind the surface seen), or without them at the median
 /// depth of all confident keypoints; each keypoint at that depth on its ray. Empty when no

@@ -137,13 +137,39 @@ TEST(PlacementTest, OnTheFloorRecoversAStandingPerson) {
       auto placed = PlaceOnFloor(seen, Camera(), world_from_camera, 0.3);
       ASSERT_TRUE(placed.has_value());
       ASSERT_EQ(placed->points_world.size(), truth.size());
+      // At 2 m the ankles fall below the image: the person is placed by the usual heights of
+      // the hips and shoulders (this one's differ by 6 and 2 cm), not exactly.
+      const bool ankles_in_view = seen.points_px[coco17::kLeftAnkle].y() < 479.0;
       for (size_t k = 0; k < truth.size(); ++k) {
         // Exact but for the mid-ankle taken in the image rather than in 3D (under 1 mm).
-        EXPECT_NEAR((placed->points_world[k] - truth[k]).norm(), 0.0, 1e-3)
+        EXPECT_NEAR((placed->points_world[k] - truth[k]).norm(), 0.0, ankles_in_view ? 1e-3 : 0.3)
             << "x0 " << x0 << " depth " << depth << " k " << k;
       }
     }
   }
+}
+
+TEST(PlacementTest, OnTheFloorWithoutFeetUsesHipAndShoulderHeights) {
+  // A camera 2.2 m high looking 20 degrees down at a person 3 m ahead, the legs hidden.
+  const double tilt = 20.0 * M_PI / 180.0;
+  Eigen::Matrix3d r;
+  r.col(0) = Eigen::Vector3d(1, 0, 0);
+  r.col(1) = Eigen::Vector3d(0, std::sin(tilt), -std::cos(tilt));
+  r.col(2) = Eigen::Vector3d(0, std::cos(tilt), -std::sin(tilt));
+  const Rigid3d world_from_camera(r, Eigen::Vector3d(0, 0, 2.2));
+  auto truth = StandingPerson(0.0, 3.0);
+  for (int k : {coco17::kLeftHip, coco17::kRightHip}) truth[k].z() = 0.98;
+  for (int k : {coco17::kLeftShoulder, coco17::kRightShoulder}) truth[k].z() = 1.40;
+  Skeleton2d seen = Project(truth, world_from_camera);
+  for (int k = coco17::kLeftKnee; k < coco17::kCount; ++k) seen.scores[k] = 0.05f;
+  auto placed = PlaceOnFloor(seen, Camera(), world_from_camera, 0.3);
+  ASSERT_TRUE(placed.has_value());
+  for (int k = 0; k < coco17::kLeftKnee; ++k) {
+    EXPECT_NEAR((placed->points_world[k] - truth[k]).norm(), 0.0, 1e-3) << "k " << k;
+  }
+  // Nothing of known height in view: no placement.
+  for (int k = coco17::kLeftShoulder; k < coco17::kCount; ++k) seen.scores[k] = 0.05f;
+  EXPECT_FALSE(PlaceOnFloor(seen, Camera(), world_from_camera, 0.3).has_value());
 }
 
 TEST(PlacementTest, NoFloorAheadNoPlacement) {
@@ -155,12 +181,26 @@ TEST(PlacementTest, NoFloorAheadNoPlacement) {
   EXPECT_FALSE(PlaceOnFloor(seen, Camera(), world_from_camera, 0.3).has_value());
 }
 
-TEST(PlacementTest, AtDepthUsesTheTorsoDepth) {
+TEST(PlacementTest, AtDepthUsesTheTorsoDepthAndEachKeypointsOwn) {
   const Rigid3d world_from_camera = LevelCamera();
-  const auto truth = StandingPerson(0.0, 3.0);  // all keypoints 3 m from the camera
+  auto truth = StandingPerson(0.0, 3.0);  // all keypoints 3 m from the camera...
+  truth[coco17::kLeftWrist].y() = 2.7;    // ...but the left hand, 0.3 m nearer
   const Skeleton2d seen = Project(truth, world_from_camera);
-  // The torso's surface is seen kTorsoSurfaceM in front of its joints.
+  // The torso's surface is seen kTorsoSurfaceM in front of its joints, the head's and the
+  // limbs' their own depths in front; the right wrist's pixel shows the wall behind.
   DepthImage depth(640, 480, static_cast<float>(3.0 - kTorsoSurfaceM));
+  auto paint = [&](int k, double z) {
+    const Eigen::Vector2d& p = seen.points_px[k];
+    depth(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))) =
+        static_cast<float>(z);
+  };
+  for (int k = 0; k < coco17::kCount; ++k) {
+    const bool torso = k >= coco17::kLeftShoulder && k <= coco17::kRightShoulder;
+    const bool hip = k == coco17::kLeftHip || k == coco17::kRightHip;
+    if (k <= coco17::kRightEar) paint(k, 3.0 - kHeadSurfaceM);
+    if (!torso && !hip && k > coco17::kRightEar) paint(k, truth[k].y() - kLimbSurfaceM);
+  }
+  paint(coco17::kRightWrist, 6.0);
   auto placed = PlaceAtDepth(seen, Camera(), world_from_camera, depth, 0.3);
   ASSERT_TRUE(placed.has_value());
   for (size_t k = 0; k < truth.size(); ++k) {
