@@ -24,3 +24,8 @@ hybridmap_test(run_people_test
   SOURCES run_people_test.cc
   DEPS hybridmap::server hybridmap::sim hybridmap::eval
   LABELS "integration;model")
+
+hybridmap_test(skeleton_accuracy_test
+  SOURCES skeleton_accuracy_test.cc
+  DEPS hybridmap::server hybridmap::sim hybridmap::eval
+  LABELS "integration;model")
