@@ -63,8 +63,14 @@ class BlazePose {
 /// - with a depth image (metres, the image's size): the median over the confident torso
 ///   keypoints (shoulders, hips) of the scale that puts them kTorsoSurfaceM behind the depth
 ///   measured at their pixels;
-/// - with `floor_known` (world z up, z = 0 the floor): the scale that stands the lowest foot
-///   point (heels, toes) 2 cm above the floor. Empty
+/// - with `floor_known` (world z up, z = 0 the floor) and a foot point (heels, toes) seen
+///   (confident and inside the image): the scale that stands the lowest foot point 2 cm above
+///   the floor;
+/// - with `floor_known` and no foot seen: the least-squares scale that puts the seen mid-hip and
+///   mid-shoulder at an adult's usual heights (0.98 m, 1.40 m);
+/// - else 1. With depth, each seen keypoint whose own depth (plus its part's joint depth below
+///   the surface) lies within 0.35 m of the scaled body's then moves halfway onto its ray at
+///   that depth. Empty
 /// when fewer than 4 keypoints reach `min_score` or the fit puts the person behind the camera.
 std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const PersonRoi& roi,
                                             const PinholeCamera& camera,

@@ -6,16 +6,20 @@
 /// Types:
 ///   "movenet"  MoveNet MultiPose (ONNX Runtime): up to 6 people, COCO-17. World placement of
 ///              each person, the first that the frame allows:
-///              - a depth image: the body at the median depth of its torso keypoints, plus
-///                kTorsoSurfaceM (PlaceAtDepth);
-///              - the floor (world z up, z = 0 the floor) and an ankle in view: the person
-///                stands there, the body in the vertical plane facing the camera (PlaceOnFloor);
-///              otherwise `world` stays empty.
+///              - a depth image (unless `use_depth` is false): the body at the median depth of
+///                its torso keypoints, plus kTorsoSurfaceM, each seen keypoint at its own depth
+///                where that agrees (PlaceAtDepth);
+///              - the floor (world z up, z = 0 the floor): the person stands there, found by an
+///                ankle in view or else by the usual heights of the hips and shoulders, the
+///                body in the vertical plane facing the camera (PlaceOnFloor);
+///              otherwise `world` stays empty. With the floor known, the knees, ankles, elbows
+///              and wrists that the image does not show hang below the seen hips and
+///              shoulders of an upright person (CompleteUpright).
 ///   "movenet_blazepose"  MoveNet MultiPose, then BlazePose GHUM full on the crop of each person
-///              with confident hips and shoulders: `world` is BlazePose-33 from its metric
-///              landmarks, placed by a least-squares fit to the 2D keypoints and scaled to the
-///              depth image or else the floor (PlaceMetricSkeleton); other people fall back to
-///              the "movenet" placement (COCO-17). `image` stays MoveNet's COCO-17.
+///              with confident hips: `world` is BlazePose-33 from its metric landmarks, placed
+///              by a least-squares fit to the 2D keypoints and scaled to the depth image or else
+///              the floor (PlaceMetricSkeleton); other people fall back to the "movenet"
+///              placement (COCO-17). `image` stays MoveNet's COCO-17.
 ///   "ground_truth"  replays a simulator sequence's skeletons.json (`ground_truth_file`) for the
 ///              frame `frame_index`, optionally with seeded noise (ground_truth_detector.h);
 ///              needs no model.
@@ -113,9 +117,13 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
     const SkeletonDetectorOptions& options);
 
 /// Places a 2D COCO-17 person in the world on the floor z = 0 (world z up): the mid-ankle (or
-/// the one confident ankle) 8 cm above the floor, and every keypoint on the vertical plane
-/// through it facing the camera. Empty without a confident ankle, or when the ankle's ray does
-/// not reach the floor ahead within 20 m. Scores are copied.
+/// the one seen ankle) 8 cm above the floor, and every keypoint on the vertical plane through it
+/// facing the camera. A keypoint is seen when it reaches `min_score` away from the image border
+/// (1 % of the height). Without a seen ankle, the mid-hip and mid-shoulder, where seen, are put
+/// at an adult's usual heights (0.98 m, 1.40 m) along their rays, each weighted by its ray's
+/// squared slope (rays under 8.6 degrees from level are not used). Empty without any of these,
+/// or when the ankle's ray does not reach the floor ahead, or farther than 20 m. Scores are
+/// copied.
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,
                                      const Rigid3d& world_from_camera, double min_score);
 
@@ -130,7 +138,9 @@ bool CompleteUpright(const Skeleton2d& person, const PinholeCamera& camera, doub
 
 /// Places a 2D person at the median depth of its confident torso keypoints (shoulders, hips)
 /// plus kTorsoSurfaceM (the joints lie behind the surface seen), or without them at the median
-/// depth of all confident keypoints; each keypoint at that depth on its ray. Empty when no
+/// depth of all confident keypoints; each keypoint at that depth on its ray, except that a
+/// confident COCO-17 keypoint whose own depth plus its part's joint depth (kHeadSurfaceM,
+/// kTorsoSurfaceM, kLimbSurfaceM) lies within 0.35 m of the body's takes that. Empty when no
 /// confident keypoint has depth.
 std::optional<Skeleton> PlaceAtDepth(const Skeleton2d& person, const PinholeCamera& camera,
                                      const Rigid3d& world_from_camera, const DepthImage& depth,
