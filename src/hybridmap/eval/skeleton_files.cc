@@ -75,6 +75,7 @@ StatusOr<std::vector<FileSkeletonFrame>> ReadDetectionsJsonl(const std::filesyst
     HM_ASSIGN_OR_RETURN(const json j, ParseJson(text, where));
     if (!j.is_object()) return DataLossError(where + ": not a JSON object");
     FileSkeletonFrame f;
+    f.line = line;
     HM_ASSIGN_OR_RETURN(f.frame, GetInt(j, where, "frame"));
     if (j.contains("timestamp_s")) {
       HM_ASSIGN_OR_RETURN(f.timestamp_s, GetNumber(j, where, "timestamp_s"));

@@ -35,6 +35,7 @@ struct FilePerson {
 struct FileSkeletonFrame {
   int frame = -1;
   double timestamp_s = 0.0;
+  int line = 0;  // of a .jsonl file (1-based; 0 for others)
   std::vector<FilePerson> people;
 };
 

@@ -3,7 +3,7 @@ hybridmap_module(server
   DEPS hybridmap::eval hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test
-  SOURCES pooled_queue_test.cc
+  SOURCES pooled_queue_test.cc skeleton_evaluation_test.cc
   DEPS hybridmap::server)
 
 hybridmap_test(mapping_server_test

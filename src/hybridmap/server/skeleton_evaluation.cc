@@ -76,10 +76,11 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
   JointMapper mapper(coco_joints);
   SkeletonSequenceEvaluation out;
   for (const FileSkeletonFrame& det_frame : detected) {
+    const std::string where = detections_path.string() + ":" + std::to_string(det_frame.line) +
+                              " (frame " + std::to_string(det_frame.frame) + ")";
     const auto t = truth_by_frame.find(det_frame.frame);
     if (t == truth_by_frame.end()) {
-      return NotFoundError(detections_path.string() + ": frame " + std::to_string(det_frame.frame) +
-                           " is not in " + truth_path.string());
+      return NotFoundError(where + ": the frame is not in " + truth_path.string());
     }
     std::vector<SkeletonPose> gt_poses;
     for (const FilePerson& p : t->second->people) {
@@ -111,16 +112,14 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
       for (const auto& [set_name, k] : p.sets) {
         StatusOr<const std::vector<int>*> index = mapper.For(set_name);
         if (!index.ok()) {
-          return index.status().WithContext(detections_path.string() + ": frame " +
-                                            std::to_string(det_frame.frame));
+          return index.status().WithContext(where);
         }
         const int size =
             static_cast<int>(people::GetKeypointSet(*people::ParseKeypointSet(set_name)).size());
         if (static_cast<int>(k.points.size()) != size) {
-          return DataLossError(detections_path.string() + ": frame " +
-                               std::to_string(det_frame.frame) + ": a " + set_name +
-                               " person has " + std::to_string(k.points.size()) +
-                               " keypoints, not " + std::to_string(size));
+          return DataLossError(where + ": a " + set_name + " person has " +
+                               std::to_string(k.points.size()) + " keypoints, not " +
+                               std::to_string(size));
         }
         SkeletonPose pose;
         for (int src : **index) {

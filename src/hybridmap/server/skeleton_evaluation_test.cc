@@ -1,0 +1,100 @@
+#include "hybridmap/server/skeleton_evaluation.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace hybridmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Ground truth: frame 0 with person 0 (all 17 keypoints visible, at x = 0) and person 1 (only
+// 2 visible, at x = 5); COCO-17 keypoint k at height 0.1 k.
+fs::path WriteTruth() {
+  nlohmann::json people = nlohmann::json::array();
+  for (int id = 0; id < 2; ++id) {
+    nlohmann::json points = nlohmann::json::array(), visible = nlohmann::json::array();
+    for (int k = 0; k < 17; ++k) {
+      points.push_back({5.0 * id, 2.0, 0.1 * k});
+      visible.push_back(id == 0 || k < 2);
+    }
+    people.push_back({{"id", id}, {"coco17", points}, {"coco17_visible", visible}});
+  }
+  const nlohmann::json j = {{"frames", {{{"index", 0}, {"people", people}}}}};
+  const fs::path path = fs::path(::testing::TempDir()) / "eval_truth.json";
+  std::ofstream(path) << j.dump();
+  return path;
+}
+
+// A BlazePose-33 detection of person 0 (the COCO keypoints 0.1 m off along y, the others far
+// away: they must not count) and one of person 1.
+fs::path WriteDetections() {
+  const int coco_in_blazepose[17] = {0, 2, 5, 7, 8, 11, 12, 13, 14, 15, 16, 23, 24, 25, 26, 27, 28};
+  nlohmann::json bp = nlohmann::json::array();
+  for (int k = 0; k < 33; ++k) bp.push_back({100.0, 100.0, 100.0, 0.9});
+  for (int c = 0; c < 17; ++c) bp[coco_in_blazepose[c]] = {0.0, 2.1, 0.1 * c, 0.9};
+  nlohmann::json coco = nlohmann::json::array();
+  for (int k = 0; k < 17; ++k) coco.push_back({5.0, 2.0, 0.1 * k, 0.9});
+  const nlohmann::json line = {
+      {"frame", 0},
+      {"timestamp_s", 0.0},
+      {"people",
+       {{{"track_id", 0}, {"keypoint_set", "blazepose33"}, {"keypoints", bp}},
+        {{"track_id", 1}, {"keypoint_set", "coco17"}, {"keypoints", coco}}}}};
+  const fs::path path = fs::path(::testing::TempDir()) / "eval_detections.jsonl";
+  std::ofstream(path) << line.dump() << "\n";
+  return path;
+}
+
+TEST(EvaluateSkeletonFiles, MapsKeypointSetsByNameAndScoresPeopleInView) {
+  auto e = EvaluateSkeletonFiles(WriteDetections(), WriteTruth(), {});
+  ASSERT_TRUE(e.ok()) << e.status().ToString();
+  ASSERT_EQ(e->frames.size(), 1u);
+  const FrameSkeletonMetrics& f = e->frames[0];
+  EXPECT_EQ(f.truth_people, 1);     // person 1 has 2 visible keypoints (< 5): not scored...
+  EXPECT_EQ(f.false_positives, 0);  // ...but its detection is no false positive
+  EXPECT_EQ(f.matched, 1);
+  EXPECT_EQ(f.matched_joints, 17);
+  EXPECT_NEAR(f.mpjpe_m, 0.1, 1e-9);
+  EXPECT_NEAR(f.pck_matched, 1.0, 1e-12);
+  EXPECT_NEAR(e->summary.recall, 1.0, 1e-12);
+
+  SkeletonEvaluationOptions tight;
+  tight.metrics.pck_threshold_m = 0.05;
+  tight.keypoint_set = "body12";
+  auto t = EvaluateSkeletonFiles(WriteDetections(), WriteTruth(), tight);
+  ASSERT_TRUE(t.ok()) << t.status().ToString();
+  EXPECT_EQ(t->frames[0].matched_joints, 12);
+  EXPECT_NEAR(t->frames[0].pck_matched, 0.0, 1e-12);
+
+  SkeletonEvaluationOptions all_people;
+  all_people.min_visible = 1;  // now person 1 is scored too, and detected exactly
+  auto a = EvaluateSkeletonFiles(WriteDetections(), WriteTruth(), all_people);
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(a->frames[0].matched, 2);
+  EXPECT_NEAR(a->frames[0].mpjpe_m, 0.05, 1e-9);
+}
+
+TEST(EvaluateSkeletonFiles, JsonAndErrors) {
+  auto j = EvaluateSkeletonFilesJson({WriteDetections(), WriteDetections()},
+                                     {WriteTruth(), WriteTruth()}, {});
+  ASSERT_TRUE(j.ok()) << j.status().ToString();
+  EXPECT_EQ((*j)["sequences"].size(), 2u);
+  EXPECT_EQ((*j)["overall"]["sequences"], 2);
+  EXPECT_NEAR((*j)["overall"]["mpjpe_m"].get<double>(), 0.1, 1e-9);
+  EXPECT_FALSE(EvaluateSkeletonFilesJson({WriteDetections()}, {}, {}).ok());
+
+  SkeletonEvaluationOptions bad;
+  bad.keypoint_set = "lcrnet15";
+  EXPECT_EQ(EvaluateSkeletonFiles(WriteDetections(), WriteTruth(), bad).status().code(),
+            StatusCode::kInvalidArgument);
+  const fs::path other = fs::path(::testing::TempDir()) / "eval_other_frame.jsonl";
+  std::ofstream(other) << "{\"frame\": 7, \"people\": []}\n";
+  const Status missing = EvaluateSkeletonFiles(other, WriteTruth(), {}).status();
+  EXPECT_NE(missing.message().find("eval_other_frame.jsonl:1 (frame 7)"), std::string::npos)
+      << missing.ToString();
+}
+
+}  // namespace
+}  // namespace hybridmap
