@@ -210,6 +210,45 @@ TEST(PlacementTest, AtDepthUsesTheTorsoDepthAndEachKeypointsOwn) {
   EXPECT_FALSE(PlaceAtDepth(seen, Camera(), world_from_camera, empty, 0.3).has_value());
 }
 
+TEST(PlacementTest, CompleteUprightHangsUnseenLimbsBelowSeenJoints) {
+  const Rigid3d world_from_camera = LevelCamera();
+  const auto truth = StandingPerson(0.5, 3.5);  // all in view, the ankles too
+  Skeleton2d seen = Project(truth, world_from_camera);
+  Skeleton placed;
+  placed.keypoint_set = KeypointSetId::kCoco17;
+  placed.points_world = truth;
+  placed.scores = seen.scores;
+  // The left leg below the knee and the whole right arm unseen, their points wrong.
+  seen.scores[coco17::kLeftAnkle] = 0.1f;
+  for (int k : {coco17::kRightElbow, coco17::kRightWrist}) seen.scores[k] = 0.1f;
+  for (int k : {coco17::kLeftAnkle, coco17::kRightElbow, coco17::kRightWrist}) {
+    placed.points_world[k] = Eigen::Vector3d(9, 9, 9);
+  }
+  const Skeleton before = placed;
+  ASSERT_TRUE(CompleteUpright(seen, Camera(), 0.3, &placed));
+  // Straight below the nearest seen joint above, at the usual heights scaled by the root's
+  // (hips 0.92 m against the usual 0.98 m; shoulders 1.42 m against 1.40 m).
+  const Eigen::Vector3d knee = truth[coco17::kLeftKnee];
+  EXPECT_NEAR((placed.points_world[coco17::kLeftAnkle] -
+               Eigen::Vector3d(knee.x(), knee.y(), 0.08 * 0.92 / 0.98))
+                  .norm(),
+              0.0, 1e-9);
+  const Eigen::Vector3d shoulder = truth[coco17::kRightShoulder];
+  EXPECT_NEAR((placed.points_world[coco17::kRightElbow] -
+               Eigen::Vector3d(shoulder.x(), shoulder.y(), 1.10 * 1.42 / 1.40))
+                  .norm(),
+              0.0, 1e-9);
+  EXPECT_NEAR(placed.points_world[coco17::kRightWrist].z(), 0.85 * 1.42 / 1.40, 1e-9);
+  // Seen joints stay.
+  for (int k : {coco17::kLeftKnee, coco17::kRightAnkle, coco17::kLeftWrist, coco17::kNose}) {
+    EXPECT_EQ(placed.points_world[k], before.points_world[k]) << k;
+  }
+  // A person lying down (hips at the floor) is not upright: nothing changes.
+  Skeleton lying = before;
+  for (auto& p : lying.points_world) p.z() = 0.1;
+  EXPECT_FALSE(CompleteUpright(seen, Camera(), 0.3, &lying));
+}
+
 TEST(BoxTest, IoU) {
   EXPECT_DOUBLE_EQ(IoU({0, 0, 2, 2}, {0, 0, 2, 2}), 1.0);
   EXPECT_DOUBLE_EQ(IoU({0, 0, 2, 2}, {1, 0, 3, 2}), 1.0 / 3.0);
