@@ -29,3 +29,8 @@ hybridmap_test(skeleton_accuracy_test
   SOURCES skeleton_accuracy_test.cc
   DEPS hybridmap::server hybridmap::sim hybridmap::eval
   LABELS "integration;model")
+
+hybridmap_test(body_fitting_sim_test
+  SOURCES body_fitting_test.cc
+  DEPS hybridmap::people hybridmap::sim hybridmap::eval
+  LABELS integration)

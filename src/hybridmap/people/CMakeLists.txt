@@ -7,16 +7,21 @@ endif()
 
 hybridmap_module(people
   SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc skeleton_detector.cc tracker.cc
-          people_masker.cc ground_truth_detector.cc
+          people_masker.cc body_fitting.cc body_silhouette_masker.cc ground_truth_detector.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE
   HYBRIDMAP_HAVE_ONNXRUNTIME=$<BOOL:${OnnxRuntime_FOUND}>
-  HYBRIDMAP_DEFAULT_MODEL_DIR="${HYBRIDMAP_MODEL_DIR}")
+  HYBRIDMAP_DEFAULT_MODEL_DIR="${HYBRIDMAP_MODEL_DIR}"
+  HYBRIDMAP_DEFAULT_BODY_MODEL="${PROJECT_SOURCE_DIR}/data/body-model")
 
 hybridmap_test(people_test
   SOURCES keypoint_set_test.cc skeleton_detector_test.cc tracker_test.cc people_masker_test.cc
           ground_truth_detector_test.cc
+  DEPS hybridmap::people)
+
+hybridmap_test(body_fitting_test
+  SOURCES body_fitting_test.cc
   DEPS hybridmap::people)
 
 # Model tests: need the converted models of tools/models/setup_models.sh (they skip, naming
@@ -28,4 +33,8 @@ hybridmap_test(people_model_test
 
 hybridmap_benchmark(people_benchmark
   SOURCES people_benchmark.cc
+  DEPS hybridmap::people)
+
+hybridmap_benchmark(body_fitting_benchmark
+  SOURCES body_fitting_benchmark.cc
   DEPS hybridmap::people)

@@ -36,11 +36,13 @@ Status PictureOptions::Validate() const {
 
 Status PeopleRunOptions::Validate() const {
   if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose" &&
-      detector != "ground_truth") {
-    return InvalidArgumentError("people.detector = '" + detector +
-                                "' is not one of none, movenet, movenet_blazepose, ground_truth");
+      detector != "ground_truth" && detector != "remote") {
+    return InvalidArgumentError(
+        "people.detector = '" + detector +
+        "' is not one of none, movenet, movenet_blazepose, ground_truth, remote");
   }
   HM_RETURN_IF_ERROR(detection.Validate());
+  if (detector == "remote") HM_RETURN_IF_ERROR(remote.Validate().WithContext("people.remote"));
   HM_RETURN_IF_ERROR(tracking.Validate());
   return bounding_volumes.Validate();
 }
@@ -117,13 +119,14 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (config.people.detector != "none") {
     people::SkeletonDetectorOptions detection = config.people.detection;
     detection.type = config.people.detector;
-    HM_ASSIGN_OR_RETURN(detector, people::MakeSkeletonDetector(detection));
+    HM_ASSIGN_OR_RETURN(detector, net::MakeSkeletonDetector(detection, config.people.remote));
     tracker.emplace(config.people.tracking);
     skeletons_file.open(output_dir / "skeletons.jsonl");
     if (!skeletons_file)
       return IoError("cannot write '" + (output_dir / "skeletons.jsonl").string() + "'");
   }
   const people::BoundingVolumeMasker masker(config.people.bounding_volumes);
+  PeopleHistory people_history;  // drawn in map.png
   const bool postprocess = use_mvs || config.postprocess_sensor_depth;
   // Depth quality against the sequence's own depth, when it has some and depth is estimated.
   DepthMetricsAccumulator raw_metrics, fused_metrics;
@@ -190,6 +193,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
         if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
       }
       tracker->Update(frame->timestamp_s, &skeletons);
+      people_history.Add(frame->timestamp_s, skeletons);
       result.skeletons += skeletons.size();
       for (const people::Skeleton& s : skeletons)
         result.tracks = std::max(result.tracks, s.track_id + 1);
@@ -289,7 +293,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     result.outputs.emplace_back("map.png");
     ScopedTimer t(&stats, "picture");
     HM_RETURN_IF_ERROR(WriteMapPicture(maps->tsdf()->ExtractMesh(), poses, config.picture,
-                                       output_dir / "map.png"));
+                                       output_dir / "map.png", &people_history.overlay()));
   }
   result.wall_time_s = wall.ElapsedS();
   result.depth_source = use_mvs ? "mvs" : "sensor";
