@@ -52,7 +52,8 @@ struct PeopleRunOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("detector", detector, "skeleton detector: none, movenet, movenet_blazepose or remote");
+    v("detector", detector,
+      "skeleton detector: none, movenet, movenet_blazepose, ground_truth or remote");
     v("floor_known", floor_known, "world z up and z = 0 the floor (sim sequences)");
     v("detection", detection, "skeleton detector options");
     v("remote", remote, "detector = remote: the detector service (hybridmap detect-serve)");
