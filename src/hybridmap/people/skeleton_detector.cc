@@ -26,6 +26,15 @@ constexpr double kUprightToleranceM = 0.3;
 // A keypoint's own depth farther than this from its body's is not its own (m).
 constexpr double kOwnDepthBandM = 0.35;
 
+// Keypoint k reaches min_score away from the image border (where a model puts a body part that
+// is outside the image).
+bool Seen(const Skeleton2d& person, const PinholeCamera& camera, int k, double min_score) {
+  const double margin = kBorderFraction * camera.height;
+  const Eigen::Vector2d& p = person.points_px[k];
+  return person.scores[k] >= min_score && p.x() >= margin && p.y() >= margin &&
+         p.x() <= camera.width - 1.0 - margin && p.y() <= camera.height - 1.0 - margin;
+}
+
 Eigen::Vector3d RayWorld(const PinholeCamera& camera, const Rigid3d& world_from_camera,
                          const Eigen::Vector2d& px) {
   return world_from_camera.rotation() * camera.Unproject(px.x(), px.y(), 1.0);
@@ -157,13 +166,7 @@ std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCame
                                      const Rigid3d& world_from_camera, double min_score) {
   const int n = static_cast<int>(person.points_px.size());
   if (person.keypoint_set != KeypointSetId::kCoco17 || n != coco17::kCount) return std::nullopt;
-  // A keypoint at the image border is where a model puts a body part outside the image.
-  const double margin = kBorderFraction * camera.height;
-  auto seen = [&](int k) {
-    const Eigen::Vector2d& p = person.points_px[k];
-    return person.scores[k] >= min_score && p.x() >= margin && p.y() >= margin &&
-           p.x() <= camera.width - 1.0 - margin && p.y() <= camera.height - 1.0 - margin;
-  };
+  auto seen = [&](int k) { return Seen(person, camera, k, min_score); };
   const Eigen::Vector3d c = world_from_camera.translation();
   // A point on the person's vertical axis: where the ray of a keypoint of known height above
   // the floor reaches that height.
@@ -232,12 +235,7 @@ bool CompleteUpright(const Skeleton2d& person, const PinholeCamera& camera, doub
       static_cast<int>(skeleton->points_world.size()) != coco17::kCount) {
     return false;
   }
-  const double margin = kBorderFraction * camera.height;
-  auto seen = [&](int k) {
-    const Eigen::Vector2d& p = person.points_px[k];
-    return person.scores[k] >= min_score && p.x() >= margin && p.y() >= margin &&
-           p.x() <= camera.width - 1.0 - margin && p.y() <= camera.height - 1.0 - margin;
-  };
+  auto seen = [&](int k) { return Seen(person, camera, k, min_score); };
   std::vector<Eigen::Vector3d>& w = skeleton->points_world;
   bool changed = false;
   // Each side's leg hangs from its hip, each arm from its shoulder, when the joint above was
