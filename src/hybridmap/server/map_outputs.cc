@@ -64,9 +64,10 @@ std::optional<Eigen::Vector3d> Anchor(const people::Skeleton& s) {
 }  // namespace
 
 void PeopleHistory::Add(double timestamp_s, const std::vector<people::Skeleton>& skeletons,
-                        int source) {
+                        int source, const std::vector<std::optional<people::BodyPose>>& bodies) {
   overlay_.latest_s = std::max(overlay_.latest_s, timestamp_s);
-  for (const people::Skeleton& s : skeletons) {
+  for (size_t i = 0; i < skeletons.size(); ++i) {
+    const people::Skeleton& s = skeletons[i];
     if (s.track_id < 0) continue;
     auto [it, fresh] = index_.try_emplace({source, s.track_id}, overlay_.tracks.size());
     if (fresh) {
@@ -76,10 +77,25 @@ void PeopleHistory::Add(double timestamp_s, const std::vector<people::Skeleton>&
     PeopleOverlay::Track& t = overlay_.tracks[it->second];
     t.last = s;
     t.last_seen_s = timestamp_s;
+    t.body = i < bodies.size() ? bodies[i] : std::nullopt;
     if (std::optional<Eigen::Vector3d> a = Anchor(s)) {
       // A point every 5 cm is enough for a path.
       if (t.path.empty() || (t.path.back() - *a).norm() > 0.05) t.path.push_back(*a);
     }
+  }
+}
+
+void AddRecentBodies(const people::BodyFitter& fitter, PeopleOverlay* overlay) {
+  for (const PeopleOverlay::Track& t : overlay->tracks) {
+    if (!t.body || t.last_seen_s < overlay->latest_s - 1.0) continue;
+    TriangleMesh mesh = fitter.Pose(*t.body).Mesh();
+    const Rgb8 c = TrackColour(t.id);
+    // Light clothes of the track's colour.
+    const Rgb8 tint{static_cast<std::uint8_t>(128 + c.r / 2),
+                    static_cast<std::uint8_t>(128 + c.g / 2),
+                    static_cast<std::uint8_t>(128 + c.b / 2)};
+    mesh.colors.assign(mesh.vertices.size(), tint);
+    overlay->bodies.push_back(std::move(mesh));
   }
 }
 
@@ -116,6 +132,12 @@ ColorImage RenderMapPicture(const TriangleMesh& mesh, const std::vector<Rigid3d>
   }
   if (!people->bodies.empty() && !mesh.normals.empty()) scene.ComputeVertexNormals();
   MeshRender render = RenderMeshWithDepth(scene, camera, pose, RenderOptions());
+  // The skeletons are drawn over the bodies (inside them), hidden only by the static map.
+  DepthImage static_depth;
+  if (!people->bodies.empty()) {
+    static_depth = RenderMeshWithDepth(mesh, camera, pose, RenderOptions()).depth;
+  }
+  const DepthImage* occluders = people->bodies.empty() ? &render.depth : &static_depth;
   const Rigid3d camera_from_world = pose.Inverse();
   auto to_camera = [&](const Eigen::Vector3d& p) {
     return (camera_from_world * p).cast<float>().eval();
@@ -126,8 +148,7 @@ ColorImage RenderMapPicture(const TriangleMesh& mesh, const std::vector<Rigid3d>
     std::vector<Eigen::Vector3f> path;
     for (const Eigen::Vector3d& p : t.path) path.push_back(to_camera(p));
     if (path.size() >= 2)
-      DrawPolyline3d(path, camera, colour, std::max(1, width / 2), &render.depth, &render.color,
-                     0.1f);
+      DrawPolyline3d(path, camera, colour, std::max(1, width / 2), occluders, &render.color, 0.1f);
     if (t.last_seen_s < people->latest_s - 1.0) continue;  // a track lost before the end
     const people::KeypointSet& set = people::GetKeypointSet(t.last.keypoint_set);
     const int n = static_cast<int>(t.last.points_world.size());

@@ -4,10 +4,12 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "hybridmap/mapping/map_set.h"
+#include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/skeleton.h"
 #include "hybridmap/server/offline_run.h"
 
@@ -23,6 +25,8 @@ struct PeopleOverlay {
     people::Skeleton last;
     double last_seen_s = 0;
     std::vector<Eigen::Vector3d> path;
+    /// The body fitted to `last`, when there is one.
+    std::optional<people::BodyPose> body;
   };
   std::vector<Track> tracks;
   std::vector<TriangleMesh> bodies;
@@ -34,14 +38,20 @@ struct PeopleOverlay {
 /// track id -1, are not drawn). Not thread-safe.
 class PeopleHistory {
  public:
-  /// `source` tells apart the trackers of several sources (sessions of one shared map).
-  void Add(double timestamp_s, const std::vector<people::Skeleton>& skeletons, int source = 0);
+  /// `source` tells apart the trackers of several sources (sessions of one shared map);
+  /// `bodies` is empty or parallel to `skeletons`.
+  void Add(double timestamp_s, const std::vector<people::Skeleton>& skeletons, int source = 0,
+           const std::vector<std::optional<people::BodyPose>>& bodies = {});
   const PeopleOverlay& overlay() const { return overlay_; }
 
  private:
   PeopleOverlay overlay_;
   std::map<std::pair<int, int>, size_t> index_;  // (source, track id) -> in overlay_.tracks
 };
+
+/// Poses (with `fitter`) the bodies of the tracks still seen in the last second into
+/// `overlay->bodies`, each tinted with its track's colour.
+void AddRecentBodies(const people::BodyFitter& fitter, PeopleOverlay* overlay);
 
 /// Saves every map of `maps` and, when it has a TSDF, a picture of its mesh seen from above
 /// along the cameras' mean viewing direction (`poses`: the fused frames' world_from_camera).

@@ -1,27 +1,62 @@
 #pragma once
 /// The people of one frame as JSON, as skeletons.jsonl lines and the Skeletons channel carry
-/// them: [{"track_id", "keypoint_set", "keypoints": [[x, y, z, score], ...]}] (world, metres).
+/// them: [{"track_id", "keypoint_set", "keypoints": [[x, y, z, score], ...], "body": {...}}]
+/// (world, metres). "body" (with body fitting on; absent for a person who could not be fitted):
+/// {"root": [x, y, z], "shape": s, "torso_stretch_m": t, "rotations": [[w, x, y, z], ...]}, the
+/// pose parameters of people/body_fitting.h: one rotation per model joint in the model's order
+/// (BodyModelJson lists them), each relative to its parent, the root's world_from_model.
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "hybridmap/io/body_model.h"
+#include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/people/skeleton.h"
 
 namespace hybridmap {
 
-inline nlohmann::json SkeletonsJson(const std::vector<people::Skeleton>& skeletons) {
+inline nlohmann::json BodyPoseJson(const people::BodyPose& pose) {
+  nlohmann::json rotations = nlohmann::json::array();
+  for (const Eigen::Quaterniond& q : pose.local_rotations)
+    rotations.push_back({q.w(), q.x(), q.y(), q.z()});
+  return {{"root", {pose.root_world.x(), pose.root_world.y(), pose.root_world.z()}},
+          {"shape", pose.shape},
+          {"torso_stretch_m", pose.torso_stretch_m},
+          {"rotations", rotations}};
+}
+
+/// The body model the "body" entries refer to: {"kind": "mpfb2" | "smpl", "source", "joints":
+/// [{"name", "parent"}, ...]}.
+inline nlohmann::json BodyModelJson(const BodyModel& model) {
+  nlohmann::json joints = nlohmann::json::array();
+  for (const BodyJoint& j : model.joints)
+    joints.push_back({{"name", j.name}, {"parent", j.parent}});
+  return {{"kind", model.kind == BodyModelKind::kSmpl ? "smpl" : "mpfb2"},
+          {"source", model.source},
+          {"joints", joints}};
+}
+
+/// `bodies` is empty or parallel to `skeletons`.
+inline nlohmann::json SkeletonsJson(
+    const std::vector<people::Skeleton>& skeletons,
+    const std::vector<std::optional<people::BodyPose>>& bodies = {}) {
   nlohmann::json list = nlohmann::json::array();
-  for (const people::Skeleton& s : skeletons) {
+  for (size_t i = 0; i < skeletons.size(); ++i) {
+    const people::Skeleton& s = skeletons[i];
     nlohmann::json points = nlohmann::json::array();
     for (size_t k = 0; k < s.points_world.size(); ++k) {
       const Eigen::Vector3d& q = s.points_world[k];
       points.push_back({q.x(), q.y(), q.z(), k < s.scores.size() ? s.scores[k] : 1.0f});
     }
-    list.push_back({{"track_id", s.track_id},
-                    {"keypoint_set", std::string(people::GetKeypointSet(s.keypoint_set).name)},
-                    {"keypoints", points}});
+    nlohmann::json person = {
+        {"track_id", s.track_id},
+        {"keypoint_set", std::string(people::GetKeypointSet(s.keypoint_set).name)},
+        {"keypoints", points}};
+    if (i < bodies.size() && bodies[i]) person["body"] = BodyPoseJson(*bodies[i]);
+    list.push_back(std::move(person));
   }
   return list;
 }
