@@ -7,7 +7,8 @@ endif()
 
 hybridmap_module(people
   SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc skeleton_detector.cc tracker.cc
-          people_masker.cc body_fitting.cc body_silhouette_masker.cc ground_truth_detector.cc
+          people_masker.cc segmentation_masker.cc body_fitting.cc body_silhouette_masker.cc
+          ground_truth_detector.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE
@@ -28,12 +29,17 @@ hybridmap_test(body_fitting_test
 # the missing file, without them).
 hybridmap_test(people_model_test
   SOURCES onnx_model_test.cc movenet_test.cc skeleton_detector_conformance_test.cc
+          segmentation_masker_test.cc
   DEPS hybridmap::people
   LABELS model)
 
 hybridmap_benchmark(people_benchmark
   SOURCES people_benchmark.cc
   DEPS hybridmap::people)
+
+hybridmap_benchmark(masker_benchmark
+  SOURCES masker_benchmark.cc
+  DEPS hybridmap::people nlohmann_json::nlohmann_json)
 
 hybridmap_benchmark(body_fitting_benchmark
   SOURCES body_fitting_benchmark.cc

@@ -3,9 +3,14 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <string_view>
+#include <unordered_map>
 
 #include "hybridmap/core/rasterizer.h"
 #include "hybridmap/people/body_silhouette_masker.h"
+#include "hybridmap/people/masker_options.h"
+#include "hybridmap/people/segmentation_masker.h"
 
 namespace hybridmap::people {
 
@@ -28,6 +33,206 @@ Status BoundingVolumeOptions::Validate() const {
   return Status::Ok();
 }
 
+Status SegmentationMaskerOptions::Validate() const {
+  if (model != "blazepose" && model != "selfie" && model != "blazepose+selfie") {
+    return InvalidArgumentError("segmentation.model = '" + model +
+                                "' is not one of blazepose, selfie, blazepose+selfie");
+  }
+  if (crop != "auto" && crop != "body" && crop != "visible") {
+    return InvalidArgumentError("segmentation.crop = '" + crop +
+                                "' is not one of auto, body, visible");
+  }
+  if (threads < 1 || threads > 16)
+    return InvalidArgumentError(fmt::format("segmentation.threads = {} must be in 1..16", threads));
+  if (!(threshold > 0 && threshold < 1)) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.threshold = {} must be in (0, 1)", threshold));
+  }
+  if (!(box_margin >= 0 && box_margin <= 1)) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.box_margin = {} must be in [0, 1]", box_margin));
+  }
+  if (!(min_keypoint_score >= 0 && min_keypoint_score <= 1)) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.min_keypoint_score = {} must be in [0, 1]", min_keypoint_score));
+  }
+  if (min_seen_keypoints < 1 || min_seen_keypoints > 33) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.min_seen_keypoints = {} must be in 1..33", min_seen_keypoints));
+  }
+  if (max_people < 1 || max_people > 32) {
+    return InvalidArgumentError(
+        fmt::format("segmentation.max_people = {} must be in 1..32", max_people));
+  }
+  return Status::Ok();
+}
+
+namespace {
+
+constexpr std::string_view kMaskerTypes = "bounding_volumes, segmentation, body_silhouettes, union";
+
+// The comma-separated names of `list`, trimmed; empty names are kept (and then rejected).
+std::vector<std::string> SplitList(const std::string& list) {
+  std::vector<std::string> names;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = list.find(',', start);
+    std::string name = list.substr(start, comma == std::string::npos ? comma : comma - start);
+    const size_t a = name.find_first_not_of(" \t"), b = name.find_last_not_of(" \t");
+    names.push_back(a == std::string::npos ? "" : name.substr(a, b - a + 1));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return names;
+}
+
+bool KnownSingleType(const std::string& type) {
+  return type == "bounding_volumes" || type == "segmentation" || type == "body_silhouettes";
+}
+
+}  // namespace
+
+Status PeopleMaskerOptions::Validate() const {
+  if (dilation_px < 0 || dilation_px > 100) {
+    return InvalidArgumentError(
+        fmt::format("masker.dilation_px = {} must be in 0..100", dilation_px));
+  }
+  if (!(union_fallback_share >= 0 && union_fallback_share <= 1)) {
+    return InvalidArgumentError(
+        fmt::format("masker.union_fallback_share = {} must be in [0, 1]", union_fallback_share));
+  }
+  if (union_fallback_pieces != "parts" && union_fallback_pieces != "people") {
+    return InvalidArgumentError("masker.union_fallback_pieces = '" + union_fallback_pieces +
+                                "' is not one of parts, people");
+  }
+  std::vector<std::string> types{type};
+  if (type == "union") {
+    types = SplitList(union_of);
+    for (const std::string& t : types) {
+      if (t == "union" || !KnownSingleType(t)) {
+        return InvalidArgumentError(
+            fmt::format("masker.union_of = '{}': '{}' is not one of bounding_volumes, "
+                        "segmentation, body_silhouettes",
+                        union_of, t));
+      }
+    }
+  } else if (!KnownSingleType(type)) {
+    return InvalidArgumentError(
+        fmt::format("people masker '{}' is not built (available: {})", type, kMaskerTypes));
+  }
+  for (const std::string& t : types) {
+    if (t == "bounding_volumes") HM_RETURN_IF_ERROR(bounding_volumes.Validate());
+    if (t == "segmentation") HM_RETURN_IF_ERROR(segmentation.Validate());
+    if (t == "body_silhouettes")
+      HM_RETURN_IF_ERROR(body_silhouettes.Validate().WithContext("masker.body_silhouettes"));
+  }
+  return Status::Ok();
+}
+
+namespace {
+
+// One piece per person: its mask made alone (label = its index; where people overlap the first
+// wins).
+StatusOr<Image<int>> PersonPieces(const PeopleMasker& masker, const Frame& frame,
+                                  const std::vector<Skeleton>& skeletons) {
+  Image<int> parts(frame.color_camera.width, frame.color_camera.height, -1);
+  for (size_t person = 0; person < skeletons.size(); ++person) {
+    HM_ASSIGN_OR_RETURN(const Mask m, masker.MakeMask(frame, {skeletons[person]}));
+    if (m.width() != parts.width() || m.height() != parts.height()) {
+      return InternalError(fmt::format("masker gave a {}x{} mask for a {}x{} camera", m.width(),
+                                       m.height(), parts.width(), parts.height()));
+    }
+    for (size_t i = 0; i < m.size(); ++i) {
+      if (m.data()[i] != 0 && parts.data()[i] < 0) parts.data()[i] = static_cast<int>(person);
+    }
+  }
+  return parts;
+}
+
+}  // namespace
+
+StatusOr<Image<int>> PeopleMasker::MakeParts(const Frame& frame,
+                                             const std::vector<Skeleton>& skeletons) const {
+  return PersonPieces(*this, frame, skeletons);
+}
+
+Mask DilateMask(const Mask& mask, int px) {
+  if (px <= 0 || mask.empty()) return mask;
+  Mask out(mask.width(), mask.height(), 0);
+  const cv::Mat src(mask.height(), mask.width(), CV_8UC1, const_cast<std::uint8_t*>(mask.data()));
+  cv::Mat dst(out.height(), out.width(), CV_8UC1, out.data());
+  cv::dilate(src, dst, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * px + 1, 2 * px + 1)));
+  return out;
+}
+
+UnionMasker::UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts, double fallback_share,
+                         bool per_person)
+    : parts_(std::move(parts)), fallback_share_(fallback_share), per_person_(per_person) {
+  HM_CHECK(!parts_.empty());
+  for (const auto& p : parts_) HM_CHECK(p != nullptr);
+  HM_CHECK(fallback_share >= 0.0 && fallback_share <= 1.0);
+}
+
+StatusOr<Mask> UnionMasker::MakeMask(const Frame& frame,
+                                     const std::vector<Skeleton>& skeletons) const {
+  auto same_size = [](const Mask& a, const Mask& b, size_t k) {
+    if (a.width() == b.width() && a.height() == b.height()) return Status::Ok();
+    return InternalError(fmt::format("union masker: part {} gave a {}x{} mask, part 0 {}x{}", k,
+                                     b.width(), b.height(), a.width(), a.height()));
+  };
+  if (fallback_share_ <= 0.0) {
+    HM_ASSIGN_OR_RETURN(Mask out, parts_[0]->MakeMask(frame, skeletons));
+    for (size_t k = 1; k < parts_.size(); ++k) {
+      HM_ASSIGN_OR_RETURN(const Mask m, parts_[k]->MakeMask(frame, skeletons));
+      HM_RETURN_IF_ERROR(same_size(out, m, k));
+      for (size_t i = 0; i < out.size(); ++i) out.data()[i] |= m.data()[i];
+    }
+    return out;
+  }
+  // The first part on everybody; each other part's pieces (MakeParts: a bounding volume each,
+  // or a person each) where the first's mask covers less than the share of the piece.
+  HM_ASSIGN_OR_RETURN(const Mask first, parts_[0]->MakeMask(frame, skeletons));
+  Mask out = first;
+  for (size_t k = 1; k < parts_.size(); ++k) {
+    HM_ASSIGN_OR_RETURN(const Image<int> pieces, per_person_
+                                                     ? PersonPieces(*parts_[k], frame, skeletons)
+                                                     : parts_[k]->MakeParts(frame, skeletons));
+    if (pieces.width() != first.width() || pieces.height() != first.height()) {
+      return InternalError(fmt::format("union masker: part {} gave {}x{} pieces, part 0 {}x{}", k,
+                                       pieces.width(), pieces.height(), first.width(),
+                                       first.height()));
+    }
+    std::unordered_map<int, std::pair<size_t, size_t>> counts;  // piece: area, covered
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      const int piece = pieces.data()[i];
+      if (piece < 0) continue;
+      auto& [area, covered] = counts[piece];
+      ++area;
+      covered += first.data()[i] != 0;
+    }
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      const int piece = pieces.data()[i];
+      if (piece < 0) continue;
+      const auto& [area, covered] = counts[piece];
+      if (static_cast<double>(covered) < fallback_share_ * static_cast<double>(area))
+        out.data()[i] = kMaskOn;
+    }
+  }
+  return out;
+}
+
+DilatedMasker::DilatedMasker(std::unique_ptr<PeopleMasker> inner, int dilation_px)
+    : inner_(std::move(inner)), dilation_px_(dilation_px) {
+  HM_CHECK(inner_ != nullptr);
+  HM_CHECK(dilation_px > 0 && dilation_px <= 100);
+}
+
+StatusOr<Mask> DilatedMasker::MakeMask(const Frame& frame,
+                                       const std::vector<Skeleton>& skeletons) const {
+  HM_ASSIGN_OR_RETURN(const Mask m, inner_->MakeMask(frame, skeletons));
+  return DilateMask(m, dilation_px_);
+}
+
 BoundingVolumeMasker::BoundingVolumeMasker(const BoundingVolumeOptions& options)
     : options_(options) {
   HM_CHECK(options.Validate().ok()) << options.Validate().ToString();
@@ -39,11 +244,12 @@ struct Shapes {
   Rasterizer* raster;
   Rigid3d camera_from_world;
   int slices;
+  int id = 0;  // the label of the triangles drawn
 
   void Triangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
     raster->DrawTriangle((camera_from_world * a).cast<float>(),
                          (camera_from_world * b).cast<float>(),
-                         (camera_from_world * c).cast<float>(), 0);
+                         (camera_from_world * c).cast<float>(), id);
   }
 
   /// A closed tapered cylinder from a (radius ra) to b (radius rb).
@@ -83,12 +289,14 @@ struct Shapes {
 
 }  // namespace
 
-StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
-                                              const std::vector<Skeleton>& skeletons) const {
+StatusOr<Image<int>> BoundingVolumeMasker::MakeParts(const Frame& frame,
+                                                     const std::vector<Skeleton>& skeletons) const {
   HM_RETURN_IF_ERROR(frame.color_camera.Validate().WithContext("bounding volume masker"));
   Rasterizer raster(frame.color_camera);
   Shapes shapes{&raster, frame.world_from_camera.Inverse(), options_.slices};
-  for (const Skeleton& s : skeletons) {
+  for (size_t person = 0; person < skeletons.size(); ++person) {
+    const Skeleton& s = skeletons[person];
+    const int first_id = static_cast<int>(person) * kBoundingVolumeParts;
     const KeypointSet& set = GetKeypointSet(s.keypoint_set);
     if (s.points_world.size() != static_cast<size_t>(set.size())) {
       return InvalidArgumentError(fmt::format("skeleton has {} keypoints, its set {} has {}",
@@ -106,7 +314,9 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
                     double stretch) {
       Eigen::Vector3d a, b;
       if (get(base, &a) && get(top, &b)) shapes.Cylinder(a, a + stretch * (b - a), rb, rt);
+      ++shapes.id;
     };
+    shapes.id = first_id;
     for (const char* side : {"left", "right"}) {
       const std::string l(side);
       limb(l + "_elbow", l + "_wrist", options_.forearm_radius_m, options_.forearm_radius_m,
@@ -122,6 +332,7 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
     const bool have_nose = get("nose", &nose);
     const bool have_shoulders = get("left_shoulder", &ls) && get("right_shoulder", &rs);
     const bool have_hips = get("left_hip", &lh) && get("right_hip", &rh);
+    shapes.id = first_id + 8;
     if (have_hips) {
       const Eigen::Vector3d mid_hip = 0.5 * (lh + rh);
       // The torso runs from the nose, or from the neck when the face was not seen.
@@ -131,49 +342,69 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
         shapes.Cylinder(0.5 * (ls + rs), mid_hip, options_.torso_radius_m, options_.torso_radius_m);
       }
     }
+    shapes.id = first_id + 9;
     if (have_nose && have_shoulders) {
       const double r = options_.head_radius_factor * (nose - 0.5 * (ls + rs)).norm();
       if (r > 1e-3) shapes.Sphere(nose, r);
     }
   }
+  return raster.ids();
+}
+
+StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
+                                              const std::vector<Skeleton>& skeletons) const {
+  HM_ASSIGN_OR_RETURN(const Image<int> ids, MakeParts(frame, skeletons));
   Mask mask(frame.color_camera.width, frame.color_camera.height, 0);
-  const Image<int>& ids = raster.ids();
   for (size_t i = 0; i < mask.size(); ++i) mask.data()[i] = ids.data()[i] >= 0 ? kMaskOn : 0;
-  if (options_.dilation_px > 0) {
-    const int d = options_.dilation_px;
-    Mask rows(mask.width(), mask.height(), 0), out(mask.width(), mask.height(), 0);
-    for (int y = 0; y < mask.height(); ++y) {
-      for (int x = 0; x < mask.width(); ++x) {
-        if (!mask(x, y)) continue;
-        for (int k = std::max(0, x - d); k <= std::min(mask.width() - 1, x + d); ++k)
-          rows(k, y) = kMaskOn;
-      }
-    }
-    for (int y = 0; y < mask.height(); ++y) {
-      for (int x = 0; x < mask.width(); ++x) {
-        if (!rows(x, y)) continue;
-        for (int k = std::max(0, y - d); k <= std::min(mask.height() - 1, y + d); ++k)
-          out(x, k) = kMaskOn;
-      }
-    }
-    mask = std::move(out);
+  return DilateMask(mask, options_.dilation_px);
+}
+
+namespace {
+
+StatusOr<std::unique_ptr<PeopleMasker>> MakeSingleMasker(const std::string& type,
+                                                         const PeopleMaskerOptions& options) {
+  if (type == "bounding_volumes") {
+    return std::unique_ptr<PeopleMasker>(new BoundingVolumeMasker(options.bounding_volumes));
   }
-  return mask;
+  if (type == "segmentation") {
+    HM_ASSIGN_OR_RETURN(std::unique_ptr<SegmentationMasker> masker,
+                        SegmentationMasker::Create(options.segmentation));
+    return std::unique_ptr<PeopleMasker>(std::move(masker));
+  }
+  if (type == "body_silhouettes") return MakeBodySilhouetteMasker(options.body_silhouettes);
+  return InvalidArgumentError(
+      fmt::format("people masker '{}' is not built (available: {})", type, kMaskerTypes));
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptions& options) {
+  HM_RETURN_IF_ERROR(options.Validate());
+  std::unique_ptr<PeopleMasker> masker;
+  if (options.type == "union") {
+    std::vector<std::unique_ptr<PeopleMasker>> parts;
+    for (const std::string& t : SplitList(options.union_of)) {
+      HM_ASSIGN_OR_RETURN(std::unique_ptr<PeopleMasker> part, MakeSingleMasker(t, options));
+      parts.push_back(std::move(part));
+    }
+    masker = std::make_unique<UnionMasker>(std::move(parts), options.union_fallback_share,
+                                           options.union_fallback_pieces == "people");
+  } else {
+    HM_ASSIGN_OR_RETURN(masker, MakeSingleMasker(options.type, options));
+  }
+  if (options.dilation_px > 0) {
+    masker = std::make_unique<DilatedMasker>(std::move(masker), options.dilation_px);
+  }
+  return masker;
 }
 
 StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
-                                                         const BoundingVolumeOptions& options) {
-  if (type == "body_silhouettes") {
-    BodySilhouetteOptions body;
-    body.dilation_px = options.dilation_px;
-    return MakeBodySilhouetteMasker(body);
-  }
-  if (type != "bounding_volumes") {
-    return InvalidArgumentError("people masker '" + type +
-                                "' is not built (available: bounding_volumes, body_silhouettes)");
-  }
-  HM_RETURN_IF_ERROR(options.Validate());
-  return std::unique_ptr<PeopleMasker>(new BoundingVolumeMasker(options));
+                                                         const BoundingVolumeOptions& volumes) {
+  PeopleMaskerOptions options;
+  options.type = type;
+  options.bounding_volumes = volumes;
+  options.body_silhouettes.dilation_px = volumes.dilation_px;
+  return MakePeopleMasker(options);
 }
 
 }  // namespace hybridmap::people

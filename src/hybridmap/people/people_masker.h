@@ -1,6 +1,18 @@
 #pragma once
 /// People maskers: a frame and the world-space skeletons of the people in it in, a people mask
 /// (0/255, the colour image's size) out. The mask depopulates the frame's depth before fusion.
+///
+/// One interface (PeopleMasker), one options struct with a type (PeopleMaskerOptions,
+/// masker_options.h), one factory (MakePeopleMasker), the only place that names the concrete
+/// maskers (DESIGN section 4). Types:
+///   "bounding_volumes"  capsules and spheres around the skeletons' bones (BoundingVolumeMasker)
+///   "segmentation"      a learned person segmentation on a crop around each skeleton's
+///                       projection (SegmentationMasker, segmentation_masker.h)
+///   "body_silhouettes"  the silhouettes of bodies fitted to the skeletons (BodySilhouetteMasker,
+///                       body_silhouette_masker.h)
+///   "union"             the OR of the maskers named in `union_of`, or with `union_fallback_share`
+///                       the first of them, and the others only for the limbs and people it misses
+/// and `dilation_px` grows the mask of any of them.
 
 #include <memory>
 #include <string>
@@ -28,7 +40,8 @@ struct BoundingVolumeOptions {
   double min_score = 0.0;
   /// Cylinder and sphere tessellation.
   int slices = 12;
-  /// Square dilation of the mask, in pixels (0: none, as the original).
+  /// Square dilation of the mask, in pixels (0: none, as the original). The same as
+  /// PeopleMaskerOptions::dilation_px (kept because the server and older configs set it here).
   int dilation_px = 0;
 
   template <typename V>
@@ -51,6 +64,70 @@ struct BoundingVolumeOptions {
   Status Validate() const;
 };
 
+/// The learned segmentation masker (SegmentationMasker): for each skeleton, the box of its
+/// projected keypoints (in front of the camera; see box_from_all_keypoints), grown by `box_margin`
+/// of its larger side on every side, is where the person is segmented: the person probabilities are
+/// pasted back inside it and thresholded at `threshold`.
+///   model "blazepose": BlazePose GHUM full's `segmentation` output (blazepose-full.onnx) on the
+///     person's square crop (MediaPipe's region: centred on the mid-hip, 2.5 x 1.15 the distance
+///     to the farthest keypoint, turned upright; the box's square without hips and shoulders);
+///   model "selfie": MediaPipe selfie segmentation (selfie-segmentation.onnx) on the square
+///     around the box's part in the image (see `crop`);
+///   model "blazepose+selfie": both, the larger probability of the two.
+/// Defaults chosen on two tuning sequences (docs/evaluation.md, "People masks").
+struct SegmentationMaskerOptions {
+  std::string model = "blazepose";
+  /// Model folder; empty = DefaultModelDir() ($HYBRIDMAP_MODEL_DIR or the configured cache).
+  std::string model_dir;
+  /// ONNX Runtime intra-op threads of the model session.
+  int threads = 1;
+  /// Person probability at or above which a pixel is on the mask.
+  double threshold = 0.5;
+  /// The box of the projected keypoints grows by this share of its larger side on every side
+  /// (keypoints are joints: the head top, hands, feet and flesh lie outside them).
+  double box_margin = 0.15;
+  /// A person is segmented when at least `min_seen_keypoints` of its keypoints reach
+  /// `min_keypoint_score` (a person nobody sees, hidden behind furniture, is not); its box holds
+  /// those keypoints, or with `box_from_all_keypoints` every keypoint (a close person's hidden
+  /// or unsure joints still bound its body).
+  double min_keypoint_score = 0.3;
+  int min_seen_keypoints = 1;
+  bool box_from_all_keypoints = true;
+  /// The network's square: "body" (the whole person: MediaPipe's region, or the box's square),
+  /// "visible" (the square around the box clipped to the image: a close person cut by the
+  /// image border fills it) or "auto" (measured best: body for blazepose, visible for selfie).
+  std::string crop = "auto";
+  /// Also segment the whole frame (letterboxed into the network's square; with
+  /// "blazepose+selfie" by the selfie network alone), for the people without a skeleton (the
+  /// detector missed them): the boxes then no longer bound the mask.
+  bool full_frame = false;
+  /// At most this many people (the largest boxes) are segmented per frame.
+  int max_people = 6;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("model", model, "blazepose (BlazePose GHUM), selfie (MediaPipe selfie) or blazepose+selfie");
+    v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
+    v("threads", threads, "ONNX Runtime intra-op threads (1-16)");
+    v("threshold", threshold, "person probability threshold (0-1)");
+    v("box_margin", box_margin, "person box growth per side, share of its larger side (0-1)");
+    v("min_keypoint_score", min_keypoint_score, "score of a seen keypoint (0-1)");
+    v("min_seen_keypoints", min_seen_keypoints, "seen keypoints a person needs (1-33)");
+    v("box_from_all_keypoints", box_from_all_keypoints,
+      "the box holds every keypoint, not only seen ones");
+    v("crop", crop, "network square: auto, body (the whole person) or visible (its part in view)");
+    v("full_frame", full_frame, "also segment the whole frame (people without a skeleton)");
+    v("max_people", max_people, "people segmented per frame (1-32)");
+  }
+  Status Validate() const;
+};
+
+/// Which masker, and the options of every type: masker_options.h.
+struct PeopleMaskerOptions;
+
+/// `mask` grown by a (2 px + 1)-pixel square (px = 0: unchanged).
+Mask DilateMask(const Mask& mask, int px);
+
 class PeopleMasker {
  public:
   virtual ~PeopleMasker() = default;
@@ -58,7 +135,16 @@ class PeopleMasker {
   /// Thread-safe.
   virtual StatusOr<Mask> MakeMask(const Frame& frame,
                                   const std::vector<Skeleton>& skeletons) const = 0;
+  /// The mask cut into pieces that a fallback (UnionMasker) adds one by one: a label per pixel
+  /// (-1: off the mask). By default one piece per person (its mask made alone, label = its
+  /// index; where people overlap the first wins).
+  virtual StatusOr<Image<int>> MakeParts(const Frame& frame,
+                                         const std::vector<Skeleton>& skeletons) const;
 };
+
+/// Bounding volumes per person (BoundingVolumeMasker::MakeParts labels person * this + volume:
+/// the left forearm, upper arm, thigh and shin 0-3, the right ones 4-7, torso 8, head 9).
+inline constexpr int kBoundingVolumeParts = 10;
 
 class BoundingVolumeMasker final : public PeopleMasker {
  public:
@@ -66,14 +152,55 @@ class BoundingVolumeMasker final : public PeopleMasker {
   explicit BoundingVolumeMasker(const BoundingVolumeOptions& options);
   StatusOr<Mask> MakeMask(const Frame& frame,
                           const std::vector<Skeleton>& skeletons) const override;
+  /// Each volume its own piece (kBoundingVolumeParts per person), undilated.
+  StatusOr<Image<int>> MakeParts(const Frame& frame,
+                                 const std::vector<Skeleton>& skeletons) const override;
 
  private:
   BoundingVolumeOptions options_;
 };
 
-/// "bounding_volumes", or "body_silhouettes" (body_silhouette_masker.h: the default body model,
-/// `options.dilation_px`).
+/// The OR of several maskers (all must give masks of the frame's size); with a fallback share
+/// (PeopleMaskerOptions::union_fallback_share): the first part's mask, and each piece of the
+/// other parts (PeopleMasker::MakeParts: one bounding volume, or one person's mask) where the
+/// first's mask covers less than the share of it.
+class UnionMasker final : public PeopleMasker {
+ public:
+  /// `parts` must not be empty or hold null; 0 <= fallback_share <= 1; `per_person`: the
+  /// fallback's pieces are people, not MakeParts.
+  explicit UnionMasker(std::vector<std::unique_ptr<PeopleMasker>> parts,
+                       double fallback_share = 0.0, bool per_person = false);
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override;
+
+ private:
+  std::vector<std::unique_ptr<PeopleMasker>> parts_;
+  double fallback_share_;
+  bool per_person_;
+};
+
+/// Another masker's mask, dilated.
+class DilatedMasker final : public PeopleMasker {
+ public:
+  /// `inner` not null, 0 < dilation_px <= 100.
+  DilatedMasker(std::unique_ptr<PeopleMasker> inner, int dilation_px);
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override;
+
+ private:
+  std::unique_ptr<PeopleMasker> inner_;
+  int dilation_px_;
+};
+
+/// Makes the masker `options.type` (PeopleMaskerOptions: masker_options.h): InvalidArgument
+/// for an unknown type or bad options, NotFound naming a missing model or body-model file,
+/// FailedPrecondition when built without ONNX Runtime.
+StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptions& options);
+
+/// The same with the default options of every type but the volumes: "bounding_volumes",
+/// "segmentation", "union", or "body_silhouettes" (body_silhouette_masker.h: the default body
+/// model, `volumes.dilation_px`).
 StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const std::string& type,
-                                                         const BoundingVolumeOptions& options);
+                                                         const BoundingVolumeOptions& volumes);
 
 }  // namespace hybridmap::people

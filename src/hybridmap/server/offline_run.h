@@ -14,7 +14,7 @@
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/remote_detector.h"
-#include "hybridmap/people/people_masker.h"
+#include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
 
@@ -35,7 +35,7 @@ struct PictureOptions {
 };
 
 /// Everything `hybridmap run` can be configured with (YAML file and --set key=value).
-/// The people half of a run: detection, tracking, and the skeletons' bounding volumes as masks.
+/// The people half of a run: detection, tracking, and masks from the skeletons.
 struct PeopleRunOptions {
   /// "none", "movenet", "movenet_blazepose" (see people::SkeletonDetectorOptions) or "remote" (a
   /// detector service in another process, net/remote_detector.h).
@@ -46,7 +46,9 @@ struct PeopleRunOptions {
   people::SkeletonDetectorOptions detection;
   net::RemoteDetectorOptions remote;
   people::SkeletonTrackerOptions tracking;
-  people::BoundingVolumeOptions bounding_volumes;
+  /// people_masks = skeletons: the masker (type, union_of, dilation_px, segmentation: the
+  /// section `masker`); its bounding volumes are the section `bounding_volumes`.
+  people::PeopleMaskerOptions masker;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
   bool write_masks = false;
 
@@ -58,7 +60,9 @@ struct PeopleRunOptions {
     v("detection", detection, "skeleton detector options");
     v("remote", remote, "detector = remote: the detector service (hybridmap detect-serve)");
     v("tracking", tracking, "skeleton tracker options");
-    v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");
+    v("bounding_volumes", masker.bounding_volumes, "people_masks = skeletons: the volumes");
+    people::PeopleMaskerSelection selection{&masker};
+    v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
     v("write_masks", write_masks, "write the people masks into masks/");
   }
   Status Validate() const;
@@ -86,7 +90,8 @@ struct RunConfig {
   /// depth/camera.txt (its intrinsics), for `hybridmap eval-depth`.
   bool write_depth = false;
   /// People masks used to depopulate depth before post-processing and fusion: "none",
-  /// "skeletons" (bounding volumes of the detected skeletons; needs people.detector), or
+  /// "skeletons" (people.masker on the detected skeletons: their bounding volumes by default;
+  /// needs people.detector), or
   /// "sequence" (the masks the sequence ships, frame-%06d.mask.png: the ground truth of
   /// synthetic sequences, i.e. a perfect masker, for evaluation).
   std::string people_masks = "none";
