@@ -29,7 +29,8 @@ struct PersonRoi {
 
 /// MediaPipe's rule on a COCO-17 person: centre at the mid-hip, side 2.5 x the distance from
 /// it to the farthest confident keypoint (x 1.15 for the top of the head), rotated so that the
-/// mid-shoulder lies straight above the mid-hip. Empty without confident hips and shoulders.
+/// mid-shoulder lies straight above the mid-hip (without confident shoulders: the mid-knee
+/// straight below, or else no rotation). Empty without confident hips.
 std::optional<PersonRoi> RoiFromCoco17(const Skeleton2d& person, double min_score);
 
 /// One person from BlazePose: 33 keypoints in image pixels with visibility scores, the metric
@@ -62,15 +63,24 @@ class BlazePose {
 /// - with a depth image (metres, the image's size): the median over the confident torso
 ///   keypoints (shoulders, hips) of the scale that puts them kTorsoSurfaceM behind the depth
 ///   measured at their pixels;
-/// - with `floor_known` (world z up, z = 0 the floor): the scale that stands the lowest foot
-///   point (heels, toes) 2 cm above the floor. Empty
+/// - with `floor_known` (world z up, z = 0 the floor) and a foot point (heels, toes) seen
+///   (confident and inside the image): the scale that stands the lowest foot point 2 cm above
+///   the floor;
+/// - with `floor_known` and no foot seen: the least-squares scale that puts the seen mid-hip and
+///   mid-shoulder at an adult's usual heights (0.98 m, 1.40 m);
+/// - else 1. With depth, each seen keypoint whose own depth (plus its part's joint depth below
+///   the surface) lies within 0.35 m of the scaled body's then moves halfway onto its ray at
+///   that depth. Empty
 /// when fewer than 4 keypoints reach `min_score` or the fit puts the person behind the camera.
 std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const PersonRoi& roi,
                                             const PinholeCamera& camera,
                                             const Rigid3d& world_from_camera, bool floor_known,
                                             const DepthImage* depth, double min_score);
 
-/// How far a torso joint lies behind the body surface seen at its pixel (m).
+/// How far a torso joint lies behind the body surface seen at its pixel (m), a head keypoint
+/// (the face's points are near its surface) and a limb joint.
 inline constexpr double kTorsoSurfaceM = 0.1;
+inline constexpr double kHeadSurfaceM = 0.03;
+inline constexpr double kLimbSurfaceM = 0.05;
 
 }  // namespace hybridmap::people

@@ -1,9 +1,9 @@
 hybridmap_module(server
-  SOURCES offline_run.cc map_outputs.cc mapping_server.cc detector_service.cc
-  DEPS hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
+  SOURCES offline_run.cc map_outputs.cc mapping_server.cc detector_service.cc skeleton_evaluation.cc
+  DEPS hybridmap::eval hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test
-  SOURCES pooled_queue_test.cc map_outputs_test.cc
+  SOURCES pooled_queue_test.cc map_outputs_test.cc skeleton_evaluation_test.cc
   DEPS hybridmap::server)
 
 hybridmap_test(detector_service_test

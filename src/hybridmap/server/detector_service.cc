@@ -220,6 +220,7 @@ void DetectorService::Serve(Connection* c) {
     in.camera = frame->color_camera;
     in.world_from_camera = frame->world_from_camera;
     in.floor_known = hello->gravity_aligned;
+    in.frame_index = frame->index, in.timestamp_s = frame->timestamp_s;
     if (frame->depth && frame->depth->width() == frame->color.width() &&
         frame->depth->height() == frame->color.height()) {
       in.depth = &*frame->depth;

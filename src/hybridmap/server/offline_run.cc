@@ -36,9 +36,10 @@ Status PictureOptions::Validate() const {
 
 Status PeopleRunOptions::Validate() const {
   if (detector != "none" && detector != "movenet" && detector != "movenet_blazepose" &&
-      detector != "remote") {
-    return InvalidArgumentError("people.detector = '" + detector +
-                                "' is not one of none, movenet, movenet_blazepose, remote");
+      detector != "ground_truth" && detector != "remote") {
+    return InvalidArgumentError(
+        "people.detector = '" + detector +
+        "' is not one of none, movenet, movenet_blazepose, ground_truth, remote");
   }
   HM_RETURN_IF_ERROR(detection.Validate());
   if (detector == "remote") HM_RETURN_IF_ERROR(remote.Validate().WithContext("people.remote"));
@@ -185,6 +186,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       in.camera = frame->color_camera;
       in.world_from_camera = frame->world_from_camera;
       in.floor_known = config.people.floor_known;
+      in.frame_index = frame->index, in.timestamp_s = frame->timestamp_s;
       if (depth.has_value() && depth->width() == frame->color.width() &&
           depth->height() == frame->color.height()) {
         in.depth = &*depth;
