@@ -2,8 +2,9 @@ hybridmap_module(depth
   SOURCES keyframes.cc plane_sweep.cc sgbm_stereo.cc postprocess.cc depth_metrics.cc
           depth_estimator.cc
   DEPS hybridmap::io hybridmap::core ${OpenCV_LIBS})
-# sqrt without errno lets the ZNCC loops vectorise (no other effect: inputs are never negative).
-target_compile_options(hybridmap_depth PRIVATE -fno-math-errno)
+# sqrt without errno and comparisons without floating-point traps let the sweep's loops (the
+# warp, ZNCC, SGM) vectorise; nothing here reads errno or floating-point exception flags.
+target_compile_options(hybridmap_depth PRIVATE -fno-math-errno -fno-trapping-math)
 
 hybridmap_test(depth_test
   SOURCES keyframes_test.cc plane_sweep_test.cc postprocess_test.cc depth_metrics_test.cc

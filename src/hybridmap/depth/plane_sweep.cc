@@ -14,6 +14,185 @@ constexpr int kGroupPlanes = 8;  // planes swept by one task (one cache line of 
 constexpr float kNoMatchCost = 1.0f;   // 1 - ZNCC for an uncorrelated (or unseen) match
 constexpr float kQuantScale = 100.0f;  // source costs are stored as uint8 cost * 100
 
+// The hot loops are compiled twice, for AVX2 and for the baseline, chosen at run time by the
+// CPU's features.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define HM_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define HM_VECTOR_CLONES
+#endif
+
+/// Warps one row: out[x] = source at the homography image of reference pixel (x, y), bilinear;
+/// valid[x] = whether that lies inside the source (in front of it). The homogeneous source
+/// point is (m0 x + c0, m1 x + c1, m2 x + c2).
+HM_VECTOR_CLONES
+void WarpRow(const float* __restrict src, int w, int h, float m0, float m1, float m2, float c0,
+             float c1, float c2, float* __restrict out, std::uint8_t* __restrict valid) {
+  const float max_u = static_cast<float>(w - 1), max_v = static_cast<float>(h - 1);
+  const float clamp_u = max_u - 1e-3f, clamp_v = max_v - 1e-3f;
+  for (int x = 0; x < w; ++x) {
+    const float xf = static_cast<float>(x);
+    const float hz = m2 * xf + c2;
+    const float iz = 1.0f / std::max(hz, 1e-6f);
+    const float u = (m0 * xf + c0) * iz, v = (m1 * xf + c1) * iz;
+    valid[x] = static_cast<std::uint8_t>((hz > 1e-6f) & (u >= 0.0f) & (v >= 0.0f) & (u <= max_u) &
+                                         (v <= max_v));
+    const float uc = std::min(std::max(u, 0.0f), clamp_u);
+    const float vc = std::min(std::max(v, 0.0f), clamp_v);
+    const int x0 = static_cast<int>(uc), y0 = static_cast<int>(vc);
+    const float fx = uc - static_cast<float>(x0), fy = vc - static_cast<float>(y0);
+    const int idx = y0 * w + x0;
+    const float p00 = src[idx], p01 = src[idx + 1], p10 = src[idx + w], p11 = src[idx + w + 1];
+    const float top = p00 + fx * (p01 - p00);
+    const float bottom = p10 + fx * (p11 - p10);
+    out[x] = top + fy * (bottom - top);
+  }
+}
+
+/// Column sums of w, w^2 and r w: add row `add` (warped, with reference row `ref_add`) and, when
+/// `sub` is not null, subtract row `sub` (with `ref_sub`).
+HM_VECTOR_CLONES
+void UpdateColumnSums(const float* __restrict add, const float* __restrict ref_add,
+                      const float* __restrict sub, const float* __restrict ref_sub, int w,
+                      float* __restrict sw, float* __restrict sww, float* __restrict srw) {
+  if (sub == nullptr) {
+    for (int x = 0; x < w; ++x) {
+      sw[x] += add[x];
+      sww[x] += add[x] * add[x];
+      srw[x] += add[x] * ref_add[x];
+    }
+    return;
+  }
+  for (int x = 0; x < w; ++x) {
+    sw[x] += add[x] - sub[x];
+    sww[x] += add[x] * add[x] - sub[x] * sub[x];
+    srw[x] += add[x] * ref_add[x] - sub[x] * ref_sub[x];
+  }
+}
+
+/// ZNCC cost (1 - ZNCC in [0, 2]; -1 where the source does not see the centre) of one row from
+/// the column sums, for x in [r, w - r); the other pixels get kNoMatchCost. `box` is scratch
+/// (3 w floats).
+HM_VECTOR_CLONES
+void ZnccRow(const float* __restrict sw, const float* __restrict sww, const float* __restrict srw,
+             const float* __restrict mean, const float* __restrict inv_std,
+             const std::uint8_t* __restrict valid, int w, int r, float inv_area,
+             float* __restrict box, float* __restrict cost) {
+  for (int x = 0; x < r; ++x) cost[x] = cost[w - 1 - x] = kNoMatchCost;
+  float* __restrict a = box;
+  float* __restrict b = box + w;
+  float* __restrict c = box + 2 * w;
+  for (int x = r; x < w - r; ++x) {
+    a[x] = sw[x - r];
+    b[x] = sww[x - r];
+    c[x] = srw[x - r];
+  }
+  for (int dx = -r + 1; dx <= r; ++dx) {
+    for (int x = r; x < w - r; ++x) {
+      a[x] += sw[x + dx];
+      b[x] += sww[x + dx];
+      c[x] += srw[x + dx];
+    }
+  }
+  for (int x = r; x < w - r; ++x) {
+    const float mw = a[x] * inv_area;
+    const float var_w = std::max(b[x] * inv_area - mw * mw, 0.0f);
+    const float cov = c[x] * inv_area - mean[x] * mw;
+    const float ncc = cov * inv_std[x] / std::sqrt(var_w + 1.0f);
+    const float c_val = std::min(std::max(1.0f - ncc, 0.0f), 2.0f);
+    cost[x] = valid[x] != 0 ? c_val : -1.0f;
+  }
+}
+
+/// The window offsets a census descriptor compares with its centre (at most 64): every pixel of
+/// the window for radius <= 3, every other pixel for larger radii.
+std::vector<std::pair<int, int>> CensusOffsets(int r) {
+  std::vector<std::pair<int, int>> offsets;
+  const int step = r <= 3 ? 1 : 2;
+  for (int dy = -r; dy <= r; dy += step) {
+    for (int dx = -r; dx <= r; dx += step) {
+      if (dx != 0 || dy != 0) offsets.emplace_back(dx, dy);
+    }
+  }
+  return offsets;
+}
+
+/// Census descriptors of row y of an image given by its row pointers rows[dy + r] (dy in
+/// [-r, r]), for x in [r, w - r).
+HM_VECTOR_CLONES
+void CensusRow(const float* const* rows, int w, int r, const std::pair<int, int>* offsets,
+               int num_offsets, std::uint64_t* __restrict desc) {
+  const float* __restrict centre = rows[r];
+  for (int x = r; x < w - r; ++x) desc[x] = 0;
+  for (int b = 0; b < num_offsets; ++b) {
+    const float* __restrict row = rows[offsets[b].second + r] + offsets[b].first;
+    const std::uint64_t bit = std::uint64_t{1} << b;
+    for (int x = r; x < w - r; ++x) desc[x] |= row[x] < centre[x] ? bit : 0;
+  }
+}
+
+/// Census cost (normalised Hamming distance * 2, so that an uncorrelated match costs about 1 as
+/// with ZNCC; -1 where the source does not see the centre) of one row.
+HM_VECTOR_CLONES
+void CensusCostRow(const std::uint64_t* __restrict desc, const std::uint64_t* __restrict ref,
+                   const std::uint8_t* __restrict valid, int w, int r, float scale,
+                   float* __restrict cost) {
+  for (int x = 0; x < r; ++x) cost[x] = cost[w - 1 - x] = kNoMatchCost;
+  for (int x = r; x < w - r; ++x) {
+    const float c_val = static_cast<float>(__builtin_popcountll(desc[x] ^ ref[x])) * scale;
+    cost[x] = valid[x] != 0 ? c_val : -1.0f;
+  }
+}
+
+/// Combines the sources' costs of one row: the mean of the best k among the sources that see
+/// the pixel (kNoMatchCost where none does). `scratch`: w floats.
+HM_VECTOR_CLONES
+void CombineRow(const float* __restrict costs, int s_count, int k_best, int w,
+                float* __restrict scratch, float* __restrict out) {
+  if (k_best >= s_count) {
+    // Every source counts: the mean over those that see the pixel.
+    float* __restrict count = scratch;
+    for (int x = 0; x < w; ++x) out[x] = count[x] = 0.0f;
+    for (int s = 0; s < s_count; ++s) {
+      const float* __restrict c = costs + static_cast<size_t>(s) * w;
+      for (int x = 0; x < w; ++x) {
+        out[x] += c[x] >= 0.0f ? c[x] : 0.0f;
+        count[x] += c[x] >= 0.0f ? 1.0f : 0.0f;
+      }
+    }
+    for (int x = 0; x < w; ++x)
+      out[x] = count[x] > 0.0f ? out[x] / std::max(count[x], 1.0f) : kNoMatchCost;
+  } else if (k_best == 1) {
+    // The best source alone: the minimum over those that see the pixel.
+    constexpr float kUnseen = 1e9f;
+    for (int x = 0; x < w; ++x) out[x] = kUnseen;
+    for (int s = 0; s < s_count; ++s) {
+      const float* __restrict c = costs + static_cast<size_t>(s) * w;
+      for (int x = 0; x < w; ++x) out[x] = std::min(out[x], c[x] >= 0.0f ? c[x] : kUnseen);
+    }
+    for (int x = 0; x < w; ++x) out[x] = out[x] < kUnseen ? out[x] : kNoMatchCost;
+  } else {
+    for (int x = 0; x < w; ++x) {
+      float best[8];
+      int m = 0;
+      for (int s = 0; s < s_count && s < 8; ++s) {
+        const float c_val = costs[s * w + x];
+        if (c_val < 0) continue;
+        int k = m++;
+        while (k > 0 && best[k - 1] > c_val) {
+          best[k] = best[k - 1];
+          --k;
+        }
+        best[k] = c_val;
+      }
+      float total = 0;
+      const int used = std::min(m, k_best);
+      for (int k = 0; k < used; ++k) total += best[k];
+      out[x] = used > 0 ? total / static_cast<float>(used) : kNoMatchCost;
+    }
+  }
+}
+
 /// out = box sum over (2r + 1)^2 of `in` for pixels at least r from the border (others 0).
 void BoxSum(const float* __restrict in, float* __restrict tmp, float* __restrict out, int w, int h,
             int r) {
@@ -28,12 +207,9 @@ void BoxSum(const float* __restrict in, float* __restrict tmp, float* __restrict
   }
   for (int y = 0; y < h; ++y) {
     float* o = out + static_cast<size_t>(y) * w;
-    if (y < r || y >= h - r) {
-      std::fill(o, o + w, 0.0f);
-      continue;
-    }
-    const float* t = tmp + static_cast<size_t>(y) * w;
     std::fill(o, o + w, 0.0f);
+    if (y < r || y >= h - r) continue;
+    const float* t = tmp + static_cast<size_t>(y) * w;
     for (int dx = -r; dx <= r; ++dx) {
       for (int x = r; x < w - r; ++x) o[x] += t[x + dx];
     }
@@ -41,9 +217,10 @@ void BoxSum(const float* __restrict in, float* __restrict tmp, float* __restrict
 }
 
 /// One step of a semi-global path: cur = c + min(prev, prev(d +- 1) + p1, min(prev) + p2)
-/// - min(prev). Returns min(cur).
-inline float PathStep(const float* c, const float* prev, float prev_min, float* cur, int n,
-                      float p1, float p2) {
+/// - min(prev); agg (if not null) += cur. Returns min(cur).
+HM_VECTOR_CLONES
+float PathStep(const float* __restrict c, const float* __restrict prev, float prev_min,
+               float* __restrict cur, float* __restrict agg, int n, float p1, float p2) {
   const float jump = prev_min + p2;
   cur[0] = c[0] + std::min(std::min(prev[0], prev[1] + p1), jump) - prev_min;
   for (int d = 1; d < n - 1; ++d) {
@@ -53,16 +230,24 @@ inline float PathStep(const float* c, const float* prev, float prev_min, float* 
   cur[n - 1] = c[n - 1] + std::min(std::min(prev[n - 1], prev[n - 2] + p1), jump) - prev_min;
   float m = cur[0];
   for (int d = 1; d < n; ++d) m = std::min(m, cur[d]);
+  if (agg != nullptr) {
+    for (int d = 0; d < n; ++d) agg[d] += cur[d];
+  }
   return m;
 }
 
 }  // namespace
 
 struct PlaneSweepStereo::GroupScratch {
-  std::vector<float> warped, ww, rw, tmp, sum_w, sum_ww, sum_rw;
-  std::vector<std::uint8_t> valid;
-  std::vector<float> source_cost;  // [source][pixel] for the current plane
-  std::vector<float> plane_cost;   // [plane in group][pixel]
+  // Per (plane in group j, source s): a ring of 2r + 2 warped rows with their validity, and the
+  // column sums (ZNCC) over the window's rows.
+  std::vector<float> ring;            // [j][s][ring row][w]
+  std::vector<std::uint8_t> valid;    // [j][s][ring row][w]
+  std::vector<float> column_sums;     // [j][s][3][w]
+  std::vector<float> source_cost;     // [s][w], the current row
+  std::vector<float> plane_cost;      // [w]
+  std::vector<std::uint64_t> census;  // [w]
+  std::vector<float> box;             // [3][w], ZNCC row sums
 };
 
 Status PlaneSweepOptions::Validate() const {
@@ -73,6 +258,18 @@ Status PlaneSweepOptions::Validate() const {
   if (!(min_depth_m > 0) || !(max_depth_m > min_depth_m)) {
     return InvalidArgumentError(fmt::format(
         "plane_sweep depth range [{}, {}] m must satisfy 0 < min < max", min_depth_m, max_depth_m));
+  }
+  if (cost != "zncc" && cost != "census") {
+    return InvalidArgumentError("plane_sweep.cost = '" + cost + "' must be zncc or census");
+  }
+  if (cost == "census" && window_radius_px > 7) {
+    return InvalidArgumentError(
+        fmt::format("plane_sweep.window_radius_px = {} must be at most 7 with the census cost",
+                    window_radius_px));
+  }
+  if (margin_exclusion < 0 || margin_exclusion >= num_planes / 2) {
+    return InvalidArgumentError(fmt::format(
+        "plane_sweep.margin_exclusion = {} must be in [0, num_planes / 2)", margin_exclusion));
   }
   if (window_radius_px < 1 || window_radius_px > 10) {
     return InvalidArgumentError(
@@ -102,7 +299,7 @@ Status PlaneSweepOptions::Validate() const {
 }
 
 PlaneSweepStereo::PlaneSweepStereo(const PlaneSweepOptions& options, ThreadPool* pool)
-    : options_(options), pool_(pool) {
+    : options_(options), pool_(pool), census_offsets_(CensusOffsets(options.window_radius_px)) {
   HM_CHECK(options_.Validate().ok()) << options_.Validate().ToString();
 }
 
@@ -124,21 +321,27 @@ void PlaneSweepStereo::Resize(int width, int height, int num_sources) {
   width_ = width;
   height_ = height;
   num_sources_ = num_sources;
+  const size_t w = width, ring_rows = 2 * options_.window_radius_px + 2;
+  const size_t streams = static_cast<size_t>(kGroupPlanes) * num_sources;
   ref_mean_.assign(n, 0.0f);
   ref_inv_std_.assign(n, 0.0f);
+  for (auto* v : {&ref_sq_, &ref_tmp_, &ref_sum_, &ref_sum_sq_}) v->assign(n, 0.0f);
+  ref_census_.assign(options_.cost == "census" ? n : 0, 0);
   cost_.assign(n * d, 0.0f);
   aggregated_.assign(options_.sgm_paths > 0 ? n * d : 0, 0.0f);
   source_cost_.assign(consistency ? num_sources * n * d : 0, 0);
-  path_prev_.assign(static_cast<size_t>(width) * d, 0.0f);
-  path_cur_.assign(static_cast<size_t>(width) * d, 0.0f);
-  path_min_.assign(width, 0.0f);
+  path_prev_.assign(w * d, 0.0f);
+  path_cur_.assign(w * d, 0.0f);
+  path_min_.assign(w, 0.0f);
   groups_.resize(num_groups);
   for (GroupScratch& g : groups_) {
-    for (auto* v : {&g.warped, &g.ww, &g.rw, &g.tmp, &g.sum_w, &g.sum_ww, &g.sum_rw})
-      v->assign(n, 0.0f);
-    g.valid.assign(n, 0);
-    g.source_cost.assign(num_sources * n, 0.0f);
-    g.plane_cost.assign(kGroupPlanes * n, 0.0f);
+    g.ring.assign(streams * ring_rows * w, 0.0f);
+    g.valid.assign(streams * ring_rows * w, 0);
+    g.column_sums.assign(streams * 3 * w, 0.0f);
+    g.source_cost.assign(num_sources * w, 0.0f);
+    g.plane_cost.assign(w, 0.0f);
+    g.census.assign(w, 0);
+    g.box.assign(3 * w, 0.0f);
   }
   a_.resize(num_sources);
   b_.resize(num_sources);
@@ -148,137 +351,105 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
                                   std::span<const StereoView> sources) {
   GroupScratch& g = groups_[group];
   const int w = width_, h = height_, r = options_.window_radius_px;
-  const size_t n = static_cast<size_t>(w) * h;
   const int num_planes = options_.num_planes, s_count = static_cast<int>(sources.size());
   const float inv_area = 1.0f / static_cast<float>((2 * r + 1) * (2 * r + 1));
   const int k_best = std::min(options_.best_k_sources, s_count);
   const bool consistency = options_.min_consistent_views > 0;
-  const float* ref = reference.grey->data();
+  const bool census = options_.cost == "census";
+  const int num_offsets = static_cast<int>(census_offsets_.size());
+  const float census_scale = census ? 2.0f / static_cast<float>(num_offsets) : 0.0f;
+  const size_t n = static_cast<size_t>(w) * h;
   const int first = group * kGroupPlanes, last = std::min(num_planes, first + kGroupPlanes);
-  for (int plane = first; plane < last; ++plane) {
-    const float rho = static_cast<float>(PlaneInverseDepth(plane));
-    for (int s = 0; s < s_count; ++s) {
-      const GreyImage& src = *sources[s].grey;
-      const Eigen::Matrix3f& a = a_[s];
-      const Eigen::Vector3f c = a.col(2) + rho * b_[s];
-      const float max_u = static_cast<float>(w - 1), max_v = static_cast<float>(h - 1);
-      // Warp the source onto the reference by the plane's homography (bilinear).
-      for (int y = 0; y < h; ++y) {
-        const float hy0 = a(0, 1) * y + c.x(), hy1 = a(1, 1) * y + c.y(), hy2 = a(2, 1) * y + c.z();
-        float* out = g.warped.data() + static_cast<size_t>(y) * w;
-        std::uint8_t* valid = g.valid.data() + static_cast<size_t>(y) * w;
-        for (int x = 0; x < w; ++x) {
-          const float hz = a(2, 0) * x + hy2;
-          const float iz = 1.0f / std::max(hz, 1e-6f);
-          const float u = (a(0, 0) * x + hy0) * iz, v = (a(1, 0) * x + hy1) * iz;
-          valid[x] = hz > 1e-6f && u >= 0.0f && v >= 0.0f && u <= max_u && v <= max_v;
-          const float uc = std::clamp(u, 0.0f, max_u - 1e-3f),
-                      vc = std::clamp(v, 0.0f, max_v - 1e-3f);
-          const int x0 = static_cast<int>(uc), y0 = static_cast<int>(vc);
-          const float fx = uc - x0, fy = vc - y0;
-          const float* p = src.Row(y0) + x0;
-          const float top = p[0] + fx * (p[1] - p[0]);
-          const float bottom = p[w] + fx * (p[w + 1] - p[w]);
-          out[x] = top + fy * (bottom - top);
-        }
-      }
-      {
-        const float* __restrict wp = g.warped.data();
-        const float* __restrict rp = ref;
-        float* __restrict ww = g.ww.data();
-        float* __restrict rw = g.rw.data();
-        for (size_t i = 0; i < n; ++i) {
-          ww[i] = wp[i] * wp[i];
-          rw[i] = wp[i] * rp[i];
-        }
-      }
-      BoxSum(g.warped.data(), g.tmp.data(), g.sum_w.data(), w, h, r);
-      BoxSum(g.ww.data(), g.tmp.data(), g.sum_ww.data(), w, h, r);
-      BoxSum(g.rw.data(), g.tmp.data(), g.sum_rw.data(), w, h, r);
-      {
-        float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        const float* __restrict sw = g.sum_w.data();
-        const float* __restrict sww = g.sum_ww.data();
-        const float* __restrict srw = g.sum_rw.data();
-        const float* __restrict mean = ref_mean_.data();
-        const float* __restrict inv_std = ref_inv_std_.data();
-        const std::uint8_t* __restrict valid = g.valid.data();
-        for (size_t i = 0; i < n; ++i) {
-          const float mw = sw[i] * inv_area;
-          const float var_w = std::max(sww[i] * inv_area - mw * mw, 0.0f);
-          const float cov = srw[i] * inv_area - mean[i] * mw;
-          const float ncc = cov * inv_std[i] / std::sqrt(var_w + 1.0f);
-          const float c_val = std::min(std::max(1.0f - ncc, 0.0f), 2.0f);
-          cost[i] = valid[i] != 0 ? c_val : -1.0f;  // -1: the source does not see this pixel
-        }
-      }
-    }
-    // Combine the sources: mean of the best k costs among the sources that see the pixel.
-    const int j = plane - first;
-    float* __restrict out = g.plane_cost.data() + static_cast<size_t>(j) * n;
-    if (k_best >= s_count) {
-      // Every source counts: the mean over the sources that see the pixel (vectorisable).
-      float* __restrict sum = g.tmp.data();
-      float* __restrict count = g.ww.data();
-      std::fill(sum, sum + n, 0.0f);
-      std::fill(count, count + n, 0.0f);
-      for (int s = 0; s < s_count; ++s) {
-        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        for (size_t i = 0; i < n; ++i) {
-          const bool seen = cost[i] >= 0.0f;
-          sum[i] += seen ? cost[i] : 0.0f;
-          count[i] += seen ? 1.0f : 0.0f;
-        }
-      }
-      for (size_t i = 0; i < n; ++i)
-        out[i] = count[i] > 0.0f ? sum[i] / std::max(count[i], 1.0f) : kNoMatchCost;
-    } else if (k_best == 1) {
-      // The best source alone: the minimum over the sources that see the pixel (vectorisable).
-      constexpr float kUnseen = 1e9f;
-      std::fill(out, out + n, kUnseen);
-      for (int s = 0; s < s_count; ++s) {
-        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        for (size_t i = 0; i < n; ++i)
-          out[i] = std::min(out[i], cost[i] >= 0.0f ? cost[i] : kUnseen);
-      }
-      for (size_t i = 0; i < n; ++i) out[i] = out[i] < kUnseen ? out[i] : kNoMatchCost;
-    } else {
-      for (size_t i = 0; i < n; ++i) {
-        float best[8];
-        int m = 0;
-        for (int s = 0; s < s_count && s < 8; ++s) {
-          const float c_val = g.source_cost[static_cast<size_t>(s) * n + i];
-          if (c_val < 0) continue;
-          int k = m++;
-          while (k > 0 && best[k - 1] > c_val) {
-            best[k] = best[k - 1];
-            --k;
-          }
-          best[k] = c_val;
-        }
-        float total = 0;
-        const int used = std::min(m, k_best);
-        for (int k = 0; k < used; ++k) total += best[k];
-        out[i] = used > 0 ? total / used : kNoMatchCost;
-      }
-    }
-    if (consistency) {
-      for (int s = 0; s < s_count; ++s) {
-        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        std::uint8_t* __restrict q =
-            source_cost_.data() + (static_cast<size_t>(s) * num_planes + plane) * n;
-        for (size_t i = 0; i < n; ++i) {
-          const float c_val = std::min(cost[i] * kQuantScale, 254.0f);
-          q[i] = cost[i] < 0 ? 255 : static_cast<std::uint8_t>(c_val);
+  const int count = last - first, ring_rows = 2 * r + 2;
+  const float* ref = reference.grey->data();
+  auto ring_row = [&](int j, int s, int y) {
+    return g.ring.data() + ((static_cast<size_t>(j) * s_count + s) * ring_rows + y % ring_rows) * w;
+  };
+  auto valid_row = [&](int j, int s, int y) {
+    return g.valid.data() +
+           ((static_cast<size_t>(j) * s_count + s) * ring_rows + y % ring_rows) * w;
+  };
+  auto sums = [&](int j, int s) {
+    return g.column_sums.data() + (static_cast<size_t>(j) * s_count + s) * 3 * w;
+  };
+  // Per plane and source, the homography's row terms: source point = m x + (a y + c).
+  auto warp = [&](int j, int s, int y) {
+    const float rho = static_cast<float>(PlaneInverseDepth(first + j));
+    const Eigen::Matrix3f& a = a_[s];
+    const Eigen::Vector3f c = a.col(2) + rho * b_[s];
+    const float yf = static_cast<float>(y);
+    WarpRow(sources[s].grey->data(), w, h, a(0, 0), a(1, 0), a(2, 0), a(0, 1) * yf + c.x(),
+            a(1, 1) * yf + c.y(), a(2, 1) * yf + c.z(), ring_row(j, s, y), valid_row(j, s, y));
+  };
+  // Rows without a full window: no match at any plane.
+  auto write_row = [&](int y, int j, const float* row) {
+    float* dst = cost_.data() + static_cast<size_t>(y) * w * num_planes + first + j;
+    for (int x = 0; x < w; ++x) dst[static_cast<size_t>(x) * num_planes] = row[x];
+  };
+  std::fill(g.plane_cost.begin(), g.plane_cost.end(), kNoMatchCost);
+  for (int y = 0; y < h; ++y) {
+    if (y >= r && y < h - r) continue;
+    for (int j = 0; j < count; ++j) {
+      write_row(y, j, g.plane_cost.data());
+      if (consistency) {
+        for (int s = 0; s < s_count; ++s) {
+          std::uint8_t* q = source_cost_.data() +
+                            (static_cast<size_t>(s) * num_planes + first + j) * n +
+                            static_cast<size_t>(y) * w;
+          std::fill(q, q + w, static_cast<std::uint8_t>(kNoMatchCost * kQuantScale));
         }
       }
     }
   }
-  // Transpose the group's planes into the [pixel][plane] volumes.
-  const int count = last - first;
-  for (size_t i = 0; i < n; ++i) {
-    float* dst = cost_.data() + i * num_planes + first;
-    for (int j = 0; j < count; ++j) dst[j] = g.plane_cost[static_cast<size_t>(j) * n + i];
+  const float* row_ptrs[2 * 10 + 1];
+  for (int y = r; y < h - r; ++y) {
+    for (int j = 0; j < count; ++j) {
+      for (int s = 0; s < s_count; ++s) {
+        float* cost_row = g.source_cost.data() + static_cast<size_t>(s) * w;
+        const std::uint8_t* centre_valid;
+        if (y == r) {
+          for (int yy = 0; yy <= 2 * r; ++yy) warp(j, s, yy);
+        } else {
+          warp(j, s, y + r);
+        }
+        centre_valid = valid_row(j, s, y);
+        if (census) {
+          for (int dy = -r; dy <= r; ++dy) row_ptrs[dy + r] = ring_row(j, s, y + dy);
+          CensusRow(row_ptrs, w, r, census_offsets_.data(), num_offsets, g.census.data());
+          CensusCostRow(g.census.data(), ref_census_.data() + static_cast<size_t>(y) * w,
+                        centre_valid, w, r, census_scale, cost_row);
+        } else {
+          float* sw = sums(j, s);
+          float* sww = sw + w;
+          float* srw = sww + w;
+          if (y == r) {
+            std::fill(sw, sw + 3 * w, 0.0f);
+            for (int yy = 0; yy <= 2 * r; ++yy) {
+              UpdateColumnSums(ring_row(j, s, yy), ref + static_cast<size_t>(yy) * w, nullptr,
+                               nullptr, w, sw, sww, srw);
+            }
+          } else {
+            UpdateColumnSums(ring_row(j, s, y + r), ref + static_cast<size_t>(y + r) * w,
+                             ring_row(j, s, y - r - 1), ref + static_cast<size_t>(y - r - 1) * w, w,
+                             sw, sww, srw);
+          }
+          ZnccRow(sw, sww, srw, ref_mean_.data() + static_cast<size_t>(y) * w,
+                  ref_inv_std_.data() + static_cast<size_t>(y) * w, centre_valid, w, r, inv_area,
+                  g.box.data(), cost_row);
+        }
+        if (consistency) {
+          std::uint8_t* q = source_cost_.data() +
+                            (static_cast<size_t>(s) * num_planes + first + j) * n +
+                            static_cast<size_t>(y) * w;
+          for (int x = 0; x < w; ++x) {
+            const float c_val = std::min(cost_row[x] * kQuantScale, 254.0f);
+            q[x] = cost_row[x] < 0 ? 255 : static_cast<std::uint8_t>(c_val);
+          }
+        }
+      }
+      CombineRow(g.source_cost.data(), s_count, k_best, w, g.box.data(), g.plane_cost.data());
+      write_row(y, j, g.plane_cost.data());
+    }
   }
 }
 
@@ -308,13 +479,9 @@ void PlaneSweepStereo::Aggregate() {
         for (int k = 0; k < d; ++k) agg[k] = dir == 0 ? prev[k] : agg[k] + prev[k];
         for (int x = x_start + step; x >= 0 && x < w; x += step) {
           p = (static_cast<size_t>(y) * w + x) * d;
-          prev_min = PathStep(cost_.data() + p, prev, prev_min, cur, d, p1, p2);
           agg = aggregated_.data() + p;
-          if (dir == 0) {
-            std::copy(cur, cur + d, agg);
-          } else {
-            for (int k = 0; k < d; ++k) agg[k] += cur[k];
-          }
+          if (dir == 0) std::fill(agg, agg + d, 0.0f);
+          prev_min = PathStep(cost_.data() + p, prev, prev_min, cur, agg, d, p1, p2);
           std::swap(prev, cur);
         }
       }
@@ -341,9 +508,8 @@ void PlaneSweepStereo::Aggregate() {
           const size_t p = (static_cast<size_t>(y) * w + x) * d;
           float* prev = prev_row + static_cast<size_t>(x) * d;
           float* cur = cur_row + static_cast<size_t>(x) * d;
-          mins[x] = PathStep(cost_.data() + p, prev, mins[x], cur, d, p1, p2);
-          float* agg = aggregated_.data() + p;
-          for (int k = 0; k < d; ++k) agg[k] += cur[k];
+          mins[x] =
+              PathStep(cost_.data() + p, prev, mins[x], cur, aggregated_.data() + p, d, p1, p2);
           std::copy(cur, cur + d, prev);
         }
       }
@@ -359,6 +525,7 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
   const float paths = static_cast<float>(std::max(options_.sgm_paths, 1));
   const int need_views = std::min(options_.min_consistent_views, num_sources);
   const int q_max = static_cast<int>(options_.consistency_max_cost * kQuantScale);
+  const int exclusion = options_.margin_exclusion > 0 ? options_.margin_exclusion : (d + 63) / 64;
   const float min_inv_std = options_.min_texture_std > 0
                                 ? 1.0f / static_cast<float>(options_.min_texture_std)
                                 : std::numeric_limits<float>::infinity();
@@ -376,7 +543,7 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
       if (best == 0 || best == d - 1) continue;  // at the end of the range: unreliable
       float second = std::numeric_limits<float>::infinity();
       for (int k = 0; k < d; ++k)
-        if (std::abs(k - best) > 1) second = std::min(second, a[k]);
+        if (std::abs(k - best) > exclusion) second = std::min(second, a[k]);
       const float margin = (second - a[best]) / paths;
       const float match = cost_[i * d + best];
       if (margin < options_.min_margin || match > options_.max_matching_cost) continue;
@@ -440,20 +607,27 @@ Status PlaneSweepStereo::Compute(const StereoView& reference, std::span<const St
     a_[s] = (k * source_from_ref.RotationMatrix() * k_ref_inv).cast<float>();
     b_[s] = (k * source_from_ref.translation()).cast<float>();
   }
-  // Reference window statistics.
+  // Reference window statistics (and census descriptors).
   {
-    GroupScratch& g = groups_[0];
     const size_t n = static_cast<size_t>(w) * h;
     const float* ref = reference.grey->data();
-    for (size_t i = 0; i < n; ++i) g.ww[i] = ref[i] * ref[i];
-    BoxSum(ref, g.tmp.data(), g.sum_w.data(), w, h, r);
-    BoxSum(g.ww.data(), g.tmp.data(), g.sum_ww.data(), w, h, r);
+    for (size_t i = 0; i < n; ++i) ref_sq_[i] = ref[i] * ref[i];
+    BoxSum(ref, ref_tmp_.data(), ref_sum_.data(), w, h, r);
+    BoxSum(ref_sq_.data(), ref_tmp_.data(), ref_sum_sq_.data(), w, h, r);
     const float inv_area = 1.0f / static_cast<float>((2 * r + 1) * (2 * r + 1));
     for (size_t i = 0; i < n; ++i) {
-      const float m = g.sum_w[i] * inv_area;
-      const float var = std::max(g.sum_ww[i] * inv_area - m * m, 0.0f);
+      const float m = ref_sum_[i] * inv_area;
+      const float var = std::max(ref_sum_sq_[i] * inv_area - m * m, 0.0f);
       ref_mean_[i] = m;
       ref_inv_std_[i] = 1.0f / std::sqrt(var + 1.0f);
+    }
+    if (options_.cost == "census") {
+      const float* rows[2 * 10 + 1];
+      for (int y = r; y < h - r; ++y) {
+        for (int dy = -r; dy <= r; ++dy) rows[dy + r] = reference.grey->Row(y + dy);
+        CensusRow(rows, w, r, census_offsets_.data(), static_cast<int>(census_offsets_.size()),
+                  ref_census_.data() + static_cast<size_t>(y) * w);
+      }
     }
   }
   const int num_groups = static_cast<int>(groups_.size());

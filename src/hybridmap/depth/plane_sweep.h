@@ -1,13 +1,18 @@
 #pragma once
 /// Plane-sweep multi-view stereo from known poses, on the CPU: fronto-parallel planes spaced
-/// uniformly in inverse depth, a ZNCC cost over a square window between the reference image and
-/// each source image warped by the plane's homography, a robust combination over the sources
-/// (the mean of the best k, so that a source in which the point is occluded is outvoted),
-/// semi-global aggregation along 4 paths, winner-takes-all with parabolic sub-pixel refinement,
-/// and a per-pixel confidence with a multi-view consistency check.
+/// uniformly in inverse depth, a ZNCC or census cost over a square window between the reference
+/// image and each source image warped by the plane's homography, a robust combination over the
+/// sources (the mean of the best k, so that a source in which the point is occluded is
+/// outvoted), semi-global aggregation along 4 or 8 paths, winner-takes-all with parabolic
+/// sub-pixel refinement, and a per-pixel confidence with a multi-view consistency check.
+/// The sweep streams rows (a ring of warped rows and running column sums per plane and source),
+/// so that its working set stays in the cache; its loops are compiled for AVX2 and for the
+/// baseline and chosen at run time.
 
 #include <cstdint>
 #include <span>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "hybridmap/core/camera.h"
@@ -26,13 +31,19 @@ struct PlaneSweepOptions {
   /// HoloLens baselines, and indoors hardly anything is seen nearer (measured: docs/evaluation.md).
   double min_depth_m = 0.5;
   double max_depth_m = 5.0;
-  /// ZNCC window: (2 r + 1)^2 pixels.
+  /// Matching cost: "zncc" (1 - ZNCC in [0, 2]) or "census" (the Hamming distance of census
+  /// descriptors over the window, normalised to [0, 2] so that an uncorrelated match costs about
+  /// 1 as with ZNCC; the thresholds below apply on that scale).
+  std::string cost = "zncc";
+  /// Matching window: (2 r + 1)^2 pixels (census: every pixel up to r = 3, every other one for
+  /// r in [4, 7]).
   int window_radius_px = 3;
   /// Per plane and pixel, the cost is the mean of the best k source costs (occlusion robust).
   /// 1 (the best source alone) measured better than 2 on the HoloLens sequence: same accuracy,
   /// completeness 0.129 -> 0.115 m (docs/evaluation.md).
   int best_k_sources = 1;
-  /// Semi-global aggregation: 0 (off) or 4 paths; penalties on the 1 - ZNCC scale.
+  /// Semi-global aggregation: 0 (off) or 4 paths (horizontal and vertical); penalties on the
+  /// cost scale.
   int sgm_paths = 4;
   double sgm_p1 = 0.3;
   double sgm_p2 = 3.0;
@@ -40,9 +51,11 @@ struct PlaneSweepOptions {
   /// A pixel is kept when its matching cost (1 - ZNCC, mean of the best k) at the chosen depth
   /// is at most this (2 keeps all) ...
   double max_matching_cost = 0.5;
-  /// ... its aggregated cost beats every hypothesis more than one plane away by this margin
-  /// (per path; 0 keeps all) ...
+  /// ... its aggregated cost beats every hypothesis more than `margin_exclusion` planes away by
+  /// this margin (per path; 0 keeps all; exclusion 0 = num_planes / 64 rounded up, the same
+  /// inverse-depth span as one plane of 64) ...
   double min_margin = 0.1;
+  int margin_exclusion = 0;
   /// ... at least this many sources (capped at their number) agree, each with a cost of at most
   /// consistency_max_cost at the chosen plane (0 = no consistency check) ...
   /// (Default 1: with best_k_sources 1 the best source must agree, which max_matching_cost
@@ -58,7 +71,8 @@ struct PlaneSweepOptions {
     v("num_planes", num_planes, "depth hypotheses, uniform in inverse depth");
     v("min_depth_m", min_depth_m, "nearest hypothesis (m)");
     v("max_depth_m", max_depth_m, "farthest hypothesis (m)");
-    v("window_radius_px", window_radius_px, "ZNCC window radius (pixels)");
+    v("cost", cost, "matching cost: zncc or census");
+    v("window_radius_px", window_radius_px, "matching window radius (pixels)");
     v("best_k_sources", best_k_sources, "cost = mean of the best k source costs");
     v("sgm_paths", sgm_paths, "semi-global aggregation paths: 0 or 4");
     v("sgm_p1", sgm_p1, "SGM penalty for a one-plane step (1 - ZNCC scale)");
@@ -66,6 +80,8 @@ struct PlaneSweepOptions {
     v("subpixel", subpixel, "parabolic sub-plane refinement");
     v("max_matching_cost", max_matching_cost, "keep pixels with 1 - ZNCC at most this (2: all)");
     v("min_margin", min_margin, "keep pixels whose aggregated cost margin is at least this");
+    v("margin_exclusion", margin_exclusion,
+      "planes around the best left out of the margin (0 = num_planes / 64)");
     v("min_consistent_views", min_consistent_views,
       "sources that must agree (cost <= consistency_max_cost); 0 = off");
     v("consistency_max_cost", consistency_max_cost, "a source agrees at this cost or less");
@@ -113,11 +129,14 @@ class PlaneSweepStereo {
   ThreadPool* pool_;
   int width_ = 0, height_ = 0, num_sources_ = 0;
   std::vector<float> ref_mean_, ref_inv_std_;  // per pixel, over the window
-  std::vector<float> cost_;                    // [pixel][plane], matching cost
-  std::vector<float> aggregated_;              // [pixel][plane]
-  std::vector<std::uint8_t> source_cost_;      // [source][pixel][plane], cost * 100
-  std::vector<float> path_prev_, path_cur_;    // SGM rows, width x planes each
-  std::vector<float> path_min_;                // SGM: minimum of path_prev_ per column
+  std::vector<std::uint64_t> ref_census_;      // per pixel (census cost)
+  std::vector<std::pair<int, int>> census_offsets_;
+  std::vector<float> ref_sq_, ref_tmp_, ref_sum_, ref_sum_sq_;  // reference statistics scratch
+  std::vector<float> cost_;                                     // [pixel][plane], matching cost
+  std::vector<float> aggregated_;                               // [pixel][plane]
+  std::vector<std::uint8_t> source_cost_;    // [source][pixel][plane], cost * 100
+  std::vector<float> path_prev_, path_cur_;  // SGM rows, width x planes each
+  std::vector<float> path_min_;              // SGM: minimum of path_prev_ per column
   std::vector<GroupScratch> groups_;
   // Per-source homography pieces (per frame): h = A (x, y, 1) + rho b.
   std::vector<Eigen::Matrix3f> a_;
