@@ -13,6 +13,9 @@ namespace {
 constexpr int kGroupPlanes = 8;  // planes swept by one task (one cache line of costs per pixel)
 constexpr float kNoMatchCost = 1.0f;   // 1 - ZNCC for an uncorrelated (or unseen) match
 constexpr float kQuantScale = 100.0f;  // source costs are stored as uint8 cost * 100
+// The cost volumes are fixed point, cost * kCostScale in uint16 (a cost in [0, 2] is at most 200,
+// a path value at most 200 + p2, the sum of 4 paths well within 16 bits for p2 <= 50).
+constexpr float kCostScale = 100.0f;
 
 // The hot loops are compiled twice, for AVX2 and for the baseline, chosen at run time by the
 // CPU's features.
@@ -216,22 +219,28 @@ void BoxSum(const float* __restrict in, float* __restrict tmp, float* __restrict
   }
 }
 
-/// One step of a semi-global path: cur = c + min(prev, prev(d +- 1) + p1, min(prev) + p2)
-/// - min(prev); agg (if not null) += cur. Returns min(cur).
+inline std::uint16_t Min16(std::uint16_t a, std::uint16_t b) { return a < b ? a : b; }
+
+/// One step of a semi-global path on fixed-point costs: cur = c + min(prev, prev(d +- 1) + p1,
+/// min(prev) + p2) - min(prev); agg (if not null) += cur. Returns min(cur).
 HM_VECTOR_CLONES
-float PathStep(const float* __restrict c, const float* __restrict prev, float prev_min,
-               float* __restrict cur, float* __restrict agg, int n, float p1, float p2) {
-  const float jump = prev_min + p2;
-  cur[0] = c[0] + std::min(std::min(prev[0], prev[1] + p1), jump) - prev_min;
+std::uint16_t PathStep(const std::uint16_t* __restrict c, const std::uint16_t* __restrict prev,
+                       std::uint16_t prev_min, std::uint16_t* __restrict cur,
+                       std::uint16_t* __restrict agg, int n, std::uint16_t p1, std::uint16_t p2) {
+  using U = std::uint16_t;
+  const U jump = static_cast<U>(prev_min + p2);
+  cur[0] =
+      static_cast<U>(c[0] + Min16(Min16(prev[0], static_cast<U>(prev[1] + p1)), jump) - prev_min);
   for (int d = 1; d < n - 1; ++d) {
-    const float step = std::min(prev[d - 1], prev[d + 1]) + p1;
-    cur[d] = c[d] + std::min(std::min(prev[d], step), jump) - prev_min;
+    const U step = static_cast<U>(Min16(prev[d - 1], prev[d + 1]) + p1);
+    cur[d] = static_cast<U>(c[d] + Min16(Min16(prev[d], step), jump) - prev_min);
   }
-  cur[n - 1] = c[n - 1] + std::min(std::min(prev[n - 1], prev[n - 2] + p1), jump) - prev_min;
-  float m = cur[0];
-  for (int d = 1; d < n; ++d) m = std::min(m, cur[d]);
+  cur[n - 1] = static_cast<U>(
+      c[n - 1] + Min16(Min16(prev[n - 1], static_cast<U>(prev[n - 2] + p1)), jump) - prev_min);
+  U m = cur[0];
+  for (int d = 1; d < n; ++d) m = Min16(m, cur[d]);
   if (agg != nullptr) {
-    for (int d = 0; d < n; ++d) agg[d] += cur[d];
+    for (int d = 0; d < n; ++d) agg[d] = static_cast<U>(agg[d] + cur[d]);
   }
   return m;
 }
@@ -283,9 +292,9 @@ Status PlaneSweepOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("plane_sweep.sgm_paths = {} must be 0 or 4", sgm_paths));
   }
-  if (!(sgm_p1 >= 0) || !(sgm_p2 >= sgm_p1)) {
-    return InvalidArgumentError(
-        fmt::format("plane_sweep.sgm_p1 = {}, sgm_p2 = {}: need 0 <= p1 <= p2", sgm_p1, sgm_p2));
+  if (!(sgm_p1 >= 0) || !(sgm_p2 >= sgm_p1) || !(sgm_p2 <= 50)) {
+    return InvalidArgumentError(fmt::format(
+        "plane_sweep.sgm_p1 = {}, sgm_p2 = {}: need 0 <= p1 <= p2 <= 50", sgm_p1, sgm_p2));
   }
   if (!(max_matching_cost >= 0) || !(min_margin >= 0) || min_consistent_views < 0 ||
       !(consistency_max_cost >= 0 && consistency_max_cost <= 2.5) || !(min_texture_std >= 0)) {
@@ -327,12 +336,12 @@ void PlaneSweepStereo::Resize(int width, int height, int num_sources) {
   ref_inv_std_.assign(n, 0.0f);
   for (auto* v : {&ref_sq_, &ref_tmp_, &ref_sum_, &ref_sum_sq_}) v->assign(n, 0.0f);
   ref_census_.assign(options_.cost == "census" ? n : 0, 0);
-  cost_.assign(n * d, 0.0f);
-  aggregated_.assign(options_.sgm_paths > 0 ? n * d : 0, 0.0f);
+  cost_.assign(n * d, 0);
+  aggregated_.assign(options_.sgm_paths > 0 ? n * d : 0, 0);
   source_cost_.assign(consistency ? num_sources * n * d : 0, 0);
-  path_prev_.assign(w * d, 0.0f);
-  path_cur_.assign(w * d, 0.0f);
-  path_min_.assign(w, 0.0f);
+  path_prev_.assign(w * d, 0);
+  path_cur_.assign(w * d, 0);
+  path_min_.assign(w, 0);
   groups_.resize(num_groups);
   for (GroupScratch& g : groups_) {
     g.ring.assign(streams * ring_rows * w, 0.0f);
@@ -383,8 +392,11 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
   };
   // Rows without a full window: no match at any plane.
   auto write_row = [&](int y, int j, const float* row) {
-    float* dst = cost_.data() + static_cast<size_t>(y) * w * num_planes + first + j;
-    for (int x = 0; x < w; ++x) dst[static_cast<size_t>(x) * num_planes] = row[x];
+    std::uint16_t* dst = cost_.data() + static_cast<size_t>(y) * w * num_planes + first + j;
+    for (int x = 0; x < w; ++x) {
+      dst[static_cast<size_t>(x) * num_planes] =
+          static_cast<std::uint16_t>(row[x] * kCostScale + 0.5f);
+    }
   };
   std::fill(g.plane_cost.begin(), g.plane_cost.end(), kNoMatchCost);
   for (int y = 0; y < h; ++y) {
@@ -454,8 +466,10 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
 }
 
 void PlaneSweepStereo::Aggregate() {
+  using Cost = std::uint16_t;
   const int w = width_, h = height_, d = options_.num_planes;
-  const float p1 = static_cast<float>(options_.sgm_p1), p2 = static_cast<float>(options_.sgm_p2);
+  const Cost p1 = static_cast<Cost>(std::lround(options_.sgm_p1 * kCostScale));
+  const Cost p2 = static_cast<Cost>(std::lround(options_.sgm_p2 * kCostScale));
   auto parallel = [this](int count, const std::function<void(int, int)>& body) {
     if (pool_ != nullptr) {
       pool_->ParallelFor(count, body);
@@ -465,22 +479,23 @@ void PlaneSweepStereo::Aggregate() {
   };
   // Horizontal paths, one row per task: left to right writes, right to left adds.
   parallel(h, [&](int y0, int y1) {
-    float prev_buf[1024], cur_buf[1024];
+    Cost prev_buf[1024], cur_buf[1024];
     for (int y = y0; y < y1; ++y) {
       for (int dir = 0; dir < 2; ++dir) {
-        float* prev = prev_buf;
-        float* cur = cur_buf;
+        Cost* prev = prev_buf;
+        Cost* cur = cur_buf;
         const int x_start = dir == 0 ? 0 : w - 1, step = dir == 0 ? 1 : -1;
         size_t p = (static_cast<size_t>(y) * w + x_start) * d;
-        const float* c = cost_.data() + p;
+        const Cost* c = cost_.data() + p;
         std::copy(c, c + d, prev);
-        float prev_min = *std::min_element(prev, prev + d);
-        float* agg = aggregated_.data() + p;
-        for (int k = 0; k < d; ++k) agg[k] = dir == 0 ? prev[k] : agg[k] + prev[k];
+        Cost prev_min = *std::min_element(prev, prev + d);
+        Cost* agg = aggregated_.data() + p;
+        for (int k = 0; k < d; ++k)
+          agg[k] = static_cast<Cost>(dir == 0 ? prev[k] : agg[k] + prev[k]);
         for (int x = x_start + step; x >= 0 && x < w; x += step) {
           p = (static_cast<size_t>(y) * w + x) * d;
           agg = aggregated_.data() + p;
-          if (dir == 0) std::fill(agg, agg + d, 0.0f);
+          if (dir == 0) std::fill(agg, agg + d, Cost{0});
           prev_min = PathStep(cost_.data() + p, prev, prev_min, cur, agg, d, p1, p2);
           std::swap(prev, cur);
         }
@@ -490,24 +505,25 @@ void PlaneSweepStereo::Aggregate() {
   // Vertical paths, column bands per task, top to bottom then bottom to top.
   const int band = 8, bands = (w + band - 1) / band;
   parallel(bands, [&](int b0, int b1) {
-    float* mins = path_min_.data();
+    Cost* mins = path_min_.data();
     for (int dir = 0; dir < 2; ++dir) {
       const int x0 = b0 * band, x1 = std::min(w, b1 * band);
       const int y_start = dir == 0 ? 0 : h - 1, step = dir == 0 ? 1 : -1;
-      float* prev_row = path_prev_.data();
-      float* cur_row = path_cur_.data();
+      Cost* prev_row = path_prev_.data();
+      Cost* cur_row = path_cur_.data();
       for (int x = x0; x < x1; ++x) {
         const size_t p = (static_cast<size_t>(y_start) * w + x) * d;
-        float* prev = prev_row + static_cast<size_t>(x) * d;
+        Cost* prev = prev_row + static_cast<size_t>(x) * d;
         std::copy(cost_.data() + p, cost_.data() + p + d, prev);
         mins[x] = *std::min_element(prev, prev + d);
-        for (int k = 0; k < d; ++k) aggregated_[p + k] += prev[k];
+        for (int k = 0; k < d; ++k)
+          aggregated_[p + k] = static_cast<Cost>(aggregated_[p + k] + prev[k]);
       }
       for (int y = y_start + step; y >= 0 && y < h; y += step) {
         for (int x = x0; x < x1; ++x) {
           const size_t p = (static_cast<size_t>(y) * w + x) * d;
-          float* prev = prev_row + static_cast<size_t>(x) * d;
-          float* cur = cur_row + static_cast<size_t>(x) * d;
+          Cost* prev = prev_row + static_cast<size_t>(x) * d;
+          Cost* cur = cur_row + static_cast<size_t>(x) * d;
           mins[x] =
               PathStep(cost_.data() + p, prev, mins[x], cur, aggregated_.data() + p, d, p1, p2);
           std::copy(cur, cur + d, prev);
@@ -521,8 +537,9 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
                                    Image<float>* confidence) const {
   const int w = width_, h = height_, d = options_.num_planes, r = options_.window_radius_px;
   const size_t n = static_cast<size_t>(w) * h;
-  const float* volume = options_.sgm_paths > 0 ? aggregated_.data() : cost_.data();
-  const float paths = static_cast<float>(std::max(options_.sgm_paths, 1));
+  const std::uint16_t* volume = options_.sgm_paths > 0 ? aggregated_.data() : cost_.data();
+  const float margin_scale =
+      1.0f / (static_cast<float>(std::max(options_.sgm_paths, 1)) * kCostScale);
   const int need_views = std::min(options_.min_consistent_views, num_sources);
   const int q_max = static_cast<int>(options_.consistency_max_cost * kQuantScale);
   const int exclusion = options_.margin_exclusion > 0 ? options_.margin_exclusion : (d + 63) / 64;
@@ -536,16 +553,16 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
       if (x < r || y < r || x >= w - r || y >= h - r) continue;
       const size_t i = static_cast<size_t>(y) * w + x;
       if (!(ref_inv_std_[i] <= min_inv_std)) continue;  // textureless
-      const float* a = volume + i * d;
+      const std::uint16_t* a = volume + i * d;
       int best = 0;
       for (int k = 1; k < d; ++k)
         if (a[k] < a[best]) best = k;
       if (best == 0 || best == d - 1) continue;  // at the end of the range: unreliable
-      float second = std::numeric_limits<float>::infinity();
+      int second = std::numeric_limits<int>::max();
       for (int k = 0; k < d; ++k)
-        if (std::abs(k - best) > exclusion) second = std::min(second, a[k]);
-      const float margin = (second - a[best]) / paths;
-      const float match = cost_[i * d + best];
+        if (std::abs(k - best) > exclusion) second = std::min<int>(second, a[k]);
+      const float margin = static_cast<float>(second - a[best]) * margin_scale;
+      const float match = static_cast<float>(cost_[i * d + best]) / kCostScale;
       if (margin < options_.min_margin || match > options_.max_matching_cost) continue;
       if (need_views > 0) {
         int agree = 0;
@@ -555,8 +572,10 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
       }
       double offset = 0;
       if (options_.subpixel) {
-        const double denom = a[best - 1] - 2.0 * a[best] + a[best + 1];
-        if (denom > 1e-9) offset = std::clamp(0.5 * (a[best - 1] - a[best + 1]) / denom, -0.5, 0.5);
+        const double denom = static_cast<double>(a[best - 1]) - 2.0 * a[best] + a[best + 1];
+        if (denom > 1e-9)
+          offset =
+              std::clamp(0.5 * (static_cast<double>(a[best - 1]) - a[best + 1]) / denom, -0.5, 0.5);
       }
       (*depth)(x, y) = static_cast<float>(1.0 / PlaneInverseDepth(best + offset));
       (*confidence)(x, y) = std::clamp(1.0f - match, 0.0f, 1.0f);

@@ -132,11 +132,12 @@ class PlaneSweepStereo {
   std::vector<std::uint64_t> ref_census_;      // per pixel (census cost)
   std::vector<std::pair<int, int>> census_offsets_;
   std::vector<float> ref_sq_, ref_tmp_, ref_sum_, ref_sum_sq_;  // reference statistics scratch
-  std::vector<float> cost_;                                     // [pixel][plane], matching cost
-  std::vector<float> aggregated_;                               // [pixel][plane]
-  std::vector<std::uint8_t> source_cost_;    // [source][pixel][plane], cost * 100
-  std::vector<float> path_prev_, path_cur_;  // SGM rows, width x planes each
-  std::vector<float> path_min_;              // SGM: minimum of path_prev_ per column
+  // Fixed point: cost * 100 (see plane_sweep.cc).
+  std::vector<std::uint16_t> cost_;                  // [pixel][plane], matching cost
+  std::vector<std::uint16_t> aggregated_;            // [pixel][plane]
+  std::vector<std::uint8_t> source_cost_;            // [source][pixel][plane], cost * 100
+  std::vector<std::uint16_t> path_prev_, path_cur_;  // SGM rows, width x planes each
+  std::vector<std::uint16_t> path_min_;              // SGM: minimum of path_prev_ per column
   std::vector<GroupScratch> groups_;
   // Per-source homography pieces (per frame): h = A (x, y, 1) + rho b.
   std::vector<Eigen::Matrix3f> a_;
