@@ -24,6 +24,13 @@ Status DepthEstimatorOptions::Validate() const {
                     "num_sources]",
                     num_sources, min_sources));
   }
+  if (geometric_views < 0 || geometric_views > 32 || geometric_min_consistent < 1 ||
+      !(geometric_max_relative_difference > 0 && geometric_max_relative_difference < 1)) {
+    return InvalidArgumentError(fmt::format(
+        "mvs.geometric_views = {} must be in [0, 32], geometric_min_consistent = {} >= 1 and "
+        "geometric_max_relative_difference = {} in (0, 1)",
+        geometric_views, geometric_min_consistent, geometric_max_relative_difference));
+  }
   HM_RETURN_IF_ERROR(keyframes.Validate());
   HM_RETURN_IF_ERROR(plane_sweep.Validate());
   return sgbm.Validate();
@@ -88,6 +95,15 @@ class KeyframeMvsEstimator final : public DepthEstimator {
         HM_RETURN_IF_ERROR(sweep_->Compute(reference, sources_, &depth_, &confidence_));
         e.depth = depth_;
         e.confidence = confidence_;
+        if (options_.geometric_views > 0) {
+          checked_.clear();
+          for (int i : keyframes_.SelectBest(frame.world_from_camera, options_.geometric_views))
+            checked_.push_back(&keyframes_.keyframes()[i]);
+          FilterByKeyframeDepths(camera, frame.world_from_camera, checked_,
+                                 options_.geometric_max_relative_difference,
+                                 options_.geometric_min_consistent,
+                                 !options_.geometric_drop_unchecked, &e.depth, &e.confidence);
+        }
         result = std::move(e);
       } else {
         // The best keyframe that rectifies usefully.
@@ -101,7 +117,13 @@ class KeyframeMvsEstimator final : public DepthEstimator {
         }
       }
     }
-    keyframes_.MaybeAdd(frame.index, frame.world_from_camera, camera, std::move(grey));
+    // A new keyframe keeps its raw estimate (before the geometric check) for later checks.
+    if (keyframes_.IsNewKeyframe(frame.world_from_camera)) {
+      keyframes_.MaybeAdd(frame.index, frame.world_from_camera, camera, std::move(grey),
+                          options_.geometric_views > 0 && sweep_ != nullptr && result.has_value()
+                              ? DepthImage(depth_)
+                              : DepthImage());
+    }
     return result;
   }
 
@@ -111,6 +133,7 @@ class KeyframeMvsEstimator final : public DepthEstimator {
   std::unique_ptr<PlaneSweepStereo> sweep_;
   std::unique_ptr<SgbmStereo> sgbm_;
   std::vector<StereoView> sources_;
+  std::vector<const Keyframe*> checked_;
   DepthImage depth_;
   Image<float> confidence_;
 };

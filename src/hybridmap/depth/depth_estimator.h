@@ -32,6 +32,15 @@ struct DepthEstimatorOptions {
   /// an estimate (fewer: "not ready").
   int num_sources = 2;
   int min_sources = 1;
+  /// Geometric consistency with the keyframes' own estimates (keyframes.h,
+  /// FilterByKeyframeDepths): the best `geometric_views` keyframes by score are checked (0 =
+  /// off); a pixel needs `geometric_min_consistent` of those that see it valid to agree within
+  /// `geometric_max_relative_difference`; pixels no keyframe checks are kept unless
+  /// `geometric_drop_unchecked`.
+  int geometric_views = 0;
+  int geometric_min_consistent = 1;
+  double geometric_max_relative_difference = 0.03;
+  bool geometric_drop_unchecked = false;
   KeyframeOptions keyframes;
   PlaneSweepOptions plane_sweep;
   SgbmOptions sgbm;
@@ -43,6 +52,14 @@ struct DepthEstimatorOptions {
     v("height_px", height_px, "working height (pixels; 0 = keep the aspect ratio)");
     v("num_sources", num_sources, "source keyframes per frame (best scores)");
     v("min_sources", min_sources, "fewest sources that give an estimate");
+    v("geometric_views", geometric_views,
+      "keyframes whose own estimates a depth must agree with (0 = off)");
+    v("geometric_min_consistent", geometric_min_consistent,
+      "how many of the keyframes that see the point must agree");
+    v("geometric_max_relative_difference", geometric_max_relative_difference,
+      "agreement: relative depth difference at most this");
+    v("geometric_drop_unchecked", geometric_drop_unchecked,
+      "drop pixels that no keyframe with depth sees");
     v("keyframes", keyframes, "keyframe selection");
     v("plane_sweep", plane_sweep, "plane-sweep stereo");
     v("sgbm", sgbm, "rectified semi-global block matching (OpenCV)");

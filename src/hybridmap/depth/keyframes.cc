@@ -99,7 +99,7 @@ bool KeyframeStore::IsNewKeyframe(const Rigid3d& world_from_camera) const {
 }
 
 bool KeyframeStore::MaybeAdd(int frame_index, const Rigid3d& world_from_camera,
-                             const PinholeCamera& camera, GreyImage&& grey) {
+                             const PinholeCamera& camera, GreyImage&& grey, DepthImage&& depth) {
   if (!IsNewKeyframe(world_from_camera)) return false;
   if (static_cast<int>(keyframes_.size()) >= options_.max_keyframes) {
     size_t worst = 0;
@@ -113,8 +113,58 @@ bool KeyframeStore::MaybeAdd(int frame_index, const Rigid3d& world_from_camera,
     }
     keyframes_.erase(keyframes_.begin() + static_cast<long>(worst));
   }
-  keyframes_.push_back(Keyframe{frame_index, world_from_camera, camera, std::move(grey)});
+  keyframes_.push_back(
+      Keyframe{frame_index, world_from_camera, camera, std::move(grey), std::move(depth)});
   return true;
+}
+
+size_t FilterByKeyframeDepths(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                              const std::vector<const Keyframe*>& keyframes,
+                              double max_relative_difference, int min_consistent,
+                              bool keep_unchecked, DepthImage* depth, Image<float>* confidence) {
+  struct View {
+    Eigen::Matrix3d rotation;  // keyframe_from_camera
+    Eigen::Vector3d translation;
+    const Keyframe* keyframe;
+  };
+  std::vector<View> views;
+  for (const Keyframe* kf : keyframes) {
+    if (kf->depth.width() != depth->width() || kf->depth.height() != depth->height()) continue;
+    const Rigid3d keyframe_from_camera = kf->world_from_camera.Inverse() * world_from_camera;
+    views.push_back(
+        {keyframe_from_camera.RotationMatrix(), keyframe_from_camera.translation(), kf});
+  }
+  if (views.empty() && keep_unchecked) return 0;
+  const int w = depth->width(), h = depth->height();
+  size_t removed = 0;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const float z = (*depth)(x, y);
+      if (!(z > 0)) continue;
+      const Eigen::Vector3d p = camera.Unproject(x, y, z);
+      int checked = 0, consistent = 0;
+      for (const View& v : views) {
+        const Eigen::Vector3d q = v.rotation * p + v.translation;
+        if (!(q.z() > 1e-6)) continue;
+        const PinholeCamera& kc = v.keyframe->camera;
+        const int u = static_cast<int>(std::lround(kc.fx * q.x() / q.z() + kc.cx));
+        const int t = static_cast<int>(std::lround(kc.fy * q.y() / q.z() + kc.cy));
+        if (u < 0 || t < 0 || u >= w || t >= h) continue;
+        const float dk = v.keyframe->depth(u, t);
+        if (!(dk > 0)) continue;
+        ++checked;
+        consistent += std::abs(dk - q.z()) <= max_relative_difference * q.z();
+      }
+      const bool keep =
+          checked == 0 ? keep_unchecked : consistent >= std::min(min_consistent, checked);
+      if (!keep) {
+        (*depth)(x, y) = 0.0f;
+        if (confidence != nullptr && !confidence->empty()) (*confidence)(x, y) = 0.0f;
+        ++removed;
+      }
+    }
+  }
+  return removed;
 }
 
 }  // namespace hybridmap

@@ -58,9 +58,24 @@ struct KeyframeOptions {
 struct Keyframe {
   int frame_index = 0;
   Rigid3d world_from_camera;
-  PinholeCamera camera;  // of `grey`
+  PinholeCamera camera;  // of `grey` (and `depth`)
   GreyImage grey;
+  /// The keyframe's own depth estimate (0 = invalid), empty when it had none.
+  DepthImage depth;
 };
+
+/// Multi-view geometric consistency with the keyframes' own estimates: each valid pixel of
+/// `depth` (in `camera` at `world_from_camera`) is projected into every keyframe with a depth of
+/// the same size; it is consistent with one when the keyframe's depth at the projection (nearest
+/// pixel) differs from the point's depth there by at most `max_relative_difference` of it, and
+/// checked by one when that depth is valid. A pixel is kept when it is consistent with at least
+/// `min_consistent` keyframes (capped at the number that checked it), or, with
+/// `keep_unchecked`, when none checked it. Removed pixels get depth 0 (and confidence 0 when
+/// `confidence` is not null). Returns the number removed.
+size_t FilterByKeyframeDepths(const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                              const std::vector<const Keyframe*>& keyframes,
+                              double max_relative_difference, int min_consistent,
+                              bool keep_unchecked, DepthImage* depth, Image<float>* confidence);
 
 /// The distance measures between two poses used by the rule and the score.
 struct PoseDistance {
@@ -83,9 +98,9 @@ class KeyframeStore {
   /// The paper's rule: whether a frame at this pose would become a new keyframe.
   bool IsNewKeyframe(const Rigid3d& world_from_camera) const;
   /// Adds the frame when IsNewKeyframe (evicting one if full); returns whether it was added.
-  /// `grey` is moved from only when it is added.
+  /// `grey` and `depth` (its estimate, may be empty) are moved from only when it is added.
   bool MaybeAdd(int frame_index, const Rigid3d& world_from_camera, const PinholeCamera& camera,
-                GreyImage&& grey);
+                GreyImage&& grey, DepthImage&& depth = DepthImage());
 
   const std::deque<Keyframe>& keyframes() const { return keyframes_; }
   size_t size() const { return keyframes_.size(); }

@@ -69,5 +69,60 @@ TEST(KeyframesTest, OptionsValidate) {
   EXPECT_FALSE(o.Validate().ok());
 }
 
+/// The depth of the plane z = plane_z (world) seen from a camera at `pose` looking along +z.
+DepthImage PlaneDepth(const PinholeCamera& cam, const Rigid3d& pose, double plane_z) {
+  DepthImage d(cam.width, cam.height);
+  const Eigen::Matrix3d r = pose.RotationMatrix();
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      const Eigen::Vector3d ray = r * cam.Unproject(x, y, 1.0);
+      const double t = (plane_z - pose.translation().z()) / ray.z();
+      d(x, y) = static_cast<float>(t);  // depth along the optical axis: ray has z = 1 in camera
+    }
+  }
+  return d;
+}
+
+TEST(KeyframesTest, FilterByKeyframeDepthsKeepsAgreeingDepth) {
+  PinholeCamera cam;
+  cam.width = 40;
+  cam.height = 30;
+  cam.fx = cam.fy = 40;
+  cam.cx = 19.5;
+  cam.cy = 14.5;
+  Keyframe kf;
+  kf.world_from_camera = At(0.2, 3.0);
+  kf.camera = cam;  // wider, so that it sees all of the frame's plane
+  kf.camera.fx = kf.camera.fy = 20;
+  kf.depth = PlaneDepth(kf.camera, kf.world_from_camera, 2.0);
+  const Rigid3d pose = At(0.0);
+  DepthImage depth = PlaneDepth(cam, pose, 2.0);
+  const size_t valid = CountValid(depth);
+  depth(5, 5) *= 1.1f;  // 10 % off: inconsistent
+  depth(20, 15) *= 0.9f;
+  Image<float> confidence(cam.width, cam.height, 1.0f);
+  std::vector<const Keyframe*> views = {&kf};
+  const size_t removed =
+      FilterByKeyframeDepths(cam, pose, views, 0.03, 1, true, &depth, &confidence);
+  EXPECT_EQ(removed, 2u);
+  EXPECT_EQ(depth(5, 5), 0.0f);
+  EXPECT_EQ(confidence(20, 15), 0.0f);
+  EXPECT_EQ(CountValid(depth), valid - 2);
+  EXPECT_GT(depth(10, 10), 0.0f);
+  // Pixels that no keyframe depth checks: kept or dropped as asked.
+  kf.depth.Fill(0.0f);
+  DepthImage unchecked = PlaneDepth(cam, pose, 2.0);
+  EXPECT_EQ(FilterByKeyframeDepths(cam, pose, views, 0.03, 1, true, &unchecked, nullptr), 0u);
+  EXPECT_EQ(FilterByKeyframeDepths(cam, pose, views, 0.03, 1, false, &unchecked, nullptr), valid);
+  // Two keyframes, one of them wrong everywhere: one agreeing suffices unless both must agree.
+  Keyframe wrong = kf;
+  wrong.depth = PlaneDepth(kf.camera, wrong.world_from_camera, 2.5);
+  kf.depth = PlaneDepth(kf.camera, kf.world_from_camera, 2.0);
+  views = {&kf, &wrong};
+  DepthImage one = PlaneDepth(cam, pose, 2.0), both = one;
+  EXPECT_EQ(FilterByKeyframeDepths(cam, pose, views, 0.03, 1, true, &one, nullptr), 0u);
+  EXPECT_EQ(FilterByKeyframeDepths(cam, pose, views, 0.03, 2, true, &both, nullptr), valid);
+}
+
 }  // namespace
 }  // namespace hybridmap

@@ -69,6 +69,64 @@ TEST(PlaneSweepTest, RejectsBadInput) {
   EXPECT_NE(o.Validate().message().find("sgm_paths"), std::string::npos);
 }
 
+TEST(PlaneSweepTest, CensusCostRecoversAnalyticDepth) {
+  const Views v = Render({{0, -1.8, 1.3}, {-0.15, -1.8, 1.35}, {0.15, -1.75, 1.25}}, {0, 1, 0.8});
+  const std::vector<StereoView> sources = {v.View(1), v.View(2)};
+  for (int radius : {3, 4}) {
+    PlaneSweepOptions o;
+    o.cost = "census";
+    o.window_radius_px = radius;  // 4: the sparse (every other pixel) pattern
+    PlaneSweepStereo sweep(o, nullptr);
+    DepthImage depth;
+    Image<float> confidence;
+    ASSERT_TRUE(sweep.Compute(v.View(0), sources, &depth, &confidence).ok());
+    const DepthMetrics m = ComputeDepthMetrics(depth, *v.frames[0].depth);
+    EXPECT_LT(m.abs_rel, 0.03) << "radius " << radius;
+    EXPECT_GT(m.delta1, 0.97) << "radius " << radius;
+    EXPECT_GT(m.valid_fraction, 0.5) << "radius " << radius;
+  }
+}
+
+TEST(PlaneSweepTest, ThreadsAndReuseGiveTheSameDepth) {
+  const Views v = Render({{0, -1.8, 1.3}, {-0.15, -1.8, 1.35}, {0.15, -1.75, 1.25}}, {0, 1, 0.8});
+  const std::vector<StereoView> sources = {v.View(1), v.View(2)};
+  const std::vector<StereoView> one_source = {v.View(1)};
+  for (const char* cost : {"zncc", "census"}) {
+    PlaneSweepOptions o;
+    o.cost = cost;
+    o.num_planes = 100;  // not a multiple of the 8-plane groups
+    ThreadPool pool(2);
+    PlaneSweepStereo serial(o, nullptr), parallel(o, &pool);
+    DepthImage a, b, c;
+    Image<float> ca, cb, cc;
+    ASSERT_TRUE(serial.Compute(v.View(0), sources, &a, &ca).ok());
+    ASSERT_TRUE(parallel.Compute(v.View(0), sources, &b, &cb).ok());
+    EXPECT_EQ(a, b) << cost;
+    EXPECT_GT(CountValid(a), a.size() / 2) << cost;
+    // Another source count in between resizes the buffers; the result is the same again.
+    ASSERT_TRUE(parallel.Compute(v.View(0), one_source, &c, &cc).ok());
+    ASSERT_TRUE(parallel.Compute(v.View(0), sources, &c, &cc).ok());
+    EXPECT_EQ(a, c) << cost;
+  }
+}
+
+TEST(PlaneSweepTest, OptionsValidate) {
+  EXPECT_TRUE(PlaneSweepOptions().Validate().ok());
+  PlaneSweepOptions o;
+  o.cost = "sad";
+  EXPECT_NE(o.Validate().message().find("cost"), std::string::npos);
+  o = PlaneSweepOptions();
+  o.cost = "census";
+  o.window_radius_px = 8;
+  EXPECT_NE(o.Validate().message().find("census"), std::string::npos);
+  o = PlaneSweepOptions();
+  o.margin_exclusion = 40;
+  EXPECT_NE(o.Validate().message().find("margin_exclusion"), std::string::npos);
+  o = PlaneSweepOptions();
+  o.sgm_p2 = 60;
+  EXPECT_NE(o.Validate().message().find("sgm_p2"), std::string::npos);
+}
+
 TEST(SgbmStereoTest, SidewaysPairWorksForwardMotionIsNotReady) {
   const Views v = Render({{0, -1.8, 1.3}, {0.2, -1.8, 1.3}, {0, -1.5, 1.3}}, {0, 1, 0.8});
   SgbmStereo sgbm{SgbmOptions()};
