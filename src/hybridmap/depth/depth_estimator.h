@@ -29,8 +29,10 @@ struct DepthEstimatorOptions {
   int width_px = 270;
   int height_px = 0;
   /// Source keyframes used per frame (the best by the keyframe score) and the fewest that give
-  /// an estimate (fewer: "not ready").
-  int num_sources = 2;
+  /// an estimate (fewer: "not ready"). 4 rather than 2: with the cost of the best source per
+  /// pixel, more sources cover more of the image (HoloLens sequence: completeness 0.115 ->
+  /// 0.085 m, accuracy 0.075 -> 0.073 m; docs/evaluation.md).
+  int num_sources = 4;
   int min_sources = 1;
   /// Geometric consistency with the keyframes' own estimates (keyframes.h,
   /// FilterByKeyframeDepths): the best `geometric_views` keyframes by score are checked (0 =

@@ -106,6 +106,32 @@ TEST(DepthEstimatorTest, SyntheticRoomDepthAndReconstruction) {
   EXPECT_LT(eval->completeness.mean_m, 0.08);
 }
 
+TEST(DepthEstimatorTest, GeometricConsistencyWithKeyframeDepths) {
+  const testing::TexturedScene scene = testing::DefaultTexturedScene();
+  const PinholeCamera cam = testing::TestCamera();
+  std::vector<Frame> frames;
+  for (int i = 0; i < 12; ++i) {
+    const double a = 0.05 * i;
+    const Eigen::Vector3d eye(-0.5 + 0.07 * i, -1.8 + 0.02 * i, 1.3);
+    const Eigen::Vector3d target(std::sin(a - 0.4), 1.0, 0.8);
+    frames.push_back(testing::RenderTexturedFrame(scene, cam, testing::LookAt(eye, target), i));
+  }
+  DepthEstimatorOptions plain;
+  DepthEstimatorOptions checked = plain;
+  checked.geometric_views = 4;
+  const PostProcessOptions none = PostProcessOptions::None();
+  const Scores a = RunPipeline(frames, plain, none, nullptr, nullptr);
+  const Scores b = RunPipeline(frames, checked, none, nullptr, nullptr);
+  std::printf("geometric check: abs-rel %.4f -> %.4f, valid %.3f -> %.3f\n", a.raw.abs_rel,
+              b.raw.abs_rel, a.raw.valid_fraction, b.raw.valid_fraction);
+  EXPECT_EQ(a.estimates, b.estimates);
+  EXPECT_LT(b.raw.valid_fraction, a.raw.valid_fraction) << "the check removes some pixels";
+  EXPECT_GT(b.raw.valid_fraction, 0.8 * a.raw.valid_fraction) << "but keeps most";
+  EXPECT_LE(b.raw.abs_rel, a.raw.abs_rel);
+  checked.geometric_min_consistent = 0;
+  EXPECT_FALSE(checked.Validate().ok());
+}
+
 TEST(DepthEstimatorTest, FactoryAndNotReady) {
   DepthEstimatorOptions o;
   o.type = "learned";

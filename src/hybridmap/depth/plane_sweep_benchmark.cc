@@ -1,5 +1,5 @@
 // Plane-sweep stereo and the SGBM backend on one HoloLens frame of the embedded subset, at the
-// default working size (270x180), 64 planes, 2 sources, with 1 and 2 threads.
+// default working size (270x180); arguments: threads, planes, cost (0 ZNCC, 1 census), sources.
 
 #include <benchmark/benchmark.h>
 
@@ -12,11 +12,11 @@
 namespace hybridmap {
 namespace {
 
-/// Frame 30 of the subset and its two best keyframes (as the estimator would choose them).
+/// Frame 30 of the subset and its best keyframes (as the estimator would choose them).
 struct Fixture {
   std::vector<GreyImage> greys;
   std::vector<StereoView> views;  // 0: reference, 1..: sources
-  Fixture(int width, int height) {
+  Fixture(int width, int height, int num_sources) {
     auto source = OpenSequence(std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset");
     HM_CHECK(source.ok()) << source.status().ToString();
     KeyframeStore store{KeyframeOptions()};
@@ -26,9 +26,9 @@ struct Fixture {
     for (int p = 0; p < reference; ++p)
       store.MaybeAdd(p, frames[p].world_from_camera, {}, GreyImage(1, 1));
     std::vector<int> positions = {reference};
-    for (int i : store.SelectBest(frames[reference].world_from_camera, 2))
+    for (int i : store.SelectBest(frames[reference].world_from_camera, num_sources))
       positions.push_back(store.keyframes()[i].frame_index);
-    HM_CHECK(positions.size() == 3);
+    HM_CHECK(static_cast<int>(positions.size()) == num_sources + 1);
     greys.reserve(positions.size());
     for (int p : positions) {
       const Frame& f = frames[p];
@@ -39,9 +39,11 @@ struct Fixture {
 };
 
 void BM_PlaneSweep(benchmark::State& state) {
-  static Fixture fixture(270, 180);
+  static Fixture fixture2(270, 180, 2), fixture4(270, 180, 4);
+  const Fixture& fixture = state.range(3) == 2 ? fixture2 : fixture4;
   PlaneSweepOptions o;
   o.num_planes = static_cast<int>(state.range(1));
+  o.cost = state.range(2) == 0 ? "zncc" : "census";
   ThreadPool pool(static_cast<int>(state.range(0)));
   PlaneSweepStereo sweep(o, &pool);
   DepthImage depth;
@@ -54,9 +56,13 @@ void BM_PlaneSweep(benchmark::State& state) {
   state.counters["valid"] = static_cast<double>(CountValid(depth)) / depth.size();
 }
 BENCHMARK(BM_PlaneSweep)
-    ->Args({1, 64})
-    ->Args({2, 64})
-    ->Args({2, 96})
+    ->Args({1, 64, 0, 4})
+    ->Args({2, 64, 0, 4})
+    ->Args({1, 64, 0, 2})
+    ->Args({2, 64, 0, 2})
+    ->Args({2, 128, 0, 2})
+    ->Args({1, 64, 1, 4})
+    ->Args({2, 64, 1, 4})
     ->Unit(benchmark::kMillisecond);
 
 /// SGBM needs a sideways pair (the HoloLens pairs are mostly forward motion: not ready), so it
@@ -81,7 +87,7 @@ void BM_Sgbm(benchmark::State& state) {
 BENCHMARK(BM_Sgbm)->Unit(benchmark::kMillisecond);
 
 void BM_PostProcess(benchmark::State& state) {
-  static Fixture fixture(270, 180);
+  static Fixture fixture(270, 180, 4);
   PlaneSweepStereo sweep(PlaneSweepOptions(), nullptr);
   DepthImage depth;
   Image<float> confidence;
