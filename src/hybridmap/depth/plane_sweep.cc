@@ -121,17 +121,23 @@ std::vector<std::pair<int, int>> CensusOffsets(int r) {
 }
 
 /// Census descriptors of row y of an image given by its row pointers rows[dy + r] (dy in
-/// [-r, r]), for x in [r, w - r).
+/// [-r, r]), for x in [r, w - r). Built as two 32-bit halves (8 lanes per AVX2 operation);
+/// `half` is scratch (2 w words).
 HM_VECTOR_CLONES
 void CensusRow(const float* const* rows, int w, int r, const std::pair<int, int>* offsets,
-               int num_offsets, std::uint64_t* __restrict desc) {
+               int num_offsets, std::uint32_t* __restrict half, std::uint64_t* __restrict desc) {
   const float* __restrict centre = rows[r];
-  for (int x = r; x < w - r; ++x) desc[x] = 0;
+  std::uint32_t* __restrict lo = half;
+  std::uint32_t* __restrict hi = half + w;
+  for (int x = r; x < w - r; ++x) lo[x] = hi[x] = 0;
   for (int b = 0; b < num_offsets; ++b) {
     const float* __restrict row = rows[offsets[b].second + r] + offsets[b].first;
-    const std::uint64_t bit = std::uint64_t{1} << b;
-    for (int x = r; x < w - r; ++x) desc[x] |= row[x] < centre[x] ? bit : 0;
+    std::uint32_t* __restrict word = b < 32 ? lo : hi;
+    const int shift = b & 31;
+    for (int x = r; x < w - r; ++x)
+      word[x] |= static_cast<std::uint32_t>(row[x] < centre[x]) << shift;
   }
+  for (int x = r; x < w - r; ++x) desc[x] = (std::uint64_t{hi[x]} << 32) | lo[x];
 }
 
 /// Census cost (normalised Hamming distance * 2, so that an uncorrelated match costs about 1 as
@@ -142,7 +148,15 @@ void CensusCostRow(const std::uint64_t* __restrict desc, const std::uint64_t* __
                    float* __restrict cost) {
   for (int x = 0; x < r; ++x) cost[x] = cost[w - 1 - x] = kNoMatchCost;
   for (int x = r; x < w - r; ++x) {
-    const float c_val = static_cast<float>(__builtin_popcountll(desc[x] ^ ref[x])) * scale;
+    // Population count by bit arithmetic (vectorises; the baseline has no popcnt instruction).
+    std::uint64_t v = desc[x] ^ ref[x];
+    v = v - ((v >> 1) & 0x5555555555555555ull);
+    v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+    v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
+    v += v >> 8;
+    v += v >> 16;
+    v += v >> 32;
+    const float c_val = static_cast<float>(v & 0x7f) * scale;
     cost[x] = valid[x] != 0 ? c_val : -1.0f;
   }
 }
@@ -250,13 +264,14 @@ std::uint16_t PathStep(const std::uint16_t* __restrict c, const std::uint16_t* _
 struct PlaneSweepStereo::GroupScratch {
   // Per (plane in group j, source s): a ring of 2r + 2 warped rows with their validity, and the
   // column sums (ZNCC) over the window's rows.
-  std::vector<float> ring;            // [j][s][ring row][w]
-  std::vector<std::uint8_t> valid;    // [j][s][ring row][w]
-  std::vector<float> column_sums;     // [j][s][3][w]
-  std::vector<float> source_cost;     // [s][w], the current row
-  std::vector<float> plane_cost;      // [w]
-  std::vector<std::uint64_t> census;  // [w]
-  std::vector<float> box;             // [3][w], ZNCC row sums
+  std::vector<float> ring;                 // [j][s][ring row][w]
+  std::vector<std::uint8_t> valid;         // [j][s][ring row][w]
+  std::vector<float> column_sums;          // [j][s][3][w]
+  std::vector<float> source_cost;          // [s][w], the current row
+  std::vector<float> plane_cost;           // [w]
+  std::vector<std::uint64_t> census;       // [w]
+  std::vector<std::uint32_t> census_half;  // [2][w]
+  std::vector<float> box;                  // [3][w], ZNCC row sums
 };
 
 Status PlaneSweepOptions::Validate() const {
@@ -350,6 +365,7 @@ void PlaneSweepStereo::Resize(int width, int height, int num_sources) {
     g.source_cost.assign(num_sources * w, 0.0f);
     g.plane_cost.assign(w, 0.0f);
     g.census.assign(w, 0);
+    g.census_half.assign(2 * w, 0);
     g.box.assign(3 * w, 0.0f);
   }
   a_.resize(num_sources);
@@ -427,7 +443,8 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
         centre_valid = valid_row(j, s, y);
         if (census) {
           for (int dy = -r; dy <= r; ++dy) row_ptrs[dy + r] = ring_row(j, s, y + dy);
-          CensusRow(row_ptrs, w, r, census_offsets_.data(), num_offsets, g.census.data());
+          CensusRow(row_ptrs, w, r, census_offsets_.data(), num_offsets, g.census_half.data(),
+                    g.census.data());
           CensusCostRow(g.census.data(), ref_census_.data() + static_cast<size_t>(y) * w,
                         centre_valid, w, r, census_scale, cost_row);
         } else {
@@ -642,10 +659,11 @@ Status PlaneSweepStereo::Compute(const StereoView& reference, std::span<const St
     }
     if (options_.cost == "census") {
       const float* rows[2 * 10 + 1];
+      std::vector<std::uint32_t>& half = groups_[0].census_half;
       for (int y = r; y < h - r; ++y) {
         for (int dy = -r; dy <= r; ++dy) rows[dy + r] = reference.grey->Row(y + dy);
         CensusRow(rows, w, r, census_offsets_.data(), static_cast<int>(census_offsets_.size()),
-                  ref_census_.data() + static_cast<size_t>(y) * w);
+                  half.data(), ref_census_.data() + static_cast<size_t>(y) * w);
       }
     }
   }
