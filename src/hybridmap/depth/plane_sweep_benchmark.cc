@@ -63,7 +63,8 @@ BENCHMARK(BM_PlaneSweep)
     ->Args({2, 128, 0, 2})
     ->Args({1, 64, 1, 4})
     ->Args({2, 64, 1, 4})
-    ->Unit(benchmark::kMillisecond);
+    ->MeasureProcessCPUTime()         // "CPU" = all threads together: the wall time on free cores
+    ->Unit(benchmark::kMillisecond);  // is at least CPU / threads
 
 /// SGBM needs a sideways pair (the HoloLens pairs are mostly forward motion: not ready), so it
 /// runs on a synthetic one at the same size: 20 cm to the side in the textured room.
