@@ -13,6 +13,202 @@ namespace {
 constexpr int kGroupPlanes = 8;  // planes swept by one task (one cache line of costs per pixel)
 constexpr float kNoMatchCost = 1.0f;   // 1 - ZNCC for an uncorrelated (or unseen) match
 constexpr float kQuantScale = 100.0f;  // source costs are stored as uint8 cost * 100
+// The cost volumes are fixed point, cost * kCostScale in uint16 (a cost in [0, 2] is at most 200,
+// a path value at most 200 + p2, the sum of 4 paths well within 16 bits for p2 <= 50).
+constexpr float kCostScale = 100.0f;
+
+// The hot loops are compiled twice, for AVX2 and for the baseline, chosen at run time by the
+// CPU's features.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define HM_VECTOR_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define HM_VECTOR_CLONES
+#endif
+
+/// Warps one row: out[x] = source at the homography image of reference pixel (x, y), bilinear;
+/// valid[x] = whether that lies inside the source (in front of it). The homogeneous source
+/// point is (m0 x + c0, m1 x + c1, m2 x + c2).
+HM_VECTOR_CLONES
+void WarpRow(const float* __restrict src, int w, int h, float m0, float m1, float m2, float c0,
+             float c1, float c2, float* __restrict out, std::uint8_t* __restrict valid) {
+  const float max_u = static_cast<float>(w - 1), max_v = static_cast<float>(h - 1);
+  const float clamp_u = max_u - 1e-3f, clamp_v = max_v - 1e-3f;
+  for (int x = 0; x < w; ++x) {
+    const float xf = static_cast<float>(x);
+    const float hz = m2 * xf + c2;
+    const float iz = 1.0f / std::max(hz, 1e-6f);
+    const float u = (m0 * xf + c0) * iz, v = (m1 * xf + c1) * iz;
+    valid[x] = static_cast<std::uint8_t>((hz > 1e-6f) & (u >= 0.0f) & (v >= 0.0f) & (u <= max_u) &
+                                         (v <= max_v));
+    const float uc = std::min(std::max(u, 0.0f), clamp_u);
+    const float vc = std::min(std::max(v, 0.0f), clamp_v);
+    const int x0 = static_cast<int>(uc), y0 = static_cast<int>(vc);
+    const float fx = uc - static_cast<float>(x0), fy = vc - static_cast<float>(y0);
+    const int idx = y0 * w + x0;
+    const float p00 = src[idx], p01 = src[idx + 1], p10 = src[idx + w], p11 = src[idx + w + 1];
+    const float top = p00 + fx * (p01 - p00);
+    const float bottom = p10 + fx * (p11 - p10);
+    out[x] = top + fy * (bottom - top);
+  }
+}
+
+/// Column sums of w, w^2 and r w: add row `add` (warped, with reference row `ref_add`) and, when
+/// `sub` is not null, subtract row `sub` (with `ref_sub`).
+HM_VECTOR_CLONES
+void UpdateColumnSums(const float* __restrict add, const float* __restrict ref_add,
+                      const float* __restrict sub, const float* __restrict ref_sub, int w,
+                      float* __restrict sw, float* __restrict sww, float* __restrict srw) {
+  if (sub == nullptr) {
+    for (int x = 0; x < w; ++x) {
+      sw[x] += add[x];
+      sww[x] += add[x] * add[x];
+      srw[x] += add[x] * ref_add[x];
+    }
+    return;
+  }
+  for (int x = 0; x < w; ++x) {
+    sw[x] += add[x] - sub[x];
+    sww[x] += add[x] * add[x] - sub[x] * sub[x];
+    srw[x] += add[x] * ref_add[x] - sub[x] * ref_sub[x];
+  }
+}
+
+/// ZNCC cost (1 - ZNCC in [0, 2]; -1 where the source does not see the centre) of one row from
+/// the column sums, for x in [r, w - r); the other pixels get kNoMatchCost. `box` is scratch
+/// (3 w floats).
+HM_VECTOR_CLONES
+void ZnccRow(const float* __restrict sw, const float* __restrict sww, const float* __restrict srw,
+             const float* __restrict mean, const float* __restrict inv_std,
+             const std::uint8_t* __restrict valid, int w, int r, float inv_area,
+             float* __restrict box, float* __restrict cost) {
+  for (int x = 0; x < r; ++x) cost[x] = cost[w - 1 - x] = kNoMatchCost;
+  float* __restrict a = box;
+  float* __restrict b = box + w;
+  float* __restrict c = box + 2 * w;
+  for (int x = r; x < w - r; ++x) {
+    a[x] = sw[x - r];
+    b[x] = sww[x - r];
+    c[x] = srw[x - r];
+  }
+  for (int dx = -r + 1; dx <= r; ++dx) {
+    for (int x = r; x < w - r; ++x) {
+      a[x] += sw[x + dx];
+      b[x] += sww[x + dx];
+      c[x] += srw[x + dx];
+    }
+  }
+  for (int x = r; x < w - r; ++x) {
+    const float mw = a[x] * inv_area;
+    const float var_w = std::max(b[x] * inv_area - mw * mw, 0.0f);
+    const float cov = c[x] * inv_area - mean[x] * mw;
+    const float ncc = cov * inv_std[x] / std::sqrt(var_w + 1.0f);
+    const float c_val = std::min(std::max(1.0f - ncc, 0.0f), 2.0f);
+    cost[x] = valid[x] != 0 ? c_val : -1.0f;
+  }
+}
+
+/// The window offsets a census descriptor compares with its centre (at most 64): every pixel of
+/// the window for radius <= 3, every other pixel for larger radii.
+std::vector<std::pair<int, int>> CensusOffsets(int r) {
+  std::vector<std::pair<int, int>> offsets;
+  const int step = r <= 3 ? 1 : 2;
+  for (int dy = -r; dy <= r; dy += step) {
+    for (int dx = -r; dx <= r; dx += step) {
+      if (dx != 0 || dy != 0) offsets.emplace_back(dx, dy);
+    }
+  }
+  return offsets;
+}
+
+/// Census descriptors of row y of an image given by its row pointers rows[dy + r] (dy in
+/// [-r, r]), for x in [r, w - r). Built as two 32-bit halves (8 lanes per AVX2 operation);
+/// `half` is scratch (2 w words).
+HM_VECTOR_CLONES
+void CensusRow(const float* const* rows, int w, int r, const std::pair<int, int>* offsets,
+               int num_offsets, std::uint32_t* __restrict half, std::uint64_t* __restrict desc) {
+  const float* __restrict centre = rows[r];
+  std::uint32_t* __restrict lo = half;
+  std::uint32_t* __restrict hi = half + w;
+  for (int x = r; x < w - r; ++x) lo[x] = hi[x] = 0;
+  for (int b = 0; b < num_offsets; ++b) {
+    const float* __restrict row = rows[offsets[b].second + r] + offsets[b].first;
+    std::uint32_t* __restrict word = b < 32 ? lo : hi;
+    const int shift = b & 31;
+    for (int x = r; x < w - r; ++x)
+      word[x] |= static_cast<std::uint32_t>(row[x] < centre[x]) << shift;
+  }
+  for (int x = r; x < w - r; ++x) desc[x] = (std::uint64_t{hi[x]} << 32) | lo[x];
+}
+
+/// Census cost (normalised Hamming distance * 2, so that an uncorrelated match costs about 1 as
+/// with ZNCC; -1 where the source does not see the centre) of one row.
+HM_VECTOR_CLONES
+void CensusCostRow(const std::uint64_t* __restrict desc, const std::uint64_t* __restrict ref,
+                   const std::uint8_t* __restrict valid, int w, int r, float scale,
+                   float* __restrict cost) {
+  for (int x = 0; x < r; ++x) cost[x] = cost[w - 1 - x] = kNoMatchCost;
+  for (int x = r; x < w - r; ++x) {
+    // Population count by bit arithmetic (vectorises; the baseline has no popcnt instruction).
+    std::uint64_t v = desc[x] ^ ref[x];
+    v = v - ((v >> 1) & 0x5555555555555555ull);
+    v = (v & 0x3333333333333333ull) + ((v >> 2) & 0x3333333333333333ull);
+    v = (v + (v >> 4)) & 0x0f0f0f0f0f0f0f0full;
+    v += v >> 8;
+    v += v >> 16;
+    v += v >> 32;
+    const float c_val = static_cast<float>(v & 0x7f) * scale;
+    cost[x] = valid[x] != 0 ? c_val : -1.0f;
+  }
+}
+
+/// Combines the sources' costs of one row: the mean of the best k among the sources that see
+/// the pixel (kNoMatchCost where none does). `scratch`: w floats.
+HM_VECTOR_CLONES
+void CombineRow(const float* __restrict costs, int s_count, int k_best, int w,
+                float* __restrict scratch, float* __restrict out) {
+  if (k_best >= s_count) {
+    // Every source counts: the mean over those that see the pixel.
+    float* __restrict count = scratch;
+    for (int x = 0; x < w; ++x) out[x] = count[x] = 0.0f;
+    for (int s = 0; s < s_count; ++s) {
+      const float* __restrict c = costs + static_cast<size_t>(s) * w;
+      for (int x = 0; x < w; ++x) {
+        out[x] += c[x] >= 0.0f ? c[x] : 0.0f;
+        count[x] += c[x] >= 0.0f ? 1.0f : 0.0f;
+      }
+    }
+    for (int x = 0; x < w; ++x)
+      out[x] = count[x] > 0.0f ? out[x] / std::max(count[x], 1.0f) : kNoMatchCost;
+  } else if (k_best == 1) {
+    // The best source alone: the minimum over those that see the pixel.
+    constexpr float kUnseen = 1e9f;
+    for (int x = 0; x < w; ++x) out[x] = kUnseen;
+    for (int s = 0; s < s_count; ++s) {
+      const float* __restrict c = costs + static_cast<size_t>(s) * w;
+      for (int x = 0; x < w; ++x) out[x] = std::min(out[x], c[x] >= 0.0f ? c[x] : kUnseen);
+    }
+    for (int x = 0; x < w; ++x) out[x] = out[x] < kUnseen ? out[x] : kNoMatchCost;
+  } else {
+    for (int x = 0; x < w; ++x) {
+      float best[8];
+      int m = 0;
+      for (int s = 0; s < s_count && s < 8; ++s) {
+        const float c_val = costs[s * w + x];
+        if (c_val < 0) continue;
+        int k = m++;
+        while (k > 0 && best[k - 1] > c_val) {
+          best[k] = best[k - 1];
+          --k;
+        }
+        best[k] = c_val;
+      }
+      float total = 0;
+      const int used = std::min(m, k_best);
+      for (int k = 0; k < used; ++k) total += best[k];
+      out[x] = used > 0 ? total / static_cast<float>(used) : kNoMatchCost;
+    }
+  }
+}
 
 /// out = box sum over (2r + 1)^2 of `in` for pixels at least r from the border (others 0).
 void BoxSum(const float* __restrict in, float* __restrict tmp, float* __restrict out, int w, int h,
@@ -28,41 +224,54 @@ void BoxSum(const float* __restrict in, float* __restrict tmp, float* __restrict
   }
   for (int y = 0; y < h; ++y) {
     float* o = out + static_cast<size_t>(y) * w;
-    if (y < r || y >= h - r) {
-      std::fill(o, o + w, 0.0f);
-      continue;
-    }
-    const float* t = tmp + static_cast<size_t>(y) * w;
     std::fill(o, o + w, 0.0f);
+    if (y < r || y >= h - r) continue;
+    const float* t = tmp + static_cast<size_t>(y) * w;
     for (int dx = -r; dx <= r; ++dx) {
       for (int x = r; x < w - r; ++x) o[x] += t[x + dx];
     }
   }
 }
 
-/// One step of a semi-global path: cur = c + min(prev, prev(d +- 1) + p1, min(prev) + p2)
-/// - min(prev). Returns min(cur).
-inline float PathStep(const float* c, const float* prev, float prev_min, float* cur, int n,
-                      float p1, float p2) {
-  const float jump = prev_min + p2;
-  cur[0] = c[0] + std::min(std::min(prev[0], prev[1] + p1), jump) - prev_min;
+inline std::uint16_t Min16(std::uint16_t a, std::uint16_t b) { return a < b ? a : b; }
+
+/// One step of a semi-global path on fixed-point costs: cur = c + min(prev, prev(d +- 1) + p1,
+/// min(prev) + p2) - min(prev); agg (if not null) += cur. Returns min(cur).
+HM_VECTOR_CLONES
+std::uint16_t PathStep(const std::uint16_t* __restrict c, const std::uint16_t* __restrict prev,
+                       std::uint16_t prev_min, std::uint16_t* __restrict cur,
+                       std::uint16_t* __restrict agg, int n, std::uint16_t p1, std::uint16_t p2) {
+  using U = std::uint16_t;
+  const U jump = static_cast<U>(prev_min + p2);
+  cur[0] =
+      static_cast<U>(c[0] + Min16(Min16(prev[0], static_cast<U>(prev[1] + p1)), jump) - prev_min);
   for (int d = 1; d < n - 1; ++d) {
-    const float step = std::min(prev[d - 1], prev[d + 1]) + p1;
-    cur[d] = c[d] + std::min(std::min(prev[d], step), jump) - prev_min;
+    const U step = static_cast<U>(Min16(prev[d - 1], prev[d + 1]) + p1);
+    cur[d] = static_cast<U>(c[d] + Min16(Min16(prev[d], step), jump) - prev_min);
   }
-  cur[n - 1] = c[n - 1] + std::min(std::min(prev[n - 1], prev[n - 2] + p1), jump) - prev_min;
-  float m = cur[0];
-  for (int d = 1; d < n; ++d) m = std::min(m, cur[d]);
+  cur[n - 1] = static_cast<U>(
+      c[n - 1] + Min16(Min16(prev[n - 1], static_cast<U>(prev[n - 2] + p1)), jump) - prev_min);
+  U m = cur[0];
+  for (int d = 1; d < n; ++d) m = Min16(m, cur[d]);
+  if (agg != nullptr) {
+    for (int d = 0; d < n; ++d) agg[d] = static_cast<U>(agg[d] + cur[d]);
+  }
   return m;
 }
 
 }  // namespace
 
 struct PlaneSweepStereo::GroupScratch {
-  std::vector<float> warped, ww, rw, tmp, sum_w, sum_ww, sum_rw;
-  std::vector<std::uint8_t> valid;
-  std::vector<float> source_cost;  // [source][pixel] for the current plane
-  std::vector<float> plane_cost;   // [plane in group][pixel]
+  // Per (plane in group j, source s): a ring of 2r + 2 warped rows with their validity, and the
+  // column sums (ZNCC) over the window's rows.
+  std::vector<float> ring;                 // [j][s][ring row][w]
+  std::vector<std::uint8_t> valid;         // [j][s][ring row][w]
+  std::vector<float> column_sums;          // [j][s][3][w]
+  std::vector<float> source_cost;          // [s][w], the current row
+  std::vector<float> plane_cost;           // [w]
+  std::vector<std::uint64_t> census;       // [w]
+  std::vector<std::uint32_t> census_half;  // [2][w]
+  std::vector<float> box;                  // [3][w], ZNCC row sums
 };
 
 Status PlaneSweepOptions::Validate() const {
@@ -73,6 +282,18 @@ Status PlaneSweepOptions::Validate() const {
   if (!(min_depth_m > 0) || !(max_depth_m > min_depth_m)) {
     return InvalidArgumentError(fmt::format(
         "plane_sweep depth range [{}, {}] m must satisfy 0 < min < max", min_depth_m, max_depth_m));
+  }
+  if (cost != "zncc" && cost != "census") {
+    return InvalidArgumentError("plane_sweep.cost = '" + cost + "' must be zncc or census");
+  }
+  if (cost == "census" && window_radius_px > 7) {
+    return InvalidArgumentError(
+        fmt::format("plane_sweep.window_radius_px = {} must be at most 7 with the census cost",
+                    window_radius_px));
+  }
+  if (margin_exclusion < 0 || margin_exclusion >= num_planes / 2) {
+    return InvalidArgumentError(fmt::format(
+        "plane_sweep.margin_exclusion = {} must be in [0, num_planes / 2)", margin_exclusion));
   }
   if (window_radius_px < 1 || window_radius_px > 10) {
     return InvalidArgumentError(
@@ -86,9 +307,9 @@ Status PlaneSweepOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("plane_sweep.sgm_paths = {} must be 0 or 4", sgm_paths));
   }
-  if (!(sgm_p1 >= 0) || !(sgm_p2 >= sgm_p1)) {
-    return InvalidArgumentError(
-        fmt::format("plane_sweep.sgm_p1 = {}, sgm_p2 = {}: need 0 <= p1 <= p2", sgm_p1, sgm_p2));
+  if (!(sgm_p1 >= 0) || !(sgm_p2 >= sgm_p1) || !(sgm_p2 <= 50)) {
+    return InvalidArgumentError(fmt::format(
+        "plane_sweep.sgm_p1 = {}, sgm_p2 = {}: need 0 <= p1 <= p2 <= 50", sgm_p1, sgm_p2));
   }
   if (!(max_matching_cost >= 0) || !(min_margin >= 0) || min_consistent_views < 0 ||
       !(consistency_max_cost >= 0 && consistency_max_cost <= 2.5) || !(min_texture_std >= 0)) {
@@ -102,7 +323,7 @@ Status PlaneSweepOptions::Validate() const {
 }
 
 PlaneSweepStereo::PlaneSweepStereo(const PlaneSweepOptions& options, ThreadPool* pool)
-    : options_(options), pool_(pool) {
+    : options_(options), pool_(pool), census_offsets_(CensusOffsets(options.window_radius_px)) {
   HM_CHECK(options_.Validate().ok()) << options_.Validate().ToString();
 }
 
@@ -124,21 +345,28 @@ void PlaneSweepStereo::Resize(int width, int height, int num_sources) {
   width_ = width;
   height_ = height;
   num_sources_ = num_sources;
+  const size_t w = width, ring_rows = 2 * options_.window_radius_px + 2;
+  const size_t streams = static_cast<size_t>(kGroupPlanes) * num_sources;
   ref_mean_.assign(n, 0.0f);
   ref_inv_std_.assign(n, 0.0f);
-  cost_.assign(n * d, 0.0f);
-  aggregated_.assign(options_.sgm_paths > 0 ? n * d : 0, 0.0f);
+  for (auto* v : {&ref_sq_, &ref_tmp_, &ref_sum_, &ref_sum_sq_}) v->assign(n, 0.0f);
+  ref_census_.assign(options_.cost == "census" ? n : 0, 0);
+  cost_.assign(n * d, 0);
+  aggregated_.assign(options_.sgm_paths > 0 ? n * d : 0, 0);
   source_cost_.assign(consistency ? num_sources * n * d : 0, 0);
-  path_prev_.assign(static_cast<size_t>(width) * d, 0.0f);
-  path_cur_.assign(static_cast<size_t>(width) * d, 0.0f);
-  path_min_.assign(width, 0.0f);
+  path_prev_.assign(w * d, 0);
+  path_cur_.assign(w * d, 0);
+  path_min_.assign(w, 0);
   groups_.resize(num_groups);
   for (GroupScratch& g : groups_) {
-    for (auto* v : {&g.warped, &g.ww, &g.rw, &g.tmp, &g.sum_w, &g.sum_ww, &g.sum_rw})
-      v->assign(n, 0.0f);
-    g.valid.assign(n, 0);
-    g.source_cost.assign(num_sources * n, 0.0f);
-    g.plane_cost.assign(kGroupPlanes * n, 0.0f);
+    g.ring.assign(streams * ring_rows * w, 0.0f);
+    g.valid.assign(streams * ring_rows * w, 0);
+    g.column_sums.assign(streams * 3 * w, 0.0f);
+    g.source_cost.assign(num_sources * w, 0.0f);
+    g.plane_cost.assign(w, 0.0f);
+    g.census.assign(w, 0);
+    g.census_half.assign(2 * w, 0);
+    g.box.assign(3 * w, 0.0f);
   }
   a_.resize(num_sources);
   b_.resize(num_sources);
@@ -148,143 +376,117 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
                                   std::span<const StereoView> sources) {
   GroupScratch& g = groups_[group];
   const int w = width_, h = height_, r = options_.window_radius_px;
-  const size_t n = static_cast<size_t>(w) * h;
   const int num_planes = options_.num_planes, s_count = static_cast<int>(sources.size());
   const float inv_area = 1.0f / static_cast<float>((2 * r + 1) * (2 * r + 1));
   const int k_best = std::min(options_.best_k_sources, s_count);
   const bool consistency = options_.min_consistent_views > 0;
-  const float* ref = reference.grey->data();
+  const bool census = options_.cost == "census";
+  const int num_offsets = static_cast<int>(census_offsets_.size());
+  const float census_scale = census ? 2.0f / static_cast<float>(num_offsets) : 0.0f;
+  const size_t n = static_cast<size_t>(w) * h;
   const int first = group * kGroupPlanes, last = std::min(num_planes, first + kGroupPlanes);
-  for (int plane = first; plane < last; ++plane) {
-    const float rho = static_cast<float>(PlaneInverseDepth(plane));
-    for (int s = 0; s < s_count; ++s) {
-      const GreyImage& src = *sources[s].grey;
-      const Eigen::Matrix3f& a = a_[s];
-      const Eigen::Vector3f c = a.col(2) + rho * b_[s];
-      const float max_u = static_cast<float>(w - 1), max_v = static_cast<float>(h - 1);
-      // Warp the source onto the reference by the plane's homography (bilinear).
-      for (int y = 0; y < h; ++y) {
-        const float hy0 = a(0, 1) * y + c.x(), hy1 = a(1, 1) * y + c.y(), hy2 = a(2, 1) * y + c.z();
-        float* out = g.warped.data() + static_cast<size_t>(y) * w;
-        std::uint8_t* valid = g.valid.data() + static_cast<size_t>(y) * w;
-        for (int x = 0; x < w; ++x) {
-          const float hz = a(2, 0) * x + hy2;
-          const float iz = 1.0f / std::max(hz, 1e-6f);
-          const float u = (a(0, 0) * x + hy0) * iz, v = (a(1, 0) * x + hy1) * iz;
-          valid[x] = hz > 1e-6f && u >= 0.0f && v >= 0.0f && u <= max_u && v <= max_v;
-          const float uc = std::clamp(u, 0.0f, max_u - 1e-3f),
-                      vc = std::clamp(v, 0.0f, max_v - 1e-3f);
-          const int x0 = static_cast<int>(uc), y0 = static_cast<int>(vc);
-          const float fx = uc - x0, fy = vc - y0;
-          const float* p = src.Row(y0) + x0;
-          const float top = p[0] + fx * (p[1] - p[0]);
-          const float bottom = p[w] + fx * (p[w + 1] - p[w]);
-          out[x] = top + fy * (bottom - top);
-        }
-      }
-      {
-        const float* __restrict wp = g.warped.data();
-        const float* __restrict rp = ref;
-        float* __restrict ww = g.ww.data();
-        float* __restrict rw = g.rw.data();
-        for (size_t i = 0; i < n; ++i) {
-          ww[i] = wp[i] * wp[i];
-          rw[i] = wp[i] * rp[i];
-        }
-      }
-      BoxSum(g.warped.data(), g.tmp.data(), g.sum_w.data(), w, h, r);
-      BoxSum(g.ww.data(), g.tmp.data(), g.sum_ww.data(), w, h, r);
-      BoxSum(g.rw.data(), g.tmp.data(), g.sum_rw.data(), w, h, r);
-      {
-        float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        const float* __restrict sw = g.sum_w.data();
-        const float* __restrict sww = g.sum_ww.data();
-        const float* __restrict srw = g.sum_rw.data();
-        const float* __restrict mean = ref_mean_.data();
-        const float* __restrict inv_std = ref_inv_std_.data();
-        const std::uint8_t* __restrict valid = g.valid.data();
-        for (size_t i = 0; i < n; ++i) {
-          const float mw = sw[i] * inv_area;
-          const float var_w = std::max(sww[i] * inv_area - mw * mw, 0.0f);
-          const float cov = srw[i] * inv_area - mean[i] * mw;
-          const float ncc = cov * inv_std[i] / std::sqrt(var_w + 1.0f);
-          const float c_val = std::min(std::max(1.0f - ncc, 0.0f), 2.0f);
-          cost[i] = valid[i] != 0 ? c_val : -1.0f;  // -1: the source does not see this pixel
-        }
-      }
+  const int count = last - first, ring_rows = 2 * r + 2;
+  const float* ref = reference.grey->data();
+  auto ring_row = [&](int j, int s, int y) {
+    return g.ring.data() + ((static_cast<size_t>(j) * s_count + s) * ring_rows + y % ring_rows) * w;
+  };
+  auto valid_row = [&](int j, int s, int y) {
+    return g.valid.data() +
+           ((static_cast<size_t>(j) * s_count + s) * ring_rows + y % ring_rows) * w;
+  };
+  auto sums = [&](int j, int s) {
+    return g.column_sums.data() + (static_cast<size_t>(j) * s_count + s) * 3 * w;
+  };
+  // Per plane and source, the homography's row terms: source point = m x + (a y + c).
+  auto warp = [&](int j, int s, int y) {
+    const float rho = static_cast<float>(PlaneInverseDepth(first + j));
+    const Eigen::Matrix3f& a = a_[s];
+    const Eigen::Vector3f c = a.col(2) + rho * b_[s];
+    const float yf = static_cast<float>(y);
+    WarpRow(sources[s].grey->data(), w, h, a(0, 0), a(1, 0), a(2, 0), a(0, 1) * yf + c.x(),
+            a(1, 1) * yf + c.y(), a(2, 1) * yf + c.z(), ring_row(j, s, y), valid_row(j, s, y));
+  };
+  // Rows without a full window: no match at any plane.
+  auto write_row = [&](int y, int j, const float* row) {
+    std::uint16_t* dst = cost_.data() + static_cast<size_t>(y) * w * num_planes + first + j;
+    for (int x = 0; x < w; ++x) {
+      dst[static_cast<size_t>(x) * num_planes] =
+          static_cast<std::uint16_t>(row[x] * kCostScale + 0.5f);
     }
-    // Combine the sources: mean of the best k costs among the sources that see the pixel.
-    const int j = plane - first;
-    float* __restrict out = g.plane_cost.data() + static_cast<size_t>(j) * n;
-    if (k_best >= s_count) {
-      // Every source counts: the mean over the sources that see the pixel (vectorisable).
-      float* __restrict sum = g.tmp.data();
-      float* __restrict count = g.ww.data();
-      std::fill(sum, sum + n, 0.0f);
-      std::fill(count, count + n, 0.0f);
-      for (int s = 0; s < s_count; ++s) {
-        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        for (size_t i = 0; i < n; ++i) {
-          const bool seen = cost[i] >= 0.0f;
-          sum[i] += seen ? cost[i] : 0.0f;
-          count[i] += seen ? 1.0f : 0.0f;
-        }
-      }
-      for (size_t i = 0; i < n; ++i)
-        out[i] = count[i] > 0.0f ? sum[i] / std::max(count[i], 1.0f) : kNoMatchCost;
-    } else if (k_best == 1) {
-      // The best source alone: the minimum over the sources that see the pixel (vectorisable).
-      constexpr float kUnseen = 1e9f;
-      std::fill(out, out + n, kUnseen);
-      for (int s = 0; s < s_count; ++s) {
-        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        for (size_t i = 0; i < n; ++i)
-          out[i] = std::min(out[i], cost[i] >= 0.0f ? cost[i] : kUnseen);
-      }
-      for (size_t i = 0; i < n; ++i) out[i] = out[i] < kUnseen ? out[i] : kNoMatchCost;
-    } else {
-      for (size_t i = 0; i < n; ++i) {
-        float best[8];
-        int m = 0;
-        for (int s = 0; s < s_count && s < 8; ++s) {
-          const float c_val = g.source_cost[static_cast<size_t>(s) * n + i];
-          if (c_val < 0) continue;
-          int k = m++;
-          while (k > 0 && best[k - 1] > c_val) {
-            best[k] = best[k - 1];
-            --k;
-          }
-          best[k] = c_val;
-        }
-        float total = 0;
-        const int used = std::min(m, k_best);
-        for (int k = 0; k < used; ++k) total += best[k];
-        out[i] = used > 0 ? total / used : kNoMatchCost;
-      }
-    }
-    if (consistency) {
-      for (int s = 0; s < s_count; ++s) {
-        const float* __restrict cost = g.source_cost.data() + static_cast<size_t>(s) * n;
-        std::uint8_t* __restrict q =
-            source_cost_.data() + (static_cast<size_t>(s) * num_planes + plane) * n;
-        for (size_t i = 0; i < n; ++i) {
-          const float c_val = std::min(cost[i] * kQuantScale, 254.0f);
-          q[i] = cost[i] < 0 ? 255 : static_cast<std::uint8_t>(c_val);
+  };
+  std::fill(g.plane_cost.begin(), g.plane_cost.end(), kNoMatchCost);
+  for (int y = 0; y < h; ++y) {
+    if (y >= r && y < h - r) continue;
+    for (int j = 0; j < count; ++j) {
+      write_row(y, j, g.plane_cost.data());
+      if (consistency) {
+        for (int s = 0; s < s_count; ++s) {
+          std::uint8_t* q = source_cost_.data() +
+                            (static_cast<size_t>(s) * num_planes + first + j) * n +
+                            static_cast<size_t>(y) * w;
+          std::fill(q, q + w, static_cast<std::uint8_t>(kNoMatchCost * kQuantScale));
         }
       }
     }
   }
-  // Transpose the group's planes into the [pixel][plane] volumes.
-  const int count = last - first;
-  for (size_t i = 0; i < n; ++i) {
-    float* dst = cost_.data() + i * num_planes + first;
-    for (int j = 0; j < count; ++j) dst[j] = g.plane_cost[static_cast<size_t>(j) * n + i];
+  const float* row_ptrs[2 * 10 + 1];
+  for (int y = r; y < h - r; ++y) {
+    for (int j = 0; j < count; ++j) {
+      for (int s = 0; s < s_count; ++s) {
+        float* cost_row = g.source_cost.data() + static_cast<size_t>(s) * w;
+        const std::uint8_t* centre_valid;
+        if (y == r) {
+          for (int yy = 0; yy <= 2 * r; ++yy) warp(j, s, yy);
+        } else {
+          warp(j, s, y + r);
+        }
+        centre_valid = valid_row(j, s, y);
+        if (census) {
+          for (int dy = -r; dy <= r; ++dy) row_ptrs[dy + r] = ring_row(j, s, y + dy);
+          CensusRow(row_ptrs, w, r, census_offsets_.data(), num_offsets, g.census_half.data(),
+                    g.census.data());
+          CensusCostRow(g.census.data(), ref_census_.data() + static_cast<size_t>(y) * w,
+                        centre_valid, w, r, census_scale, cost_row);
+        } else {
+          float* sw = sums(j, s);
+          float* sww = sw + w;
+          float* srw = sww + w;
+          if (y == r) {
+            std::fill(sw, sw + 3 * w, 0.0f);
+            for (int yy = 0; yy <= 2 * r; ++yy) {
+              UpdateColumnSums(ring_row(j, s, yy), ref + static_cast<size_t>(yy) * w, nullptr,
+                               nullptr, w, sw, sww, srw);
+            }
+          } else {
+            UpdateColumnSums(ring_row(j, s, y + r), ref + static_cast<size_t>(y + r) * w,
+                             ring_row(j, s, y - r - 1), ref + static_cast<size_t>(y - r - 1) * w, w,
+                             sw, sww, srw);
+          }
+          ZnccRow(sw, sww, srw, ref_mean_.data() + static_cast<size_t>(y) * w,
+                  ref_inv_std_.data() + static_cast<size_t>(y) * w, centre_valid, w, r, inv_area,
+                  g.box.data(), cost_row);
+        }
+        if (consistency) {
+          std::uint8_t* q = source_cost_.data() +
+                            (static_cast<size_t>(s) * num_planes + first + j) * n +
+                            static_cast<size_t>(y) * w;
+          for (int x = 0; x < w; ++x) {
+            const float c_val = std::min(cost_row[x] * kQuantScale, 254.0f);
+            q[x] = cost_row[x] < 0 ? 255 : static_cast<std::uint8_t>(c_val);
+          }
+        }
+      }
+      CombineRow(g.source_cost.data(), s_count, k_best, w, g.box.data(), g.plane_cost.data());
+      write_row(y, j, g.plane_cost.data());
+    }
   }
 }
 
 void PlaneSweepStereo::Aggregate() {
+  using Cost = std::uint16_t;
   const int w = width_, h = height_, d = options_.num_planes;
-  const float p1 = static_cast<float>(options_.sgm_p1), p2 = static_cast<float>(options_.sgm_p2);
+  const Cost p1 = static_cast<Cost>(std::lround(options_.sgm_p1 * kCostScale));
+  const Cost p2 = static_cast<Cost>(std::lround(options_.sgm_p2 * kCostScale));
   auto parallel = [this](int count, const std::function<void(int, int)>& body) {
     if (pool_ != nullptr) {
       pool_->ParallelFor(count, body);
@@ -294,27 +496,24 @@ void PlaneSweepStereo::Aggregate() {
   };
   // Horizontal paths, one row per task: left to right writes, right to left adds.
   parallel(h, [&](int y0, int y1) {
-    float prev_buf[1024], cur_buf[1024];
+    Cost prev_buf[1024], cur_buf[1024];
     for (int y = y0; y < y1; ++y) {
       for (int dir = 0; dir < 2; ++dir) {
-        float* prev = prev_buf;
-        float* cur = cur_buf;
+        Cost* prev = prev_buf;
+        Cost* cur = cur_buf;
         const int x_start = dir == 0 ? 0 : w - 1, step = dir == 0 ? 1 : -1;
         size_t p = (static_cast<size_t>(y) * w + x_start) * d;
-        const float* c = cost_.data() + p;
+        const Cost* c = cost_.data() + p;
         std::copy(c, c + d, prev);
-        float prev_min = *std::min_element(prev, prev + d);
-        float* agg = aggregated_.data() + p;
-        for (int k = 0; k < d; ++k) agg[k] = dir == 0 ? prev[k] : agg[k] + prev[k];
+        Cost prev_min = *std::min_element(prev, prev + d);
+        Cost* agg = aggregated_.data() + p;
+        for (int k = 0; k < d; ++k)
+          agg[k] = static_cast<Cost>(dir == 0 ? prev[k] : agg[k] + prev[k]);
         for (int x = x_start + step; x >= 0 && x < w; x += step) {
           p = (static_cast<size_t>(y) * w + x) * d;
-          prev_min = PathStep(cost_.data() + p, prev, prev_min, cur, d, p1, p2);
           agg = aggregated_.data() + p;
-          if (dir == 0) {
-            std::copy(cur, cur + d, agg);
-          } else {
-            for (int k = 0; k < d; ++k) agg[k] += cur[k];
-          }
+          if (dir == 0) std::fill(agg, agg + d, Cost{0});
+          prev_min = PathStep(cost_.data() + p, prev, prev_min, cur, agg, d, p1, p2);
           std::swap(prev, cur);
         }
       }
@@ -323,27 +522,27 @@ void PlaneSweepStereo::Aggregate() {
   // Vertical paths, column bands per task, top to bottom then bottom to top.
   const int band = 8, bands = (w + band - 1) / band;
   parallel(bands, [&](int b0, int b1) {
-    float* mins = path_min_.data();
+    Cost* mins = path_min_.data();
     for (int dir = 0; dir < 2; ++dir) {
       const int x0 = b0 * band, x1 = std::min(w, b1 * band);
       const int y_start = dir == 0 ? 0 : h - 1, step = dir == 0 ? 1 : -1;
-      float* prev_row = path_prev_.data();
-      float* cur_row = path_cur_.data();
+      Cost* prev_row = path_prev_.data();
+      Cost* cur_row = path_cur_.data();
       for (int x = x0; x < x1; ++x) {
         const size_t p = (static_cast<size_t>(y_start) * w + x) * d;
-        float* prev = prev_row + static_cast<size_t>(x) * d;
+        Cost* prev = prev_row + static_cast<size_t>(x) * d;
         std::copy(cost_.data() + p, cost_.data() + p + d, prev);
         mins[x] = *std::min_element(prev, prev + d);
-        for (int k = 0; k < d; ++k) aggregated_[p + k] += prev[k];
+        for (int k = 0; k < d; ++k)
+          aggregated_[p + k] = static_cast<Cost>(aggregated_[p + k] + prev[k]);
       }
       for (int y = y_start + step; y >= 0 && y < h; y += step) {
         for (int x = x0; x < x1; ++x) {
           const size_t p = (static_cast<size_t>(y) * w + x) * d;
-          float* prev = prev_row + static_cast<size_t>(x) * d;
-          float* cur = cur_row + static_cast<size_t>(x) * d;
-          mins[x] = PathStep(cost_.data() + p, prev, mins[x], cur, d, p1, p2);
-          float* agg = aggregated_.data() + p;
-          for (int k = 0; k < d; ++k) agg[k] += cur[k];
+          Cost* prev = prev_row + static_cast<size_t>(x) * d;
+          Cost* cur = cur_row + static_cast<size_t>(x) * d;
+          mins[x] =
+              PathStep(cost_.data() + p, prev, mins[x], cur, aggregated_.data() + p, d, p1, p2);
           std::copy(cur, cur + d, prev);
         }
       }
@@ -355,10 +554,12 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
                                    Image<float>* confidence) const {
   const int w = width_, h = height_, d = options_.num_planes, r = options_.window_radius_px;
   const size_t n = static_cast<size_t>(w) * h;
-  const float* volume = options_.sgm_paths > 0 ? aggregated_.data() : cost_.data();
-  const float paths = static_cast<float>(std::max(options_.sgm_paths, 1));
+  const std::uint16_t* volume = options_.sgm_paths > 0 ? aggregated_.data() : cost_.data();
+  const float margin_scale =
+      1.0f / (static_cast<float>(std::max(options_.sgm_paths, 1)) * kCostScale);
   const int need_views = std::min(options_.min_consistent_views, num_sources);
   const int q_max = static_cast<int>(options_.consistency_max_cost * kQuantScale);
+  const int exclusion = options_.margin_exclusion > 0 ? options_.margin_exclusion : (d + 63) / 64;
   const float min_inv_std = options_.min_texture_std > 0
                                 ? 1.0f / static_cast<float>(options_.min_texture_std)
                                 : std::numeric_limits<float>::infinity();
@@ -369,16 +570,16 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
       if (x < r || y < r || x >= w - r || y >= h - r) continue;
       const size_t i = static_cast<size_t>(y) * w + x;
       if (!(ref_inv_std_[i] <= min_inv_std)) continue;  // textureless
-      const float* a = volume + i * d;
+      const std::uint16_t* a = volume + i * d;
       int best = 0;
       for (int k = 1; k < d; ++k)
         if (a[k] < a[best]) best = k;
       if (best == 0 || best == d - 1) continue;  // at the end of the range: unreliable
-      float second = std::numeric_limits<float>::infinity();
+      int second = std::numeric_limits<int>::max();
       for (int k = 0; k < d; ++k)
-        if (std::abs(k - best) > 1) second = std::min(second, a[k]);
-      const float margin = (second - a[best]) / paths;
-      const float match = cost_[i * d + best];
+        if (std::abs(k - best) > exclusion) second = std::min<int>(second, a[k]);
+      const float margin = static_cast<float>(second - a[best]) * margin_scale;
+      const float match = static_cast<float>(cost_[i * d + best]) / kCostScale;
       if (margin < options_.min_margin || match > options_.max_matching_cost) continue;
       if (need_views > 0) {
         int agree = 0;
@@ -388,8 +589,10 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
       }
       double offset = 0;
       if (options_.subpixel) {
-        const double denom = a[best - 1] - 2.0 * a[best] + a[best + 1];
-        if (denom > 1e-9) offset = std::clamp(0.5 * (a[best - 1] - a[best + 1]) / denom, -0.5, 0.5);
+        const double denom = static_cast<double>(a[best - 1]) - 2.0 * a[best] + a[best + 1];
+        if (denom > 1e-9)
+          offset =
+              std::clamp(0.5 * (static_cast<double>(a[best - 1]) - a[best + 1]) / denom, -0.5, 0.5);
       }
       (*depth)(x, y) = static_cast<float>(1.0 / PlaneInverseDepth(best + offset));
       (*confidence)(x, y) = std::clamp(1.0f - match, 0.0f, 1.0f);
@@ -440,20 +643,28 @@ Status PlaneSweepStereo::Compute(const StereoView& reference, std::span<const St
     a_[s] = (k * source_from_ref.RotationMatrix() * k_ref_inv).cast<float>();
     b_[s] = (k * source_from_ref.translation()).cast<float>();
   }
-  // Reference window statistics.
+  // Reference window statistics (and census descriptors).
   {
-    GroupScratch& g = groups_[0];
     const size_t n = static_cast<size_t>(w) * h;
     const float* ref = reference.grey->data();
-    for (size_t i = 0; i < n; ++i) g.ww[i] = ref[i] * ref[i];
-    BoxSum(ref, g.tmp.data(), g.sum_w.data(), w, h, r);
-    BoxSum(g.ww.data(), g.tmp.data(), g.sum_ww.data(), w, h, r);
+    for (size_t i = 0; i < n; ++i) ref_sq_[i] = ref[i] * ref[i];
+    BoxSum(ref, ref_tmp_.data(), ref_sum_.data(), w, h, r);
+    BoxSum(ref_sq_.data(), ref_tmp_.data(), ref_sum_sq_.data(), w, h, r);
     const float inv_area = 1.0f / static_cast<float>((2 * r + 1) * (2 * r + 1));
     for (size_t i = 0; i < n; ++i) {
-      const float m = g.sum_w[i] * inv_area;
-      const float var = std::max(g.sum_ww[i] * inv_area - m * m, 0.0f);
+      const float m = ref_sum_[i] * inv_area;
+      const float var = std::max(ref_sum_sq_[i] * inv_area - m * m, 0.0f);
       ref_mean_[i] = m;
       ref_inv_std_[i] = 1.0f / std::sqrt(var + 1.0f);
+    }
+    if (options_.cost == "census") {
+      const float* rows[2 * 10 + 1];
+      std::vector<std::uint32_t>& half = groups_[0].census_half;
+      for (int y = r; y < h - r; ++y) {
+        for (int dy = -r; dy <= r; ++dy) rows[dy + r] = reference.grey->Row(y + dy);
+        CensusRow(rows, w, r, census_offsets_.data(), static_cast<int>(census_offsets_.size()),
+                  half.data(), ref_census_.data() + static_cast<size_t>(y) * w);
+      }
     }
   }
   const int num_groups = static_cast<int>(groups_.size());
