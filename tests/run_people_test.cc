@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -55,7 +56,7 @@ TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
 
   std::ifstream file(root / "out" / "skeletons.jsonl");
   std::string line;
-  int lines = 0, people_seen = 0;
+  int lines = 0, people_seen = 0, bodies = 0;
   while (std::getline(file, line)) {
     const nlohmann::json j = nlohmann::json::parse(line);
     ASSERT_TRUE(j.contains("frame") && j.contains("timestamp_s") && j.contains("people"));
@@ -65,11 +66,27 @@ TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
       EXPECT_EQ(p["keypoint_set"], "coco17");
       ASSERT_EQ(p["keypoints"].size(), 17u);
       EXPECT_EQ(p["keypoints"][0].size(), 4u) << "x, y, z, score";
+      if (p.contains("body")) {
+        ++bodies;
+        // The MPFB2 model's 31 joints, unit quaternions; the root near the skeleton's hips.
+        ASSERT_EQ(p["body"]["rotations"].size(), 31u);
+        const auto& q = p["body"]["rotations"][0];
+        double norm = 0;
+        for (const auto& c : q) norm += c.get<double>() * c.get<double>();
+        EXPECT_NEAR(norm, 1.0, 1e-6);
+        const auto& root = p["body"]["root"];
+        const auto& hip = p["keypoints"][11];
+        EXPECT_LT(std::hypot(root[0].get<double>() - hip[0].get<double>(),
+                             root[1].get<double>() - hip[1].get<double>()),
+                  0.5);
+      }
     }
     ++lines;
   }
   EXPECT_EQ(lines, 24);
   EXPECT_EQ(static_cast<size_t>(people_seen), result->skeletons);
+  EXPECT_EQ(static_cast<size_t>(bodies), result->bodies);
+  EXPECT_GT(bodies, people_seen / 2) << "most skeletons get a body";
 
   auto masks = EvaluateMaskFolders((root / "seq").string(), (root / "out" / "masks").string());
   ASSERT_TRUE(masks.ok()) << masks.status().ToString();

@@ -77,6 +77,7 @@ Status ServeConfig::Validate() const {
   if (skeleton_detector == "remote")
     HM_RETURN_IF_ERROR(remote_detector.Validate().WithContext("remote_detector"));
   HM_RETURN_IF_ERROR(tracking.Validate());
+  HM_RETURN_IF_ERROR(bodies.Validate().WithContext("bodies"));
   if (people_masks != "none" && people_masks != "skeletons") {
     return InvalidArgumentError("people_masks = '" + people_masks +
                                 "' is not one of none, skeletons");
@@ -100,6 +101,7 @@ struct MapSink {
   std::uint64_t fused = 0;  // guarded by mutex
   std::mutex people_mutex;  // apart from `mutex`: the skeleton workers must not wait on fusion
   PeopleHistory people;     // guarded by people_mutex: drawn in map.png
+  const people::BodyFitter* fitter = nullptr;  // the server's; null: no bodies
 };
 
 namespace {
@@ -378,14 +380,21 @@ class Session {
         if (p.world) skeletons.push_back(std::move(*p.world));
       }
       tracker_.Update(frame->timestamp_s, &skeletons);
+      std::vector<std::optional<people::BodyPose>> bodies;
+      if (sink_->fitter != nullptr) {
+        for (const people::Skeleton& s : skeletons) {
+          StatusOr<people::FittedBody> body = sink_->fitter->Fit(s);
+          bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
+        }
+      }
       {
         std::lock_guard<std::mutex> lock(sink_->people_mutex);
-        sink_->people.Add(frame->timestamp_s, skeletons, static_cast<int>(id_));
+        sink_->people.Add(frame->timestamp_s, skeletons, static_cast<int>(id_), bodies);
       }
       const nlohmann::json line = {{"session", id_},
                                    {"frame", frame->index},
                                    {"timestamp_s", frame->timestamp_s},
-                                   {"people", SkeletonsJson(skeletons)}};
+                                   {"people", SkeletonsJson(skeletons, bodies)}};
       const std::string text = line.dump();
       if (skeletons_file_) skeletons_file_ << text << "\n" << std::flush;
       skeleton_frames_++;
@@ -473,6 +482,10 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
     detection.type = config.skeleton_detector;
     HM_ASSIGN_OR_RETURN(server->detector_,
                         net::MakeSkeletonDetector(detection, config.remote_detector));
+    if (config.fit_bodies) {
+      HM_ASSIGN_OR_RETURN(people::BodyFitter fitter, people::BodyFitter::Create(config.bodies));
+      server->fitter_ = std::make_unique<people::BodyFitter>(std::move(fitter));
+    }
   }
   if (config.native_port >= 0) {
     HM_ASSIGN_OR_RETURN(server->native_listener_,
@@ -585,6 +598,7 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
     auto maps = MapSet::Make(config_.maps, sink->pool.get());
     HM_CHECK(maps.ok()) << maps.status().ToString();  // options were validated at start
     sink->maps = std::move(*maps);
+    sink->fitter = fitter_.get();
   }
   auto session = std::make_shared<Session>(id, client, protocol, calibration, config_, strategy_,
                                            sink, detector_.get(), gravity_aligned);
@@ -629,6 +643,7 @@ Status SaveSink(MapSink& sink, const PictureOptions& picture,
     std::lock_guard<std::mutex> lock(sink.people_mutex);
     people = sink.people.overlay();
   }
+  if (sink.fitter != nullptr) AddRecentBodies(*sink.fitter, &people);
   std::lock_guard<std::mutex> lock(sink.mutex);
   std::vector<std::string> outputs;
   HM_RETURN_IF_ERROR(

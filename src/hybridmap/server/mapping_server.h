@@ -30,6 +30,7 @@
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/remote_detector.h"
 #include "hybridmap/net/tcp.h"
+#include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/people_masker.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
@@ -78,6 +79,10 @@ struct ServeConfig {
   people::SkeletonDetectorOptions detection;
   net::RemoteDetectorOptions remote_detector;
   people::SkeletonTrackerOptions tracking;
+  /// The live worker fits a body to every skeleton: "body" in skeletons.jsonl and the Skeletons
+  /// channel, and the bodies of the people still seen in map.png.
+  bool fit_bodies = true;
+  people::BodyFittingOptions bodies;
   /// "none", or "skeletons": the mapping worker detects the people of the frame it fuses and
   /// removes the bounding volumes of their skeletons from its depth (needs skeleton_detector).
   std::string people_masks = "none";
@@ -112,6 +117,8 @@ struct ServeConfig {
     v("detection", detection, "skeleton detector options");
     v("remote_detector", remote_detector, "skeleton_detector = remote: the detector service");
     v("tracking", tracking, "skeleton tracker options");
+    v("fit_bodies", fit_bodies, "fit bodies to the live skeletons (skeletons.jsonl, map.png)");
+    v("bodies", bodies, "body fitting options");
     v("people_masks", people_masks, "depopulate fused depth: none or skeletons");
     v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");
     v("maps", maps, "static maps");
@@ -190,6 +197,7 @@ class MappingServer {
   net::ProtocolLimits limits_;
   std::unique_ptr<net::TcpListener> native_listener_, legacy_listener_;
   std::unique_ptr<people::SkeletonDetector> detector_;  // shared by sessions; thread-safe
+  std::unique_ptr<people::BodyFitter> fitter_;          // shared; const and thread-safe
   std::vector<std::thread> accept_threads_;
   std::thread stats_thread_;
 

@@ -44,6 +44,7 @@ Status PeopleRunOptions::Validate() const {
   HM_RETURN_IF_ERROR(detection.Validate());
   if (detector == "remote") HM_RETURN_IF_ERROR(remote.Validate().WithContext("people.remote"));
   HM_RETURN_IF_ERROR(tracking.Validate());
+  HM_RETURN_IF_ERROR(bodies.Validate().WithContext("people.bodies"));
   return masker.Validate();
 }
 
@@ -130,6 +131,11 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     HM_ASSIGN_OR_RETURN(masker, people::MakePeopleMasker(config.people.masker));
   }
   PeopleHistory people_history;  // drawn in map.png
+  std::optional<people::BodyFitter> fitter;
+  if (detector != nullptr && config.people.fit_bodies) {
+    HM_ASSIGN_OR_RETURN(people::BodyFitter f, people::BodyFitter::Create(config.people.bodies));
+    fitter.emplace(std::move(f));
+  }
   const bool postprocess = use_mvs || config.postprocess_sensor_depth;
   // Depth quality against the sequence's own depth, when it has some and depth is estimated.
   DepthMetricsAccumulator raw_metrics, fused_metrics;
@@ -196,13 +202,23 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
         if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
       }
       tracker->Update(frame->timestamp_s, &skeletons);
-      people_history.Add(frame->timestamp_s, skeletons);
+      std::vector<std::optional<people::BodyPose>> bodies;
+      if (fitter) {
+        ScopedTimer b(&stats, "body_fitting");
+        for (const people::Skeleton& s : skeletons) {
+          // A skeleton without the keypoints that orient a body gets none.
+          StatusOr<people::FittedBody> body = fitter->Fit(s);
+          bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
+          result.bodies += body.ok();
+        }
+      }
+      people_history.Add(frame->timestamp_s, skeletons, 0, bodies);
       result.skeletons += skeletons.size();
       for (const people::Skeleton& s : skeletons)
         result.tracks = std::max(result.tracks, s.track_id + 1);
       const nlohmann::json line = {{"frame", frame->index},
                                    {"timestamp_s", frame->timestamp_s},
-                                   {"people", SkeletonsJson(skeletons)}};
+                                   {"people", SkeletonsJson(skeletons, bodies)}};
       skeletons_file << line.dump() << "\n";
     }
     if (config.people_masks == "skeletons") {
@@ -299,8 +315,10 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (maps->tsdf() != nullptr) {
     result.outputs.emplace_back("map.png");
     ScopedTimer t(&stats, "picture");
+    PeopleOverlay overlay = people_history.overlay();
+    if (fitter) AddRecentBodies(*fitter, &overlay);
     HM_RETURN_IF_ERROR(WriteMapPicture(maps->tsdf()->ExtractMesh(), poses, config.picture,
-                                       output_dir / "map.png", &people_history.overlay()));
+                                       output_dir / "map.png", &overlay));
   }
   result.wall_time_s = wall.ElapsedS();
   result.depth_source = use_mvs ? "mvs" : "sensor";
@@ -318,6 +336,10 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["people_detector"] = config.people.detector;
   metrics["skeletons"] = result.skeletons;
   metrics["tracks"] = result.tracks;
+  if (fitter) {
+    metrics["bodies"] = result.bodies;
+    metrics["body_model"] = BodyModelJson(fitter->model());
+  }
   metrics["wall_time_s"] = result.wall_time_s;
   metrics["fusion_time_s"] = fusion_time_s;
   metrics["fusion_fps"] = result.frames / std::max(fusion_time_s, 1e-9);

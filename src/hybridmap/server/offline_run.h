@@ -51,6 +51,10 @@ struct PeopleRunOptions {
   people::PeopleMaskerOptions masker;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
   bool write_masks = false;
+  /// Fit a body (people/body_fitting.h) to every skeleton: its pose parameters go into
+  /// skeletons.jsonl ("body"), and the bodies of the people still seen at the end into map.png.
+  bool fit_bodies = true;
+  people::BodyFittingOptions bodies;
 
   template <typename V>
   void Visit(V& v) {
@@ -64,6 +68,8 @@ struct PeopleRunOptions {
     people::PeopleMaskerSelection selection{&masker};
     v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
     v("write_masks", write_masks, "write the people masks into masks/");
+    v("fit_bodies", fit_bodies, "fit bodies to the skeletons (skeletons.jsonl, map.png)");
+    v("bodies", bodies, "body fitting options");
   }
   Status Validate() const;
 };
@@ -134,6 +140,8 @@ struct RunResult {
   /// Skeletons detected (summed over frames) and tracks started.
   size_t skeletons = 0;
   int tracks = 0;
+  /// Skeletons a body was fitted to (people.fit_bodies).
+  size_t bodies = 0;
   /// "sensor" or "mvs": what `depth` resolved to.
   std::string depth_source;
   double wall_time_s = 0;
