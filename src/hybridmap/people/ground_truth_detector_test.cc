@@ -1,6 +1,7 @@
 #include "hybridmap/people/ground_truth_detector.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -33,7 +34,9 @@ fs::path WriteTruth() {
     people.push_back({{"id", id}, {"coco17", points}, {"coco17_visible", visible}});
   }
   const nlohmann::json j = {{"frames", {{{"index", 7}, {"timestamp_s", 0.7}, {"people", people}}}}};
-  const fs::path path = fs::path(::testing::TempDir()) / "gt_skeletons.json";
+  // One file per process: CTest runs this binary's tests in parallel processes.
+  const fs::path path =
+      fs::path(::testing::TempDir()) / ("gt_skeletons_" + std::to_string(getpid()) + ".json");
   std::ofstream(path) << j.dump();
   return path;
 }
@@ -105,7 +108,8 @@ TEST(GroundTruthDetector, ClearErrors) {
   options.ground_truth_file = (fs::path(::testing::TempDir()) / "absent.json").string();
   EXPECT_FALSE(MakeSkeletonDetector(options).ok());
 
-  const fs::path bad = fs::path(::testing::TempDir()) / "gt_bad.json";
+  const fs::path bad =
+      fs::path(::testing::TempDir()) / ("gt_bad_" + std::to_string(getpid()) + ".json");
   std::ofstream(bad) << R"({"frames": [{"index": 0, "people": [{"id": 0, "coco17": [[0, 0]]}]}]})";
   options.ground_truth_file = bad.string();
   const Status s = MakeSkeletonDetector(options).status();

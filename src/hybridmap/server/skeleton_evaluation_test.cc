@@ -1,6 +1,7 @@
 #include "hybridmap/server/skeleton_evaluation.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <fstream>
 
@@ -22,7 +23,8 @@ fs::path WriteTruth() {
     people.push_back({{"id", id}, {"coco17", points}, {"coco17_visible", visible}});
   }
   const nlohmann::json j = {{"frames", {{{"index", 0}, {"people", people}}}}};
-  const fs::path path = fs::path(::testing::TempDir()) / "eval_truth.json";
+  const fs::path path =
+      fs::path(::testing::TempDir()) / ("eval_truth_" + std::to_string(getpid()) + ".json");
   std::ofstream(path) << j.dump();
   return path;
 }
@@ -42,7 +44,8 @@ fs::path WriteDetections() {
       {"people",
        {{{"track_id", 0}, {"keypoint_set", "blazepose33"}, {"keypoints", bp}},
         {{"track_id", 1}, {"keypoint_set", "coco17"}, {"keypoints", coco}}}}};
-  const fs::path path = fs::path(::testing::TempDir()) / "eval_detections.jsonl";
+  const fs::path path =
+      fs::path(::testing::TempDir()) / ("eval_detections_" + std::to_string(getpid()) + ".jsonl");
   std::ofstream(path) << line.dump() << "\n";
   return path;
 }
@@ -89,7 +92,8 @@ TEST(EvaluateSkeletonFiles, JsonAndErrors) {
   bad.keypoint_set = "lcrnet15";
   EXPECT_EQ(EvaluateSkeletonFiles(WriteDetections(), WriteTruth(), bad).status().code(),
             StatusCode::kInvalidArgument);
-  const fs::path other = fs::path(::testing::TempDir()) / "eval_other_frame.jsonl";
+  const fs::path other =
+      fs::path(::testing::TempDir()) / ("eval_other_frame_" + std::to_string(getpid()) + ".jsonl");
   std::ofstream(other) << "{\"frame\": 7, \"people\": []}\n";
   const Status missing = EvaluateSkeletonFiles(other, WriteTruth(), {}).status();
   EXPECT_NE(missing.message().find("eval_other_frame.jsonl:1 (frame 7)"), std::string::npos)
