@@ -96,7 +96,7 @@ TEST(EvaluateSkeletonFiles, JsonAndErrors) {
       fs::path(::testing::TempDir()) / ("eval_other_frame_" + std::to_string(getpid()) + ".jsonl");
   std::ofstream(other) << "{\"frame\": 7, \"people\": []}\n";
   const Status missing = EvaluateSkeletonFiles(other, WriteTruth(), {}).status();
-  EXPECT_NE(missing.message().find("eval_other_frame.jsonl:1 (frame 7)"), std::string::npos)
+  EXPECT_NE(missing.message().find(other.filename().string() + ":1 (frame 7)"), std::string::npos)
       << missing.ToString();
 }
 
