@@ -85,7 +85,7 @@ Status ServeConfig::Validate() const {
   if (people_masks == "skeletons" && skeleton_detector == "none") {
     return InvalidArgumentError("people_masks = skeletons needs a skeleton_detector");
   }
-  HM_RETURN_IF_ERROR(bounding_volumes.Validate());
+  HM_RETURN_IF_ERROR(masker.Validate().WithContext("masker"));
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
 }
@@ -129,7 +129,8 @@ class Session {
  public:
   Session(std::uint64_t id, std::string client, std::string protocol,
           net::SessionCalibration calibration, const ServeConfig& config, PoolFullStrategy strategy,
-          std::shared_ptr<MapSink> sink, const people::SkeletonDetector* detector, bool floor_known)
+          std::shared_ptr<MapSink> sink, const people::SkeletonDetector* detector,
+          const people::PeopleMasker* masker, bool floor_known)
       : id_(id),
         client_(std::move(client)),
         protocol_(std::move(protocol)),
@@ -143,9 +144,10 @@ class Session {
         postprocessor_(config.postprocess),
         detector_(detector),
         floor_known_(floor_known),
-        mask_people_(detector != nullptr && config.people_masks == "skeletons"),
+        mask_people_(detector != nullptr && masker != nullptr &&
+                     config.people_masks == "skeletons"),
         min_keypoint_score_(config.detection.min_keypoint_score),
-        masker_(config.bounding_volumes),
+        masker_(masker),
         tracker_(config.tracking),
         started_(Clock::now()) {
     worker_ = std::thread([this] { WorkerLoop(); });
@@ -315,7 +317,7 @@ class Session {
             }
             if (p.world) skeletons.push_back(std::move(*p.world));
           }
-          StatusOr<Mask> mask = masker_.MakeMask(*frame, skeletons);
+          StatusOr<Mask> mask = masker_->MakeMask(*frame, skeletons);
           if (mask.ok()) {
             StatusOr<size_t> removed = DepopulateDepth(*mask, &*depth);
             if (removed.ok()) depopulated_ += *removed;
@@ -435,7 +437,7 @@ class Session {
   const bool floor_known_;
   const bool mask_people_;
   const double min_keypoint_score_;
-  const people::BoundingVolumeMasker masker_;
+  const people::PeopleMasker* const masker_;  // the server's; set when mask_people_
   std::atomic<std::uint64_t> depopulated_{0};
   people::SkeletonTracker tracker_;  // skeleton worker only
   std::ofstream skeletons_file_;     // skeleton worker only (after construction)
@@ -485,6 +487,9 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
     if (config.fit_bodies) {
       HM_ASSIGN_OR_RETURN(people::BodyFitter fitter, people::BodyFitter::Create(config.bodies));
       server->fitter_ = std::make_unique<people::BodyFitter>(std::move(fitter));
+    }
+    if (config.people_masks == "skeletons") {
+      HM_ASSIGN_OR_RETURN(server->masker_, people::MakePeopleMasker(config.masker));
     }
   }
   if (config.native_port >= 0) {
@@ -601,7 +606,7 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
     sink->fitter = fitter_.get();
   }
   auto session = std::make_shared<Session>(id, client, protocol, calibration, config_, strategy_,
-                                           sink, detector_.get(), gravity_aligned);
+                                           sink, detector_.get(), masker_.get(), gravity_aligned);
   sessions_[id] = session;
   HM_LOG_INFO(
       "session {} opened for {} ({}), colour {}{}", id, client, protocol,

@@ -31,6 +31,7 @@
 #include "hybridmap/net/remote_detector.h"
 #include "hybridmap/net/tcp.h"
 #include "hybridmap/people/body_fitting.h"
+#include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/people_masker.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
@@ -86,7 +87,9 @@ struct ServeConfig {
   /// "none", or "skeletons": the mapping worker detects the people of the frame it fuses and
   /// removes the bounding volumes of their skeletons from its depth (needs skeleton_detector).
   std::string people_masks = "none";
-  people::BoundingVolumeOptions bounding_volumes;
+  /// people_masks = skeletons: the masker (as `run`'s people.masker: bounding_volumes,
+  /// body_silhouettes, segmentation or union); its volumes are the section `bounding_volumes`.
+  people::PeopleMaskerOptions masker;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -120,7 +123,9 @@ struct ServeConfig {
     v("fit_bodies", fit_bodies, "fit bodies to the live skeletons (skeletons.jsonl, map.png)");
     v("bodies", bodies, "body fitting options");
     v("people_masks", people_masks, "depopulate fused depth: none or skeletons");
-    v("bounding_volumes", bounding_volumes, "people_masks = skeletons: the volumes");
+    v("bounding_volumes", masker.bounding_volumes, "people_masks = skeletons: the volumes");
+    people::PeopleMaskerSelection selection{&masker};
+    v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -198,6 +203,7 @@ class MappingServer {
   std::unique_ptr<net::TcpListener> native_listener_, legacy_listener_;
   std::unique_ptr<people::SkeletonDetector> detector_;  // shared by sessions; thread-safe
   std::unique_ptr<people::BodyFitter> fitter_;          // shared; const and thread-safe
+  std::unique_ptr<people::PeopleMasker> masker_;        // shared; thread-safe
   std::vector<std::thread> accept_threads_;
   std::thread stats_thread_;
 

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "hybridmap/client/replay.h"
+#include "hybridmap/core/config.h"
 #include "hybridmap/io/gltf.h"
 #include "hybridmap/io/ply.h"
 #include "hybridmap/net/wire_frame.h"
@@ -574,6 +575,7 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
   run.people.detector = "movenet";
   run.people.floor_known = true;
   run.people_masks = "skeletons";
+  run.people.masker.type = "segmentation";  // a learned masker, in both
   run.maps.use_octree = false;
   run.picture.width_px = 320;
   run.picture.height_px = 240;
@@ -583,6 +585,7 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
   ServeConfig config = TestConfig(out / "serve");
   config.skeleton_detector = "movenet";
   config.people_masks = "skeletons";
+  config.masker.type = "segmentation";
   config.maps.use_octree = false;
   auto server = MappingServer::Start(config);
   ASSERT_TRUE(server.ok()) << server.status().ToString();
@@ -633,6 +636,16 @@ TEST(MappingServerTest, ConfigIsValidated) {
   c = ServeConfig();
   c.queue_capacity = 0;
   EXPECT_FALSE(c.Validate().ok());
+  c = ServeConfig();
+  c.masker.type = "mask_rcnn";
+  EXPECT_NE(c.Validate().message().find("masker"), std::string::npos) << c.Validate().ToString();
+  // The masker is configured like run's: the same keys.
+  c = ServeConfig();
+  ASSERT_TRUE(config::ApplyOverride("masker.type=union", &c).ok());
+  ASSERT_TRUE(config::ApplyOverride("bounding_volumes.torso_radius_m=0.3", &c).ok());
+  EXPECT_EQ(c.masker.type, "union");
+  EXPECT_DOUBLE_EQ(c.masker.bounding_volumes.torso_radius_m, 0.3);
+  EXPECT_TRUE(c.Validate().ok()) << c.Validate().ToString();
 }
 
 }  // namespace
