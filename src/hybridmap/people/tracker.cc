@@ -29,6 +29,14 @@ Status SkeletonTrackerOptions::Validate() const {
     return InvalidArgumentError("max_match_distance_m must be > 0, got " +
                                 std::to_string(max_match_distance_m));
   }
+  if (!(gate_growth_mps >= 0.0)) {
+    return InvalidArgumentError("gate_growth_mps must be >= 0, got " +
+                                std::to_string(gate_growth_mps));
+  }
+  if (!(max_prediction_s >= 0.0)) {
+    return InvalidArgumentError("max_prediction_s must be >= 0, got " +
+                                std::to_string(max_prediction_s));
+  }
   if (!(max_missed_s >= 0.0)) {
     return InvalidArgumentError("max_missed_s must be >= 0, got " + std::to_string(max_missed_s));
   }
@@ -77,10 +85,12 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
     if (!roots[s]) continue;
     for (size_t t = 0; t < tracks_.size(); ++t) {
       const Track& track = tracks_[t];
+      const double unseen_s = timestamp_s - track.last_seen_s;
       const Eigen::Vector3d predicted =
-          track.root + track.velocity * (timestamp_s - track.last_seen_s);
+          track.root + track.velocity * std::min(unseen_s, options_.max_prediction_s);
       const double d = (*roots[s] - predicted).norm();
-      if (d <= options_.max_match_distance_m) pairs.push_back({d, s, t});
+      const double gate = options_.max_match_distance_m + options_.gate_growth_mps * unseen_s;
+      if (d <= gate) pairs.push_back({d, s, t});
     }
   }
   std::sort(pairs.begin(), pairs.end(),

@@ -1,9 +1,11 @@
 #pragma once
 /// SkeletonTracker: gives world-space skeletons track ids that stay the same across frames.
 /// Association is greedy on the distance between each skeleton's root (the mid-hip, else the
-/// mean of its scored keypoints) and each track's predicted root (constant velocity), nearest
-/// pairs first, within `max_match_distance_m`; unmatched skeletons start new tracks, and tracks
-/// unseen for longer than `max_missed_s` are dropped. Not thread-safe: one worker owns it.
+/// mean of its scored keypoints) and each track's predicted root (constant velocity for at most
+/// `max_prediction_s`), nearest pairs first, within a gate of `max_match_distance_m` that grows
+/// by `gate_growth_mps` for every second the track went unseen (a person who left the view for a
+/// moment may come back elsewhere); unmatched skeletons start new tracks, and tracks unseen for
+/// longer than `max_missed_s` are dropped. Not thread-safe: one worker owns it.
 
 #include <Eigen/Core>
 #include <optional>
@@ -17,14 +19,20 @@ namespace hybridmap::people {
 struct SkeletonTrackerOptions {
   /// A skeleton continues a track when its root is at most this far from the prediction (m).
   double max_match_distance_m = 0.6;
+  /// The gate grows by this much per second since the track was last seen (m/s).
+  double gate_growth_mps = 0.8;
+  /// The constant-velocity prediction stops after this long (s).
+  double max_prediction_s = 0.5;
   /// Tracks unseen for longer are dropped (s).
-  double max_missed_s = 1.0;
+  double max_missed_s = 2.0;
   /// Weight of the newest velocity measurement in the smoothed velocity (0-1).
   double velocity_smoothing = 0.5;
 
   template <typename V>
   void Visit(V& v) {
     v("max_match_distance_m", max_match_distance_m, "association gate on the root (m)");
+    v("gate_growth_mps", gate_growth_mps, "gate growth per second unseen (m/s)");
+    v("max_prediction_s", max_prediction_s, "constant-velocity prediction horizon (s)");
     v("max_missed_s", max_missed_s, "tracks unseen for longer are dropped (s)");
     v("velocity_smoothing", velocity_smoothing, "weight of the newest velocity (0-1)");
   }

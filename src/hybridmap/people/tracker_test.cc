@@ -77,6 +77,34 @@ TEST(SkeletonTrackerTest, NewTracksAndDroppedTracks) {
   EXPECT_EQ(one[0].track_id, 2);
 }
 
+TEST(SkeletonTrackerTest, APersonBackInViewElsewhereKeepsTheTrack) {
+  // Walking at 1 m/s along +x at 10 Hz, then out of view for 1.2 s in which they turn: they come
+  // back 1.2 m from where the constant-velocity prediction would have put them after 0.5 s.
+  SkeletonTracker tracker;
+  std::vector<Skeleton> frame;
+  for (int i = 0; i <= 10; ++i) {
+    frame = {At({0.1 * i, 0, 0.9})};
+    tracker.Update(0.1 * i, &frame);
+    ASSERT_EQ(frame[0].track_id, 0);
+  }
+  std::vector<Skeleton> none;
+  for (int i = 11; i < 23; ++i) tracker.Update(0.1 * i, &none);
+  frame = {At({1.3, 1.1, 0.9})};
+  tracker.Update(2.3, &frame);
+  EXPECT_EQ(frame[0].track_id, 0);
+  // Without the growing gate (the earlier tracker) that was a new person.
+  SkeletonTrackerOptions fixed;
+  fixed.gate_growth_mps = 0.0;
+  SkeletonTracker strict(fixed);
+  for (int i = 0; i <= 10; ++i) {
+    frame = {At({0.1 * i, 0, 0.9})};
+    strict.Update(0.1 * i, &frame);
+  }
+  frame = {At({1.3, 1.1, 0.9})};
+  strict.Update(2.3, &frame);
+  EXPECT_EQ(frame[0].track_id, 1);
+}
+
 TEST(SkeletonTrackerTest, OptionsAreValidated) {
   SkeletonTrackerOptions options;
   EXPECT_TRUE(options.Validate().ok());
@@ -85,6 +113,12 @@ TEST(SkeletonTrackerTest, OptionsAreValidated) {
   options = {};
   options.velocity_smoothing = 1.5;
   EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.gate_growth_mps = -1.0;
+  EXPECT_NE(options.Validate().message().find("gate_growth_mps"), std::string::npos);
+  options = {};
+  options.max_prediction_s = -0.1;
+  EXPECT_NE(options.Validate().message().find("max_prediction_s"), std::string::npos);
 }
 
 }  // namespace

@@ -620,7 +620,8 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
       std::printf("%s: person %d seen in %d frames, detected in %d, longest track %d frames\n",
                   where, person, t.seen, t.matched, t.longest_track);
       EXPECT_GE(t.matched, 0.7 * t.seen) << where << ": person " << person;
-      EXPECT_GE(t.longest_track, std::max(2, t.seen / 4)) << where << ": person " << person;
+      EXPECT_GE(t.longest_track, 0.6 * t.seen)
+          << where << ": person " << person << " keeps a track";
     }
   }
   fs::remove_all(out);
