@@ -78,17 +78,10 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
   cmd->footer("Config keys (defaults):\n" + config::Describe(RunConfig()));
   cmd->callback([args, exit_code] {
     RunConfig config;
-    if (!args->config_file.empty()) {
-      if (Status s = config::LoadFile(args->config_file, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
-    }
-    for (const std::string& o : args->overrides) {
-      if (Status s = config::ApplyOverride(o, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
+    if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
+        !s.ok()) {
+      *exit_code = Fail(s);
+      return;
     }
     if (args->frames >= 0) config.max_frames = args->frames;
     if (args->stride >= 0) config.frame_stride = args->stride;
@@ -119,8 +112,7 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     for (const std::string& f : result->outputs) files += " " + f;
     std::fprintf(stderr, "fused %d of %d frames (%s depth) in %.2f s\noutputs in %s:%s\n",
                  result->frames_integrated, result->frames, result->depth_source.c_str(),
-                 result->wall_time_s,
-                 args->output.c_str(), files.c_str());
+                 result->wall_time_s, args->output.c_str(), files.c_str());
     *exit_code = 0;
   });
 }

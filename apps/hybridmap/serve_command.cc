@@ -61,17 +61,10 @@ void AddServeCommand(CLI::App& app, int* exit_code) {
     config.listen_address = args->listen;
     config.access_token = args->token;
     config.pool_full_strategy = args->strategy;
-    if (!args->config_file.empty()) {
-      if (Status s = config::LoadFile(args->config_file, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
-    }
-    for (const std::string& o : args->overrides) {
-      if (Status s = config::ApplyOverride(o, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
+    if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
+        !s.ok()) {
+      *exit_code = Fail(s);
+      return;
     }
     // Signals are taken synchronously by this thread; every server thread inherits the mask.
     sigset_t signals;
@@ -144,17 +137,10 @@ void AddDetectServeCommand(CLI::App& app, int* exit_code) {
     config.listen_address = args->listen;
     config.access_token = args->token;
     config.detector.type = args->detector;
-    if (!args->config_file.empty()) {
-      if (Status s = config::LoadFile(args->config_file, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
-    }
-    for (const std::string& o : args->overrides) {
-      if (Status s = config::ApplyOverride(o, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
+    if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
+        !s.ok()) {
+      *exit_code = Fail(s);
+      return;
     }
     sigset_t signals;
     sigemptyset(&signals);

@@ -52,17 +52,10 @@ void AddSimCommand(CLI::App& app, int* exit_code) {
     sim::SimOptions options;
     options.body_model_dir = args->options.body_model_dir;
     options.mocap_dir = args->options.mocap_dir;
-    if (!args->config_file.empty()) {
-      if (Status s = config::LoadFile(args->config_file, &options); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
-    }
-    for (const std::string& o : args->overrides) {
-      if (Status s = config::ApplyOverride(o, &options); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
+    if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &options);
+        !s.ok()) {
+      *exit_code = Fail(s);
+      return;
     }
     const sim::SimOptions& flags = args->options;
     if (cmd->count("--seed") > 0) options.seed = flags.seed;

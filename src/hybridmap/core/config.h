@@ -19,6 +19,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <vector>
 
 #include "hybridmap/core/status.h"
 
@@ -222,6 +223,16 @@ Status WriteFile(const std::string& path, const T& options) {
   if (!out) return IoError("cannot write config file '" + path + "'");
   out << ToYamlString(options);
   return out ? Status::Ok() : IoError("failed writing config file '" + path + "'");
+}
+
+/// A command line's config: the YAML file `path` (none when empty), then each `key=value` of
+/// `overrides` in order (ApplyOverride).
+template <typename T>
+Status LoadFileAndOverrides(const std::string& path, const std::vector<std::string>& overrides,
+                            T* options) {
+  if (!path.empty()) HM_RETURN_IF_ERROR(LoadFile(path, options));
+  for (const std::string& o : overrides) HM_RETURN_IF_ERROR(ApplyOverride(o, options));
+  return Status::Ok();
 }
 
 }  // namespace hybridmap::config

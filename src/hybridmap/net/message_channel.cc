@@ -6,7 +6,7 @@
 namespace hybridmap::net {
 
 MessageChannel::MessageChannel(std::unique_ptr<TcpConnection> tcp, const ProtocolLimits& limits)
-    : tcp_(std::move(tcp)), limits_(limits), framer_(limits) {}
+    : tcp_(std::move(tcp)), limits_(limits), framer_(limits), buffer_(1 << 16) {}
 
 Status MessageChannel::Send(native::MessageType type, std::span<const std::uint8_t> payload,
                             std::chrono::milliseconds timeout) {
@@ -15,7 +15,6 @@ Status MessageChannel::Send(native::MessageType type, std::span<const std::uint8
 
 StatusOr<native::Message> MessageChannel::Receive(std::chrono::milliseconds idle_timeout,
                                                   std::chrono::milliseconds read_timeout) {
-  std::vector<std::uint8_t> buffer(1 << 16);
   for (;;) {
     HM_ASSIGN_OR_RETURN(std::optional<native::Message> m, framer_.Next());
     if (m.has_value()) {
@@ -28,8 +27,8 @@ StatusOr<native::Message> MessageChannel::Receive(std::chrono::milliseconds idle
     }
     HM_ASSIGN_OR_RETURN(
         const size_t n,
-        tcp_->ReadSome(buffer, framer_.buffered() > 0 ? read_timeout : idle_timeout));
-    framer_.Feed(std::span(buffer).first(n));
+        tcp_->ReadSome(buffer_, framer_.buffered() > 0 ? read_timeout : idle_timeout));
+    framer_.Feed(std::span(buffer_).first(n));
   }
 }
 

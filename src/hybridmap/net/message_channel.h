@@ -5,6 +5,7 @@
 #include <chrono>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/tcp.h"
@@ -36,6 +37,7 @@ class MessageChannel {
   std::unique_ptr<TcpConnection> tcp_;
   ProtocolLimits limits_;
   native::MessageFramer framer_;
+  std::vector<std::uint8_t> buffer_;  // for reads, kept between calls
 };
 
 }  // namespace hybridmap::net

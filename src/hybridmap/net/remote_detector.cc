@@ -96,14 +96,13 @@ StatusOr<std::vector<people::DetectedPerson>> RemoteSkeletonDetector::Ask(
         p.image.keypoint_set != people::KeypointSetId::kCoco17) {
       continue;
     }
-    if (frame.depth != nullptr) {
-      p.world = people::PlaceAtDepth(p.image, frame.camera, frame.world_from_camera, *frame.depth,
-                                     options_.min_keypoint_score);
-    }
-    if (!p.world && frame.floor_known) {
-      p.world = people::PlaceOnFloor(p.image, frame.camera, frame.world_from_camera,
-                                     options_.min_keypoint_score);
-    }
+    // As the built-in detectors place people (a depth image of another size is not used).
+    const bool depth_fits = frame.depth != nullptr &&
+                            frame.depth->width() == frame.color->width() &&
+                            frame.depth->height() == frame.color->height();
+    p.world = people::PlaceCoco17(p.image, frame.camera, frame.world_from_camera,
+                                  depth_fits ? frame.depth : nullptr, frame.floor_known,
+                                  options_.min_keypoint_score);
   }
   return std::move(d.people);
 }

@@ -73,15 +73,9 @@ class MoveNetDetector final : public SkeletonDetector {
           }
         }
       }
-      if (!d.world && depth != nullptr) {
-        d.world =
-            PlaceAtDepth(p, frame.camera, frame.world_from_camera, *depth, min_keypoint_score_);
-      }
-      if (!d.world && frame.floor_known) {
-        d.world = PlaceOnFloor(p, frame.camera, frame.world_from_camera, min_keypoint_score_);
-      }
-      if (d.world && frame.floor_known && d.world->keypoint_set == KeypointSetId::kCoco17) {
-        CompleteUpright(p, frame.camera, min_keypoint_score_, &*d.world);
+      if (!d.world) {
+        d.world = PlaceCoco17(p, frame.camera, frame.world_from_camera, depth, frame.floor_known,
+                              min_keypoint_score_);
       }
       d.image = std::move(p);
       out.push_back(std::move(d));
@@ -160,6 +154,16 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
   }
   return std::unique_ptr<SkeletonDetector>(
       new MoveNetDetector(std::move(net), std::move(blazepose), options));
+}
+
+std::optional<Skeleton> PlaceCoco17(const Skeleton2d& person, const PinholeCamera& camera,
+                                    const Rigid3d& world_from_camera, const DepthImage* depth,
+                                    bool floor_known, double min_score) {
+  std::optional<Skeleton> world;
+  if (depth != nullptr) world = PlaceAtDepth(person, camera, world_from_camera, *depth, min_score);
+  if (!world && floor_known) world = PlaceOnFloor(person, camera, world_from_camera, min_score);
+  if (world && floor_known) CompleteUpright(person, camera, min_score, &*world);
+  return world;
 }
 
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,

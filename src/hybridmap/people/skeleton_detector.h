@@ -136,6 +136,13 @@ std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCame
 bool CompleteUpright(const Skeleton2d& person, const PinholeCamera& camera, double min_score,
                      Skeleton* skeleton);
 
+/// Places a 2D COCO-17 person as the "movenet" detector does: PlaceAtDepth with `depth` (when
+/// given), else PlaceOnFloor when `floor_known`, then CompleteUpright when `floor_known`. Empty
+/// when neither applies.
+std::optional<Skeleton> PlaceCoco17(const Skeleton2d& person, const PinholeCamera& camera,
+                                    const Rigid3d& world_from_camera, const DepthImage* depth,
+                                    bool floor_known, double min_score);
+
 /// Places a 2D person at the median depth of its confident torso keypoints (shoulders, hips)
 /// plus kTorsoSurfaceM (the joints lie behind the surface seen), or without them at the median
 /// depth of all confident keypoints; each keypoint at that depth on its ray, except that a

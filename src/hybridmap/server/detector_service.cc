@@ -23,6 +23,13 @@ struct DetectorService::Connection {
 };
 
 Status DetectorServiceConfig::Validate() const {
+  HM_RETURN_IF_ERROR(ValidateService());
+  if (detector.type == "remote")
+    return InvalidArgumentError("detector.type: a detector service cannot serve a remote one");
+  return detector.Validate().WithContext("detector");
+}
+
+Status DetectorServiceConfig::ValidateService() const {
   if (port < 0 || port > 65535)
     return InvalidArgumentError(fmt::format("port must be in [0, 65535], got {}", port));
   if (max_clients < 1) return InvalidArgumentError("max_clients must be at least 1");
@@ -31,9 +38,7 @@ Status DetectorServiceConfig::Validate() const {
   if (max_message_mb < 1 || max_message_mb > 1024)
     return InvalidArgumentError(
         fmt::format("max_message_mb must be in [1, 1024], got {}", max_message_mb));
-  if (detector.type == "remote")
-    return InvalidArgumentError("detector.type: a detector service cannot serve a remote one");
-  return detector.Validate().WithContext("detector");
+  return Status::Ok();
 }
 
 DetectorService::DetectorService(const DetectorServiceConfig& config) : config_(config) {}
@@ -51,7 +56,7 @@ StatusOr<std::unique_ptr<DetectorService>> DetectorService::Start(
 StatusOr<std::unique_ptr<DetectorService>> DetectorService::Start(
     const DetectorServiceConfig& config, const people::SkeletonDetector* detector) {
   if (detector == nullptr) return InvalidArgumentError("no detector to serve");
-  if (config.port < 0 || config.port > 65535 || config.max_clients < 1) return config.Validate();
+  HM_RETURN_IF_ERROR(config.ValidateService());
   auto service = std::unique_ptr<DetectorService>(new DetectorService(config));
   service->detector_ = detector;
   HM_ASSIGN_OR_RETURN(service->listener_,

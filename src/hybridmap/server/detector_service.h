@@ -45,6 +45,8 @@ struct DetectorServiceConfig {
     v("detector", detector, "the skeleton detector served");
   }
   Status Validate() const;
+  /// Validate() less the detector's options (for a service given its detector).
+  Status ValidateService() const;
 };
 
 struct DetectorServiceStats {

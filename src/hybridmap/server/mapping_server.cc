@@ -311,8 +311,8 @@ class Session {
             // Detected before the estimated depth existed: placed again with it.
             if (estimated_depth && p.image.keypoint_set == people::KeypointSetId::kCoco17) {
               std::optional<people::Skeleton> placed =
-                  people::PlaceAtDepth(p.image, frame->color_camera, frame->world_from_camera,
-                                       *depth, min_keypoint_score_);
+                  people::PlaceCoco17(p.image, frame->color_camera, frame->world_from_camera,
+                                      &*depth, floor_known_, min_keypoint_score_);
               if (placed) p.world = std::move(placed);
             }
             if (p.world) skeletons.push_back(std::move(*p.world));

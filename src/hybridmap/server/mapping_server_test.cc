@@ -65,6 +65,19 @@ bool WaitFor(const std::function<bool()>& done, milliseconds limit = millisecond
   return done();
 }
 
+/// A 480x360 synthetic populated sequence's options, with the project's body and mocap data.
+sim::SimOptions PopulatedSim(int people, int frames, const std::string& trajectory) {
+  sim::SimOptions sim;
+  sim.people = people;
+  sim.frames = frames;
+  sim.width = 480;
+  sim.height = 360;
+  sim.trajectory = trajectory;
+  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
+  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+  return sim;
+}
+
 TEST(MappingServerTest, NativeReplayInWaitModeGivesTheSameMeshAsTheOfflineRun) {
   const auto source = Source();
   const fs::path offline = TempDir("offline"), served = TempDir("served");
@@ -422,14 +435,7 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
     GTEST_SKIP() << "no skeleton detector (models not set up)";
   }
   const fs::path out = TempDir("skeletons");
-  sim::SimOptions sim;
-  sim.frames = 24;
-  sim.people = 2;
-  sim.width = 480;
-  sim.height = 360;
-  sim.trajectory = "orbit";
-  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
-  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+  const sim::SimOptions sim = PopulatedSim(2, 24, "orbit");
   ASSERT_TRUE(sim::WriteSimSequence(sim, out / "seq").ok());
   auto source = OpenSequence(out / "seq");
   ASSERT_TRUE(source.ok());
@@ -557,16 +563,9 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
     GTEST_SKIP() << "no skeleton detector (models not set up)";
   }
   const fs::path out = TempDir("populated");
-  sim::SimOptions sim;
+  sim::SimOptions sim = PopulatedSim(3, 60, "handheld");
   sim.seed = 1;
-  sim.people = 3;
-  sim.frames = 60;
   sim.fps = 10;
-  sim.width = 480;
-  sim.height = 360;
-  sim.trajectory = "handheld";
-  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
-  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
   ASSERT_TRUE(sim::WriteSimSequence(sim, out / "seq").ok());
   auto source = OpenSequence(out / "seq");
   ASSERT_TRUE(source.ok());
