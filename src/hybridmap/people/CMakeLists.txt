@@ -8,7 +8,8 @@ endif()
 hybridmap_module(people
   SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc blazepose_detector.cc
           skeleton_detector.cc tracker.cc
-          people_masker.cc segmentation_masker.cc body_fitting.cc body_silhouette_masker.cc
+          people_masker.cc segmentation_masker.cc body_fitting.cc body_plausibility.cc
+          body_silhouette_masker.cc
           ground_truth_detector.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
@@ -23,7 +24,7 @@ hybridmap_test(people_test
   DEPS hybridmap::people)
 
 hybridmap_test(body_fitting_test
-  SOURCES body_fitting_test.cc
+  SOURCES body_fitting_test.cc body_plausibility_test.cc
   DEPS hybridmap::people)
 
 # Model tests: need the converted models of tools/models/setup_models.sh (they skip, naming

@@ -193,7 +193,7 @@ Status BodyFittingOptions::Validate() const {
   }
   if (!(min_score >= 0 && min_score <= 1))
     return InvalidArgumentError(fmt::format("min_score = {} must be in [0, 1]", min_score));
-  return Status::Ok();
+  return plausibility.Validate().WithContext("plausibility");
 }
 
 std::string DefaultBodyModelPath() { return HYBRIDMAP_DEFAULT_BODY_MODEL; }

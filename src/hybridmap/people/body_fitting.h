@@ -44,12 +44,14 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "hybridmap/core/mesh.h"
 #include "hybridmap/core/status.h"
 #include "hybridmap/io/body_model.h"
+#include "hybridmap/people/body_plausibility.h"
 #include "hybridmap/people/skeleton.h"
 
 namespace hybridmap::people {
@@ -69,6 +71,9 @@ struct BodyFittingOptions {
   bool original_shoulder_chain = false;
   /// Keypoints scored below this (or not finite) are missing.
   double min_score = 0.0;
+  /// Which skeletons should get no body (body_plausibility.h). Fit does not apply it: callers
+  /// that publish or draw bodies call BodyFitter::CheckPlausibility first.
+  BodyPlausibilityOptions plausibility;
 
   template <typename V>
   void Visit(V& v) {
@@ -79,6 +84,7 @@ struct BodyFittingOptions {
     v("original_shoulder_chain", original_shoulder_chain,
       "reproduce the original system's shoulder rotations (comparison only)");
     v("min_score", min_score, "keypoints scored below this are missing");
+    v("plausibility", plausibility, "skeletons that get no body (implausible)");
   }
   Status Validate() const;
 };
@@ -126,6 +132,12 @@ class BodyFitter {
   /// or an unsupported keypoint set; FailedPrecondition when the hips and neck (or, for
   /// SMPL-24, pelvis, hips and spine1) needed for the body's orientation are missing.
   StatusOr<FittedBody> Fit(const Skeleton& skeleton) const;
+  /// CheckBodyPlausibility with options().plausibility and the keypoints Fit uses; `up` the
+  /// world's up axis where known (+z with floor_known).
+  PlausibilityResult CheckPlausibility(const Skeleton& skeleton,
+                                       const std::optional<Eigen::Vector3d>& up) const {
+    return CheckBodyPlausibility(skeleton, options_.plausibility, options_.min_score, up);
+  }
 
   /// Forward kinematics and linear blend skinning of `pose` (local_rotations: one per joint).
   FittedBody Pose(const BodyPose& pose) const;
