@@ -46,3 +46,9 @@ hybridmap_test(people_recall_test
   SOURCES people_recall_test.cc
   DEPS hybridmap::people hybridmap::sim hybridmap::io nlohmann_json::nlohmann_json
   LABELS model)
+
+hybridmap_test(body_plausibility_sim_test
+  SOURCES body_plausibility_test.cc
+  DEPS hybridmap::server hybridmap::people hybridmap::sim hybridmap::io
+       nlohmann_json::nlohmann_json
+  LABELS integration)

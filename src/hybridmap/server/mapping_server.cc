@@ -223,6 +223,9 @@ class Session {
     s.skeleton_frames = skeleton_frames_;
     s.depopulated_pixels = depopulated_;
     s.skeletons = skeletons_found_;
+    s.bodies = bodies_fitted_;
+    for (size_t i = 0; i < s.bodies_rejected.size(); ++i)
+      s.bodies_rejected[i] = bodies_rejected_[i];
     s.queue = queue_.counters();
     Clock::time_point end = Clock::now();
     {
@@ -384,9 +387,22 @@ class Session {
       tracker_.Update(frame->timestamp_s, &skeletons, frame->world_from_camera.translation());
       std::vector<std::optional<people::BodyPose>> bodies;
       if (sink_->fitter != nullptr) {
+        const std::optional<Eigen::Vector3d> up =
+            floor_known_ ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ()) : std::nullopt;
         for (const people::Skeleton& s : skeletons) {
+          // An implausible skeleton (body_plausibility.h) gets no body; it is still published.
+          const people::PlausibilityResult plausible = sink_->fitter->CheckPlausibility(s, up);
+          if (!plausible.plausible()) {
+            HM_LOG_DEBUG("session {}: frame {}: track {} gets no body: {} ({})", id_, frame->index,
+                         s.track_id, people::ImplausibilityName(plausible.reason),
+                         plausible.detail);
+            bodies_rejected_[static_cast<size_t>(plausible.reason)]++;
+            bodies.push_back(std::nullopt);
+            continue;
+          }
           StatusOr<people::FittedBody> body = sink_->fitter->Fit(s);
           bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
+          bodies_fitted_ += body.ok();
         }
       }
       {
@@ -447,7 +463,8 @@ class Session {
   std::uint64_t latest_sequence_ = 0;  // guarded by latest_mutex_
   bool stop_skeletons_ = false;        // guarded by latest_mutex_
   std::string latest_skeletons_json_;  // guarded by latest_mutex_
-  std::atomic<std::uint64_t> skeleton_frames_{0}, skeletons_found_{0};
+  std::atomic<std::uint64_t> skeleton_frames_{0}, skeletons_found_{0}, bodies_fitted_{0};
+  std::array<std::atomic<std::uint64_t>, people::kImplausibilityCount> bodies_rejected_{};
   std::thread skeleton_worker_;
   const Clock::time_point started_;
   std::atomic<std::uint64_t> received_{0}, rejected_{0}, fused_{0}, without_depth_{0};
@@ -634,6 +651,8 @@ nlohmann::json SessionJson(const SessionStats& s) {
           {"depopulated_pixels", s.depopulated_pixels},
           {"skeleton_frames", s.skeleton_frames},
           {"skeletons", s.skeletons},
+          {"bodies", s.bodies},
+          {"bodies_rejected", BodiesRejectedJson(s.bodies_rejected)},
           {"skeleton_hz", s.skeleton_hz},
           {"mean_latency_ms", s.mean_latency_ms},
           {"p95_latency_ms", s.p95_latency_ms},

@@ -12,6 +12,7 @@
 /// statistics thread. They share state only through the pooled
 /// queues, the map sinks (mutex) and the session table (mutex).
 
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <filesystem>
@@ -81,7 +82,9 @@ struct ServeConfig {
   net::RemoteDetectorOptions remote_detector;
   people::SkeletonTrackerOptions tracking;
   /// The live worker fits a body to every skeleton: "body" in skeletons.jsonl and the Skeletons
-  /// channel, and the bodies of the people still seen in map.png.
+  /// channel, and the bodies of the people still seen in map.png; not to a skeleton that fails
+  /// bodies.plausibility (the up axis +z where the session's floor is known), counted in
+  /// metrics.json's sessions' "bodies_rejected".
   bool fit_bodies = true;
   people::BodyFittingOptions bodies;
   /// "none", or "skeletons": the mapping worker detects the people of the frame it fuses and
@@ -147,6 +150,10 @@ struct SessionStats {
   std::uint64_t depopulated_pixels = 0;  // depth pixels removed by people masks
   std::uint64_t skeleton_frames = 0;     // frames the skeleton worker detected people in
   std::uint64_t skeletons = 0;           // skeletons found, summed over those frames
+  std::uint64_t bodies = 0;              // skeletons a body was fitted to (fit_bodies)
+  // Skeletons that got no body for being implausible (bodies.plausibility), per
+  // people::Implausibility (index 0 stays 0).
+  std::array<std::uint64_t, people::kImplausibilityCount> bodies_rejected{};
   double skeleton_hz = 0;
   double mean_latency_ms = 0;  // receipt to fused
   double p95_latency_ms = 0;

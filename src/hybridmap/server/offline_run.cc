@@ -136,6 +136,10 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     HM_ASSIGN_OR_RETURN(people::BodyFitter f, people::BodyFitter::Create(config.people.bodies));
     fitter.emplace(std::move(f));
   }
+  // The world's up axis for the plausibility check: +z where the floor is known.
+  const std::optional<Eigen::Vector3d> up =
+      config.people.floor_known ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ())
+                                : std::nullopt;
   const bool postprocess = use_mvs || config.postprocess_sensor_depth;
   // Depth quality against the sequence's own depth, when it has some and depth is estimated.
   DepthMetricsAccumulator raw_metrics, fused_metrics;
@@ -206,7 +210,16 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       if (fitter) {
         ScopedTimer b(&stats, "body_fitting");
         for (const people::Skeleton& s : skeletons) {
-          // A skeleton without the keypoints that orient a body gets none.
+          // An implausible skeleton (body_plausibility.h) gets no body, nor does one without
+          // the keypoints that orient a body; both are still published and tracked.
+          const people::PlausibilityResult plausible = fitter->CheckPlausibility(s, up);
+          if (!plausible.plausible()) {
+            HM_LOG_DEBUG("frame {}: track {} gets no body: {} ({})", frame->index, s.track_id,
+                         people::ImplausibilityName(plausible.reason), plausible.detail);
+            ++result.bodies_rejected[static_cast<size_t>(plausible.reason)];
+            bodies.push_back(std::nullopt);
+            continue;
+          }
           StatusOr<people::FittedBody> body = fitter->Fit(s);
           bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
           result.bodies += body.ok();
@@ -338,6 +351,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["tracks"] = result.tracks;
   if (fitter) {
     metrics["bodies"] = result.bodies;
+    metrics["bodies_rejected"] = BodiesRejectedJson(result.bodies_rejected);
     metrics["body_model"] = BodyModelJson(fitter->model());
   }
   metrics["wall_time_s"] = result.wall_time_s;

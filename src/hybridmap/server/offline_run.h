@@ -3,6 +3,7 @@
 /// drops, so that results are reproducible and evaluations exact. Writes one output folder:
 /// mesh.ply, mesh.glb, octree.bt, octree.ot, config.yaml, metrics.json and map.png.
 
+#include <array>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -14,6 +15,7 @@
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/remote_detector.h"
+#include "hybridmap/people/body_plausibility.h"
 #include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
@@ -53,6 +55,8 @@ struct PeopleRunOptions {
   bool write_masks = false;
   /// Fit a body (people/body_fitting.h) to every skeleton: its pose parameters go into
   /// skeletons.jsonl ("body"), and the bodies of the people still seen at the end into map.png.
+  /// A skeleton that fails bodies.plausibility (people/body_plausibility.h; the up axis is +z
+  /// with floor_known) gets no body, counted in metrics.json's "bodies_rejected".
   bool fit_bodies = true;
   people::BodyFittingOptions bodies;
 
@@ -142,6 +146,9 @@ struct RunResult {
   int tracks = 0;
   /// Skeletons a body was fitted to (people.fit_bodies).
   size_t bodies = 0;
+  /// Skeletons that got no body for being implausible (people.bodies.plausibility), per
+  /// people::Implausibility (index 0, kNone, stays 0); metrics.json's "bodies_rejected".
+  std::array<size_t, people::kImplausibilityCount> bodies_rejected{};
   /// "sensor" or "mvs": what `depth` resolved to.
   std::string depth_source;
   double wall_time_s = 0;

@@ -6,6 +6,8 @@
 /// pose parameters of people/body_fitting.h: one rotation per model joint in the model's order
 /// (BodyModelJson lists them), each relative to its parent, the root's world_from_model.
 
+#include <array>
+#include <cstddef>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -13,6 +15,7 @@
 
 #include "hybridmap/io/body_model.h"
 #include "hybridmap/people/body_fitting.h"
+#include "hybridmap/people/body_plausibility.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/people/skeleton.h"
 
@@ -37,6 +40,20 @@ inline nlohmann::json BodyModelJson(const BodyModel& model) {
   return {{"kind", model.kind == BodyModelKind::kSmpl ? "smpl" : "mpfb2"},
           {"source", model.source},
           {"joints", joints}};
+}
+
+/// Counts of skeletons that got no body for being implausible, per reason (indexed by
+/// people::Implausibility): {"total": n, "keypoints": n, "not_upright": n, "bone_length": n,
+/// "proportions": n, "joint_angle": n}.
+template <typename Count>
+nlohmann::json BodiesRejectedJson(const std::array<Count, people::kImplausibilityCount>& counts) {
+  nlohmann::json j = nlohmann::json::object();
+  Count total = 0;
+  for (size_t i = 1; i < counts.size(); ++i) total += counts[i];
+  j["total"] = total;
+  for (size_t i = 1; i < counts.size(); ++i)
+    j[people::ImplausibilityName(static_cast<people::Implausibility>(i))] = counts[i];
+  return j;
 }
 
 /// `bodies` is empty or parallel to `skeletons`.
