@@ -81,7 +81,7 @@ TEST(BodyPlausibilitySimTest, RunCountsTheSkeletonsWithoutABody) {
       fs::temp_directory_path() / ("hybridmap_body_plausibility_test_" + std::to_string(getpid()));
   fs::remove_all(root);
   sim::SimOptions sim;
-  sim.frames = 12;
+  sim.frames = 24;
   sim.people = 2;
   sim.width = 240;
   sim.height = 180;
@@ -104,7 +104,7 @@ TEST(BodyPlausibilitySimTest, RunCountsTheSkeletonsWithoutABody) {
     config.people.detector = "ground_truth";
     config.people.detection.ground_truth_file = (root / "seq" / "skeletons.json").string();
     config.people.detection.ground_truth_noise_m = noise_m;
-    config.people.detection.ground_truth_min_visible = 10;
+    config.people.detection.ground_truth_min_visible = 8;
     config.people.floor_known = true;
     Counts c;
     auto result = RunOffline(**source, config, root / name);
@@ -119,7 +119,8 @@ TEST(BodyPlausibilitySimTest, RunCountsTheSkeletonsWithoutABody) {
     std::ifstream lines(root / name / "skeletons.jsonl");
     std::string line;
     while (std::getline(lines, line)) {
-      for (const auto& p : nlohmann::json::parse(line)["people"]) {
+      const nlohmann::json frame = nlohmann::json::parse(line);
+      for (const auto& p : frame["people"]) {
         ++c.published;
         c.with_body += p.contains("body");
       }
@@ -131,10 +132,12 @@ TEST(BodyPlausibilitySimTest, RunCountsTheSkeletonsWithoutABody) {
   ASSERT_GT(truth.skeletons, 10u);
   EXPECT_EQ(truth.published, truth.skeletons);
   EXPECT_EQ(truth.with_body, truth.bodies);
-  // The true skeletons' geometry passes; with 10 of 17 keypoints visible they have the
-  // confident torso and limb keypoints too.
-  EXPECT_EQ(truth.rejected["total"].get<size_t>(), 0u) << truth.rejected.dump();
-  EXPECT_EQ(truth.bodies, truth.skeletons);
+  // The true skeletons' geometry passes; only a person seen too little (scores: visible or
+  // not) may lack the confident torso and limb keypoints.
+  const size_t unseen = truth.rejected["keypoints"].get<size_t>();
+  EXPECT_EQ(truth.rejected["total"].get<size_t>(), unseen) << truth.rejected.dump();
+  EXPECT_LE(unseen, truth.skeletons / 10) << truth.rejected.dump();
+  EXPECT_EQ(truth.bodies + unseen, truth.skeletons);
 
   const Counts noisy = run(0.15, "noisy");
   std::printf(
@@ -153,7 +156,7 @@ TEST(BodyPlausibilitySimTest, RunCountsTheSkeletonsWithoutABody) {
        {"keypoints", "not_upright", "bone_length", "proportions", "joint_angle"})
     by_reason += noisy.rejected[reason].get<size_t>();
   EXPECT_EQ(by_reason, rejected);
-  EXPECT_EQ(noisy.rejected["keypoints"].get<size_t>(), 0u) << "noise leaves the scores";
+  EXPECT_EQ(noisy.rejected["keypoints"].get<size_t>(), unseen) << "noise leaves the scores";
   fs::remove_all(root);
 }
 

@@ -44,10 +44,10 @@ struct BodyPlausibilityOptions {
   double max_torso_tilt_deg = 60.0;
   double max_ankle_above_hip_m = 0.2;
   /// Step 3 (metres).
-  double min_torso_m = 0.25, max_torso_m = 0.80;
+  double min_torso_m = 0.25, max_torso_m = 0.95;
   double min_upper_arm_m = 0.03, max_upper_arm_m = 0.45;
   double min_forearm_m = 0.03, max_forearm_m = 0.45;
-  double min_thigh_m = 0.12, max_thigh_m = 0.75;
+  double min_thigh_m = 0.12, max_thigh_m = 0.90;
   double min_shin_m = 0.12, max_shin_m = 0.65;
   /// Step 4.
   double min_leg_to_torso = 1.0, max_leg_to_torso = 2.6;

@@ -275,7 +275,7 @@ TEST(BodyPlausibilityTest, OptionsValidate) {
             std::string::npos);
   EXPECT_NE(invalid([](auto& p) { p.max_torso_tilt_deg = 0; }).find("max_torso_tilt_deg"),
             std::string::npos);
-  EXPECT_NE(invalid([](auto& p) { p.min_thigh_m = 0.9; }).find("thigh_m"), std::string::npos);
+  EXPECT_NE(invalid([](auto& p) { p.min_thigh_m = 1.0; }).find("thigh_m"), std::string::npos);
   EXPECT_NE(invalid([](auto& p) { p.max_leg_to_torso = 0.5; }).find("leg_to_torso"),
             std::string::npos);
   EXPECT_NE(invalid([](auto& p) { p.min_elbow_angle_deg = 190; }).find("min_elbow_angle_deg"),
