@@ -528,7 +528,6 @@ void PlaneSweepStereo::Resize(int width, int height, int num_sources) {
     g.census_half.assign(2 * w, 0);
     g.box.assign(3 * w, 0.0f);
   }
-  group_active_.assign(static_cast<size_t>(height) * num_groups, 1);
   a_.resize(num_sources);
   b_.resize(num_sources);
 }
@@ -601,37 +600,13 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
     }
   }
   const float* row_ptrs[2 * 10 + 1];
-  const std::uint16_t no_match = static_cast<std::uint16_t>(kNoMatchCost * kCostScale + 0.5f);
-  const size_t num_groups = groups_.size();
-  // Whether the ring holds the warped rows y - r - 1 .. y + r - 1 and the column sums those up to
-  // y + r - 1: false at the first row and after rows where the group is skipped.
-  bool primed = false;
   for (int y = r; y < h - r; ++y) {
-    if (!group_active_[static_cast<size_t>(y) * num_groups + group]) {
-      // No plane of the group meets this row within the depth range: no match, nothing warped.
-      std::fill(g.group_rows.begin(), g.group_rows.begin() + static_cast<size_t>(count) * w,
-                no_match);
-      if (consistency) {
-        for (int j = 0; j < count; ++j) {
-          for (int s = 0; s < s_count; ++s) {
-            std::uint8_t* q = source_cost_.data() +
-                              (static_cast<size_t>(s) * num_planes + first + j) * n +
-                              static_cast<size_t>(y) * w;
-            std::fill(q, q + w, static_cast<std::uint8_t>(kNoMatchCost * kQuantScale));
-          }
-        }
-      }
-      WriteGroupRows(g.group_rows.data(), count, w, num_planes,
-                     cost_.data() + static_cast<size_t>(y) * w * num_planes + first);
-      primed = false;
-      continue;
-    }
     for (int j = 0; j < count; ++j) {
       for (int s = 0; s < s_count; ++s) {
         float* cost_row = g.source_cost.data() + static_cast<size_t>(s) * w;
         const std::uint8_t* centre_valid;
-        if (!primed) {
-          for (int yy = y - r; yy <= y + r; ++yy) warp(j, s, yy);
+        if (y == r) {
+          for (int yy = 0; yy <= 2 * r; ++yy) warp(j, s, yy);
         } else {
           warp(j, s, y + r);
         }
@@ -646,9 +621,9 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
           float* sw = sums(j, s);
           float* sww = sw + w;
           float* srw = sww + w;
-          if (!primed) {
+          if (y == r) {
             std::fill(sw, sw + 3 * w, 0.0f);
-            for (int yy = y - r; yy <= y + r; ++yy) {
+            for (int yy = 0; yy <= 2 * r; ++yy) {
               UpdateColumnSums(ring_row(j, s, yy), ref + static_cast<size_t>(yy) * w, nullptr,
                                nullptr, w, sw, sww, srw);
             }
@@ -685,7 +660,6 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
     }
     WriteGroupRows(g.group_rows.data(), count, w, num_planes,
                    cost_.data() + static_cast<size_t>(y) * w * num_planes + first);
-    primed = true;
   }
 }
 
@@ -864,22 +838,12 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
         const Eigen::Vector3f lo = coeffs_[best], hi = coeffs_[offset >= 0 ? best + 1 : best - 1];
         const Eigen::Vector3f cf = lo + static_cast<float>(std::abs(offset)) * (hi - lo);
         const float rho = cf.x() * x + cf.y() * y + cf.z();
-        if (!(rho >= rho_min_ * 0.999f && rho <= rho_max_ * 1.001f)) continue;
+        if (!(rho > 0.1f && rho < 10.0f)) continue;
         (*depth)(x, y) = 1.0f / rho;
       }
       (*confidence)(x, y) = std::clamp(1.0f - match, 0.0f, 1.0f);
     }
   }
-}
-
-double PlaneSweepStereo::swept_share() const {
-  const int rows = height_ - 2 * options_.window_radius_px;
-  if (rows <= 0 || groups_.empty()) return 0.0;
-  const size_t begin = static_cast<size_t>(options_.window_radius_px) * groups_.size();
-  const size_t count = static_cast<size_t>(rows) * groups_.size();
-  size_t swept = 0;
-  for (size_t i = begin; i < begin + count; ++i) swept += group_active_[i];
-  return static_cast<double>(swept) / static_cast<double>(count);
 }
 
 Status PlaneSweepStereo::Compute(const StereoView& reference, std::span<const StereoView> sources,
@@ -943,30 +907,6 @@ Status PlaneSweepStereo::Compute(const StereoView& reference, std::span<const St
     for (int k = 0; k < options_.num_planes; ++k)
       coeffs_[k] = Eigen::Vector3f(0, 0, static_cast<float>(PlaneInverseDepth(k)));
   }
-  // Which plane groups can give a depth in range anywhere along each row: a family's planes
-  // that meet a row only behind the camera or out of range are not swept there (inverse depth
-  // is linear along a row, so its ends bound it). Fronto-parallel planes meet every row.
-  const int num_groups = static_cast<int>(groups_.size());
-  rho_min_ = static_cast<float>(1.0 / options_.max_depth_m);
-  rho_max_ = static_cast<float>(1.0 / options_.min_depth_m);
-  if (family_.has_value()) {
-    const float x0 = static_cast<float>(r), x1 = static_cast<float>(w - 1 - r);
-    for (int y = 0; y < h; ++y) {
-      for (int g = 0; g < num_groups; ++g) {
-        bool active = false;
-        for (int k = g * kGroupPlanes; k < std::min(options_.num_planes, (g + 1) * kGroupPlanes);
-             ++k) {
-          const Eigen::Vector3f& c = coeffs_[k];
-          const float base = c.y() * static_cast<float>(y) + c.z();
-          const float a = c.x() * x0 + base, b = c.x() * x1 + base;
-          active |= std::max(a, b) >= rho_min_ && std::min(a, b) <= rho_max_;
-        }
-        group_active_[static_cast<size_t>(y) * num_groups + g] = active;
-      }
-    }
-  } else {
-    std::fill(group_active_.begin(), group_active_.end(), 1);
-  }
   // Reference window statistics (and census descriptors).
   {
     const size_t n = static_cast<size_t>(w) * h;
@@ -991,6 +931,7 @@ Status PlaneSweepStereo::Compute(const StereoView& reference, std::span<const St
       }
     }
   }
+  const int num_groups = static_cast<int>(groups_.size());
   auto sweep = [&](int g0, int g1) {
     for (int g = g0; g < g1; ++g) SweepGroup(g, reference, sources);
   };

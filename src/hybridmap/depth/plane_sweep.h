@@ -123,8 +123,7 @@ class PlaneSweepStereo {
   /// min_height_m..max_height_m along it (floor-parallel planes with up = gravity up) instead of
   /// the fronto-parallel ones; empty: fronto-parallel. Every plane's homography stays linear
   /// along a row, so the sweep runs unchanged; a pixel whose ray does not meet the chosen plane
-  /// ahead of the camera within [min_depth_m, max_depth_m] is invalid, and planes that meet a
-  /// whole row only out of that range are not swept along it.
+  /// ahead of the camera (0.1-10 m) is invalid.
   struct PlaneFamily {
     Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
     double min_height_m = 0.0, max_height_m = 1.0;
@@ -132,9 +131,6 @@ class PlaneSweepStereo {
   void SetPlaneFamily(const std::optional<PlaneFamily>& family) { family_ = family; }
   /// The inverse depth (1/m) of plane i.
   double PlaneInverseDepth(double i) const;
-  /// The share of (row, 8-plane group) pairs the last Compute swept: 1 for fronto-parallel
-  /// planes, less for a family whose planes some rows meet only out of range.
-  double swept_share() const;
   const PlaneSweepOptions& options() const { return options_; }
 
  private:
@@ -164,9 +160,6 @@ class PlaneSweepStereo {
   std::vector<GroupScratch> groups_;
   std::vector<Eigen::Vector3f> coeffs_;  // per plane: inverse depth = coeffs . (x, y, 1)
   std::optional<PlaneFamily> family_;
-  // Per row and plane group: whether any of the group's planes can give a depth in range.
-  std::vector<std::uint8_t> group_active_;
-  float rho_min_ = 0.0f, rho_max_ = 0.0f;  // the depth range in inverse depth
   // Per-source homography pieces (per frame): h = A (x, y, 1) + rho b.
   std::vector<Eigen::Matrix3f> a_;
   std::vector<Eigen::Vector3f> b_;

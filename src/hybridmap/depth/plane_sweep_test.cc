@@ -166,46 +166,6 @@ TEST(PlaneSweepTest, ThreadsAndReuseGiveTheSameDepth) {
   }
 }
 
-TEST(PlaneSweepTest, AFamilySweepsOnlyTheRowsItsPlanesMeet) {
-  // Level views 0.5 m over the floor (z = 0, z up): planes parallel to it and below the cameras
-  // meet no row above the horizon (the middle row) and the rows just below it only beyond 5 m.
-  const Views v = Render({{0, -1.8, 0.5}, {-0.15, -1.8, 0.5}, {0.15, -1.75, 0.52}}, {0, 1, 0.5});
-  const std::vector<StereoView> sources = {v.View(1), v.View(2)};
-  PlaneSweepOptions o;
-  o.num_planes = 36;  // not a multiple of the 8-plane groups
-  ThreadPool pool(2);
-  PlaneSweepStereo serial(o, nullptr), parallel(o, &pool), fronto(o, &pool);
-  const PlaneSweepStereo::PlaneFamily floor{Eigen::Vector3d::UnitZ(), -0.1, 0.3};
-  serial.SetPlaneFamily(floor);
-  parallel.SetPlaneFamily(floor);
-  DepthImage a, b, c;
-  Image<float> ca, cb, cc;
-  ASSERT_TRUE(serial.Compute(v.View(0), sources, &a, &ca).ok());
-  ASSERT_TRUE(parallel.Compute(v.View(0), sources, &b, &cb).ok());
-  ASSERT_TRUE(fronto.Compute(v.View(0), sources, &c, &cc).ok());
-  EXPECT_EQ(a, b);
-  EXPECT_DOUBLE_EQ(fronto.swept_share(), 1.0);
-  EXPECT_GT(serial.swept_share(), 0.3);
-  EXPECT_LT(serial.swept_share(), 0.5) << "the upper half is not swept";
-  const DepthImage& truth = *v.frames[0].depth;
-  const int h = a.height(), w = a.width();
-  size_t above = 0, below = 0, close = 0;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (!(a(x, y) > 0)) continue;
-      if (y < h / 2) {
-        ++above;
-      } else {
-        ++below;
-        close += std::abs(a(x, y) - truth(x, y)) < 0.05f * truth(x, y);
-      }
-    }
-  }
-  EXPECT_EQ(above, 0u);
-  EXPECT_GT(below, static_cast<size_t>(w * h / 8)) << "the floor is matched";
-  EXPECT_GT(close, below * 9 / 10) << "and right";
-}
-
 TEST(PlaneSweepTest, OptionsValidate) {
   EXPECT_TRUE(PlaneSweepOptions().Validate().ok());
   PlaneSweepOptions o;
