@@ -77,6 +77,17 @@ const std::vector<std::string> kBodyVolumes{
     "bounding_volumes.shin_stretch=1.2",         "bounding_volumes.torso_radius_m=0.2",
     "bounding_volumes.head_radius_factor=0.6"};
 
+// Volumes a third of the way from the body-sized ones to the original's: loose enough to cover
+// what the segmentation and the silhouettes miss, tight enough for GrabCut to trim (chosen on
+// the tuning sequences of docs/evaluation.md).
+const std::vector<std::string> kMiddleVolumes{
+    "bounding_volumes.forearm_radius_m=0.113",    "bounding_volumes.forearm_stretch=1.928",
+    "bounding_volumes.upper_arm_radius_m=0.120",  "bounding_volumes.upper_arm_stretch=1.232",
+    "bounding_volumes.thigh_base_radius_m=0.146", "bounding_volumes.thigh_top_radius_m=0.110",
+    "bounding_volumes.thigh_stretch=1.149",       "bounding_volumes.shin_radius_m=0.103",
+    "bounding_volumes.shin_stretch=1.299",        "bounding_volumes.torso_radius_m=0.266",
+    "bounding_volumes.head_radius_factor=0.815"};
+
 std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
@@ -86,6 +97,7 @@ std::vector<TableVariant> TableVariants() {
   const std::string d = "dilation_px=3", people = "union_fallback_pieces=people",
                     frame = "segmentation.full_frame=true",
                     silhouettes = "union_of=segmentation,body_silhouettes";
+  const std::string grabcut = "refine=grabcut", once = "refine_iterations=1";
   const std::string bp = "segmentation.model=blazepose", sf = "segmentation.model=selfie",
                     both = "segmentation.model=blazepose+selfie";
   auto share = [](const char* s) { return std::string("union_fallback_share=") + s; };
@@ -125,6 +137,13 @@ std::vector<TableVariant> TableVariants() {
         {"type=union", both, frame, silhouettes}}},
       {{"blazepose+selfie + whole frame, body-silhouette fallback",
         {"type=union", both, frame, silhouettes, share("0.5")}}},
+      {{"blazepose+selfie + whole frame OR body silhouettes, GrabCut",
+        {"type=union", both, frame, silhouettes, grabcut, once}}},
+      {{"blazepose+selfie + whole frame OR body silhouettes OR middle volumes, GrabCut",
+        Join({"type=union", both, frame, "union_of=segmentation,body_silhouettes,bounding_volumes",
+              grabcut, once},
+             kMiddleVolumes)},
+       true},
   };
 }
 
@@ -382,6 +401,13 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   EXPECT_GT(best.coverage, body.coverage);
   EXPECT_GT(best.coverage, 0.97);
   EXPECT_GT(best.iou, 0.7);
+  // GrabCut on the OR of the crops, the whole frame, the silhouettes and the middle-sized
+  // volumes: as much coverage, a tighter mask (the goal on this sequence).
+  const MaskMetrics& grabcut = at(  // 0.881, 0.996
+      "truth", "blazepose+selfie + whole frame OR body silhouettes OR middle volumes, GrabCut");
+  EXPECT_GT(grabcut.coverage, 0.985);
+  EXPECT_GT(grabcut.iou, 0.84);
+  EXPECT_GT(grabcut.iou, volumes.iou + 0.3);
   // MoveNet misses people the crops then miss too; the whole frame finds them (and needs no
   // skeleton at all).
   if (rows.count({"movenet", "segmentation blazepose"}) != 0) {

@@ -113,6 +113,22 @@ HM_MASKER_BENCHMARK(
     "bounding_volumes.thigh_top_radius_m=0.09 bounding_volumes.thigh_stretch=1.1 "
     "bounding_volumes.shin_radius_m=0.08 bounding_volumes.shin_stretch=1.2 "
     "bounding_volumes.torso_radius_m=0.2 bounding_volumes.head_radius_factor=0.6");
+// GrabCut refinement (docs/evaluation.md): the crops, the whole frame and the body silhouettes
+// ORed, refined by one GrabCut iteration; and the same with the middle-sized volumes ORed in.
+HM_MASKER_BENCHMARK(union_silhouettes_grabcut,
+                    "type=union union_of=segmentation,body_silhouettes "
+                    "segmentation.model=blazepose+selfie segmentation.full_frame=true "
+                    "refine=grabcut refine_iterations=1");
+HM_MASKER_BENCHMARK(
+    union_silhouettes_volumes_grabcut,
+    "type=union union_of=segmentation,body_silhouettes,bounding_volumes "
+    "segmentation.model=blazepose+selfie segmentation.full_frame=true refine=grabcut "
+    "refine_iterations=1 bounding_volumes.forearm_radius_m=0.113 "
+    "bounding_volumes.forearm_stretch=1.928 bounding_volumes.upper_arm_radius_m=0.120 "
+    "bounding_volumes.upper_arm_stretch=1.232 bounding_volumes.thigh_base_radius_m=0.146 "
+    "bounding_volumes.thigh_top_radius_m=0.110 bounding_volumes.thigh_stretch=1.149 "
+    "bounding_volumes.shin_radius_m=0.103 bounding_volumes.shin_stretch=1.299 "
+    "bounding_volumes.torso_radius_m=0.266 bounding_volumes.head_radius_factor=0.815");
 
 }  // namespace
 }  // namespace hybridmap::people

@@ -25,6 +25,15 @@ struct PeopleMaskerOptions {
   /// The fallback's pieces: "parts" (each bounding volume, for the other maskers each person)
   /// or "people" (each person's mask).
   std::string union_fallback_pieces = "parts";
+  /// Refinement of the mask by colour (before the dilation): "none", or "grabcut" (OpenCV's
+  /// GrabCut per person region: the mask is probable foreground, a band of `refine_band_px`
+  /// around it probable background, the rest of the region background; the result is what
+  /// GrabCut labels foreground).
+  std::string refine = "none";
+  int refine_band_px = 12;
+  int refine_iterations = 1;
+  /// grabcut: a piece larger than this many pixels is cut at a smaller scale (0 = full size).
+  int refine_max_pixels = 0;
   /// Square dilation of the final mask (pixels; 0 = none).
   int dilation_px = 0;
   BoundingVolumeOptions bounding_volumes;
@@ -46,6 +55,11 @@ struct PeopleMaskerOptions {
       "type union: 0 = OR all; else the first, the others' pieces where it covers less (0-1)");
     v("union_fallback_pieces", union_fallback_pieces,
       "type union: fallback pieces: parts (each volume) or people");
+    v("refine", refine, "mask refinement by colour: none or grabcut");
+    v("refine_band_px", refine_band_px, "grabcut: band around the mask it may grow into (px)");
+    v("refine_iterations", refine_iterations, "grabcut: iterations");
+    v("refine_max_pixels", refine_max_pixels,
+      "grabcut: larger pieces are cut at a smaller scale (pixels; 0 = full size)");
     v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
     v("segmentation", segmentation, "type segmentation: the learned person segmentation");
     v("body_silhouettes", body_silhouettes, "type body_silhouettes: the fitted bodies");

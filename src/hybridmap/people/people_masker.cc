@@ -97,6 +97,21 @@ Status PeopleMaskerOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("masker.dilation_px = {} must be in 0..100", dilation_px));
   }
+  if (refine != "none" && refine != "grabcut") {
+    return InvalidArgumentError("masker.refine = '" + refine + "' must be none or grabcut");
+  }
+  if (refine_band_px < 1 || refine_band_px > 100) {
+    return InvalidArgumentError(
+        fmt::format("masker.refine_band_px = {} must be in 1..100", refine_band_px));
+  }
+  if (refine_max_pixels != 0 && refine_max_pixels < 1000) {
+    return InvalidArgumentError(fmt::format(
+        "masker.refine_max_pixels = {} must be 0 (no limit) or at least 1000", refine_max_pixels));
+  }
+  if (refine_iterations < 1 || refine_iterations > 20) {
+    return InvalidArgumentError(
+        fmt::format("masker.refine_iterations = {} must be in 1..20", refine_iterations));
+  }
   if (!(union_fallback_share >= 0 && union_fallback_share <= 1)) {
     return InvalidArgumentError(
         fmt::format("masker.union_fallback_share = {} must be in [0, 1]", union_fallback_share));
@@ -231,6 +246,97 @@ StatusOr<Mask> DilatedMasker::MakeMask(const Frame& frame,
                                        const std::vector<Skeleton>& skeletons) const {
   HM_ASSIGN_OR_RETURN(const Mask m, inner_->MakeMask(frame, skeletons));
   return DilateMask(m, dilation_px_);
+}
+
+GrabCutRefinedMasker::GrabCutRefinedMasker(std::unique_ptr<PeopleMasker> inner, int band_px,
+                                           int iterations, int max_pixels)
+    : inner_(std::move(inner)),
+      band_px_(band_px),
+      iterations_(iterations),
+      max_pixels_(max_pixels) {
+  HM_CHECK(inner_ != nullptr);
+  HM_CHECK(band_px > 0 && band_px <= 100 && iterations > 0 && iterations <= 20 && max_pixels >= 0);
+}
+
+StatusOr<Mask> GrabCutRefinedMasker::MakeMask(const Frame& frame,
+                                              const std::vector<Skeleton>& skeletons) const {
+  HM_ASSIGN_OR_RETURN(Mask mask, inner_->MakeMask(frame, skeletons));
+  if (mask.empty() || frame.color.width() != mask.width() ||
+      frame.color.height() != mask.height()) {
+    return mask;
+  }
+  const cv::Mat in(mask.height(), mask.width(), CV_8UC1, mask.data());
+  if (cv::countNonZero(in) == 0) return mask;
+  cv::Mat grown;
+  cv::dilate(
+      in, grown,
+      cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * band_px_ + 1, 2 * band_px_ + 1)));
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(grown, labels, stats, centroids, 8, CV_32S);
+  const cv::Mat color(frame.color.height(), frame.color.width(), CV_8UC3,
+                      const_cast<Rgb8*>(frame.color.data()));
+  Mask out(mask.width(), mask.height(), 0);
+  cv::Mat result(out.height(), out.width(), CV_8UC1, out.data());
+  for (int c = 1; c < n; ++c) {
+    // The region: the piece grown by the band once more, so that background surrounds it.
+    const int m = band_px_;
+    const int x0 = std::max(0, stats.at<int>(c, cv::CC_STAT_LEFT) - m);
+    const int y0 = std::max(0, stats.at<int>(c, cv::CC_STAT_TOP) - m);
+    const int x1 = std::min(
+        mask.width(), stats.at<int>(c, cv::CC_STAT_LEFT) + stats.at<int>(c, cv::CC_STAT_WIDTH) + m);
+    const int y1 = std::min(mask.height(), stats.at<int>(c, cv::CC_STAT_TOP) +
+                                               stats.at<int>(c, cv::CC_STAT_HEIGHT) + m);
+    const cv::Rect roi(x0, y0, x1 - x0, y1 - y0);
+    cv::Mat gc(roi.size(), CV_8UC1, cv::Scalar(cv::GC_BGD));
+    const cv::Mat in_roi = in(roi), grown_roi = grown(roi), labels_roi = labels(roi);
+    int foreground = 0, background = 0;
+    for (int y = 0; y < roi.height; ++y) {
+      for (int x = 0; x < roi.width; ++x) {
+        if (labels_roi.at<int>(y, x) != c) {
+          ++background;
+          continue;
+        }
+        if (in_roi.at<std::uint8_t>(y, x) != 0) {
+          gc.at<std::uint8_t>(y, x) = cv::GC_PR_FGD;
+          ++foreground;
+        } else {
+          gc.at<std::uint8_t>(y, x) = cv::GC_PR_BGD;
+        }
+      }
+    }
+    if (foreground == 0) continue;
+    if (background == 0) {
+      // No surrounding background to learn from (the piece fills its region): keep the mask.
+      in_roi.copyTo(result(roi), grown_roi);
+      continue;
+    }
+    cv::Mat bgd, fgd;
+    // GrabCut seeds its colour models by k-means from OpenCV's thread-local generator: a fixed
+    // state per piece makes the mask the same whatever ran before on this thread.
+    cv::theRNG().state = 0x12345678u;
+    cv::Mat piece;
+    if (max_pixels_ > 0 && roi.area() > max_pixels_) {
+      // A large piece is cut at a smaller scale (GrabCut's time grows with the pixels), and the
+      // result scaled back with its edge interpolated.
+      const double scale = std::sqrt(static_cast<double>(max_pixels_) / roi.area());
+      const cv::Size small(std::max(1, static_cast<int>(std::lround(roi.width * scale))),
+                           std::max(1, static_cast<int>(std::lround(roi.height * scale))));
+      cv::Mat small_color, small_gc;
+      cv::resize(color(roi), small_color, small, 0, 0, cv::INTER_AREA);
+      cv::resize(gc, small_gc, small, 0, 0, cv::INTER_NEAREST);
+      cv::grabCut(small_color, small_gc, cv::Rect(), bgd, fgd, iterations_, cv::GC_INIT_WITH_MASK);
+      const cv::Mat small_piece = (small_gc == cv::GC_FGD) | (small_gc == cv::GC_PR_FGD);
+      cv::Mat up;
+      cv::resize(small_piece, up, roi.size(), 0, 0, cv::INTER_LINEAR);
+      piece = up >= 128;
+    } else {
+      cv::grabCut(color(roi), gc, cv::Rect(), bgd, fgd, iterations_, cv::GC_INIT_WITH_MASK);
+      piece = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+    }
+    cv::Mat dst = result(roi);
+    dst.setTo(cv::Scalar(kMaskOn), piece);
+  }
+  return out;
 }
 
 BoundingVolumeMasker::BoundingVolumeMasker(const BoundingVolumeOptions& options)
@@ -391,6 +497,11 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptio
                                            options.union_fallback_pieces == "people");
   } else {
     HM_ASSIGN_OR_RETURN(masker, MakeSingleMasker(options.type, options));
+  }
+  if (options.refine == "grabcut") {
+    masker = std::make_unique<GrabCutRefinedMasker>(std::move(masker), options.refine_band_px,
+                                                    options.refine_iterations,
+                                                    options.refine_max_pixels);
   }
   if (options.dilation_px > 0) {
     masker = std::make_unique<DilatedMasker>(std::move(masker), options.dilation_px);

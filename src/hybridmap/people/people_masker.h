@@ -192,6 +192,27 @@ class DilatedMasker final : public PeopleMasker {
   int dilation_px_;
 };
 
+/// Another masker's mask refined by colour with GrabCut (OpenCV), one region per connected
+/// piece of the mask grown by the band: the mask is probable foreground, the band probable
+/// background, the rest of the region background; the result is what GrabCut labels
+/// foreground (it trims what the mask has of the background and takes in what of the person
+/// it missed within the band).
+class GrabCutRefinedMasker final : public PeopleMasker {
+ public:
+  /// `inner` not null, band_px in 1..100, iterations in 1..20; a piece whose box has more than
+  /// `max_pixels` pixels (> 0) is cut at the scale that brings it to that many.
+  GrabCutRefinedMasker(std::unique_ptr<PeopleMasker> inner, int band_px, int iterations,
+                       int max_pixels = 0);
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override;
+
+ private:
+  std::unique_ptr<PeopleMasker> inner_;
+  int band_px_;
+  int iterations_;
+  int max_pixels_;
+};
+
 /// Makes the masker `options.type` (PeopleMaskerOptions: masker_options.h): InvalidArgument
 /// for an unknown type or bad options, NotFound naming a missing model or body-model file,
 /// FailedPrecondition when built without ONNX Runtime.

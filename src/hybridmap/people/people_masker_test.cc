@@ -205,6 +205,101 @@ TEST(UnionMaskerTest, FallbackJoinsOnlyForThePeopleTheFirstMisses) {
   EXPECT_GT(Count(*right), 100u);
 }
 
+// Returns a fixed mask (a fake for the refinement's tests).
+class FixedMasker final : public PeopleMasker {
+ public:
+  explicit FixedMasker(Mask mask) : mask_(std::move(mask)) {}
+  StatusOr<Mask> MakeMask(const Frame&, const std::vector<Skeleton>&) const override {
+    return mask_;
+  }
+
+ private:
+  Mask mask_;
+};
+
+TEST(GrabCutRefinedMaskerTest, TrimsTheLooseMaskAndFillsWhatItMissed) {
+  // A reddish ellipse (the person) on a blue-green textured background, 160x120.
+  Frame f;
+  f.color_camera = {160, 120, 100.0, 100.0, 79.5, 59.5};
+  f.color = ColorImage(160, 120);
+  Mask truth(160, 120, 0);
+  std::uint32_t seed = 7;
+  auto noise = [&seed] {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<int>((seed >> 24) % 40);
+  };
+  for (int y = 0; y < 120; ++y) {
+    for (int x = 0; x < 160; ++x) {
+      const double ex = (x - 80) / 22.0, ey = (y - 60) / 45.0;
+      const bool in = ex * ex + ey * ey <= 1.0;
+      truth(x, y) = in ? kMaskOn : 0;
+      f.color(x, y) = in ? Rgb8{static_cast<std::uint8_t>(190 + noise()),
+                                static_cast<std::uint8_t>(90 + noise()),
+                                static_cast<std::uint8_t>(70 + noise())}
+                         : Rgb8{static_cast<std::uint8_t>(40 + noise()),
+                                static_cast<std::uint8_t>(110 + noise()),
+                                static_cast<std::uint8_t>(150 + noise())};
+    }
+  }
+  // The inner mask: the ellipse grown by 6 px, less its left 5 columns (a missed arm).
+  Mask loose = DilateMask(truth, 6);
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 63; ++x) loose(x, y) = 0;
+  auto score = [&truth](const Mask& m) {
+    size_t inter = 0, uni = 0, t = 0;
+    for (size_t i = 0; i < m.size(); ++i) {
+      const bool a = m.data()[i] != 0, b = truth.data()[i] != 0;
+      inter += a && b;
+      uni += a || b;
+      t += b;
+    }
+    return std::pair<double, double>(static_cast<double>(inter) / uni,
+                                     static_cast<double>(inter) / t);
+  };
+  const auto [loose_iou, loose_coverage] = score(loose);
+  GrabCutRefinedMasker refined(std::make_unique<FixedMasker>(loose), 12, 3);
+  auto m = refined.MakeMask(f, {});
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  const auto [iou, coverage] = score(*m);
+  EXPECT_LT(loose_iou, 0.8);
+  EXPECT_LT(loose_coverage, 0.97);
+  EXPECT_GT(iou, 0.9) << "trimmed to the person";
+  EXPECT_GT(coverage, 0.98) << "and the missed strip filled";
+  // The same cut at a smaller scale (the piece's box is about 12 000 pixels, cut at 2000).
+  GrabCutRefinedMasker small(std::make_unique<FixedMasker>(loose), 12, 3, 2000);
+  auto ms = small.MakeMask(f, {});
+  ASSERT_TRUE(ms.ok()) << ms.status().ToString();
+  const auto [small_iou, small_coverage] = score(*ms);
+  EXPECT_GT(small_iou, 0.85);
+  EXPECT_GT(small_coverage, 0.95);
+
+  // Nothing to refine: an empty mask stays empty; a mask with no background around it (the
+  // whole frame) is kept as it is.
+  GrabCutRefinedMasker empty(std::make_unique<FixedMasker>(Mask(160, 120, 0)), 12, 1);
+  auto e = empty.MakeMask(f, {});
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(Count(*e), 0u);
+  GrabCutRefinedMasker full(std::make_unique<FixedMasker>(Mask(160, 120, kMaskOn)), 12, 1);
+  auto w = full.MakeMask(f, {});
+  ASSERT_TRUE(w.ok());
+  EXPECT_EQ(Count(*w), 160u * 120u);
+
+  // The factory's options.
+  PeopleMaskerOptions options;
+  options.refine = "crf";
+  EXPECT_NE(options.Validate().message().find("refine"), std::string::npos);
+  options.refine = "grabcut";
+  EXPECT_TRUE(MakePeopleMasker(options).ok());
+  options.refine_band_px = 0;
+  EXPECT_NE(options.Validate().message().find("refine_band_px"), std::string::npos);
+  options.refine_band_px = 12;
+  options.refine_iterations = 21;
+  EXPECT_NE(options.Validate().message().find("refine_iterations"), std::string::npos);
+  options.refine_iterations = 1;
+  options.refine_max_pixels = 10;
+  EXPECT_NE(options.Validate().message().find("refine_max_pixels"), std::string::npos);
+}
+
 TEST(BoundingVolumeMaskerTest, PartsAreTheVolumesOfEachPerson) {
   const Frame f = TestFrame();
   BoundingVolumeMasker volumes{BoundingVolumeOptions()};
