@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "hybridmap/core/log.h"
+
 namespace hybridmap {
 
 std::optional<Eigen::Vector3d> FloorAxis(const std::string& name) {
@@ -51,9 +53,12 @@ Status DepthEstimatorOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("mvs.floor_planes = {} must be 0 (off) or in [3, 1024]", floor_planes));
   }
-  if (!FloorAxis(floor_up).has_value()) {
+  if (floor_up != "auto" && !FloorAxis(floor_up).has_value()) {
     return InvalidArgumentError("mvs.floor_up = '" + floor_up +
-                                "' must be one of x, y, z, -x, -y, -z");
+                                "' must be one of x, y, z, -x, -y, -z, auto");
+  }
+  if (floor_height != "given" && floor_height != "auto") {
+    return InvalidArgumentError("mvs.floor_height = '" + floor_height + "' must be given or auto");
   }
   if (!(floor_max_height_m > floor_min_height_m)) {
     return InvalidArgumentError(
@@ -63,6 +68,69 @@ Status DepthEstimatorOptions::Validate() const {
   HM_RETURN_IF_ERROR(keyframes.Validate());
   HM_RETURN_IF_ERROR(plane_sweep.Validate());
   return sgbm.Validate();
+}
+
+Eigen::Vector3d SnapToAxis(const Eigen::Vector3d& v, double max_angle_deg) {
+  const Eigen::Vector3d u = v.normalized();
+  int best = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(u[i]) > std::abs(u[best])) best = i;
+  if (std::abs(u[best]) < std::cos(max_angle_deg * M_PI / 180.0)) return u;
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  axis[best] = u[best] > 0 ? 1.0 : -1.0;
+  return axis;
+}
+
+void FloorFinder::Reset() {
+  std::fill(bins_.begin(), bins_.end(), 0);
+  points_ = 0;
+  up_.reset();
+}
+
+void FloorFinder::Add(const DepthImage& depth, const Image<float>& confidence,
+                      const PinholeCamera& camera, const Rigid3d& world_from_camera,
+                      const Eigen::Vector3d& up) {
+  if (!up_.has_value() || up_->dot(up) < std::cos(2.0 * M_PI / 180.0)) {
+    Reset();
+    up_ = up;
+  }
+  if (bins_.empty()) bins_.assign(kBins, 0);
+  const Eigen::Matrix3d r = world_from_camera.RotationMatrix();
+  // Height along up of the point at depth d along pixel (x, y): up . (c + d R K^-1 (x, y, 1)).
+  const Eigen::Vector3d rt_up = r.transpose() * up;
+  const double c_up = up.dot(world_from_camera.translation());
+  for (int y = 0; y < depth.height(); y += kStride) {
+    for (int x = 0; x < depth.width(); x += kStride) {
+      const float d = depth(x, y);
+      if (!(d > 0.0f) || confidence(x, y) < kMinConfidence) continue;
+      const Eigen::Vector3d ray((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1.0);
+      const double h = c_up + d * rt_up.dot(ray);
+      const int bin = static_cast<int>(std::floor((h + kRangeM) / kBinM));
+      if (bin < 0 || bin >= kBins) continue;
+      ++bins_[bin];
+      ++points_;
+    }
+  }
+}
+
+std::optional<double> FloorFinder::Floor() const {
+  if (points_ < kMinPoints) return std::nullopt;
+  // Three-bin sums (6 cm) against noise; the lowest that reaches a fifth of the strongest.
+  std::vector<int> smooth(kBins, 0);
+  int best = 0;
+  for (int i = 1; i + 1 < kBins; ++i) {
+    smooth[i] = bins_[i - 1] + bins_[i] + bins_[i + 1];
+    best = std::max(best, smooth[i]);
+  }
+  for (int i = 1; i + 1 < kBins; ++i) {
+    if (smooth[i] * 5 >= best) {
+      // The peak of this run of strong bins.
+      int peak = i;
+      while (peak + 2 < kBins && smooth[peak + 1] >= smooth[peak]) ++peak;
+      return (peak + 0.5) * kBinM - kRangeM;
+    }
+  }
+  return std::nullopt;
 }
 
 namespace {
@@ -91,15 +159,17 @@ class KeyframeMvsEstimator final : public DepthEstimator {
         PlaneSweepOptions floor = options.plane_sweep;
         floor.num_planes = options.floor_planes;
         floor_sweep_ = std::make_unique<PlaneSweepStereo>(floor, pool);
-        floor_sweep_->SetPlaneFamily(PlaneSweepStereo::PlaneFamily{
-            *FloorAxis(options.floor_up), options.floor_min_height_m, options.floor_max_height_m});
       }
     } else {
       sgbm_ = std::make_unique<SgbmStereo>(options.sgbm);
     }
   }
   std::string name() const override { return options_.type; }
-  void Reset() override { keyframes_.Clear(); }
+  void Reset() override {
+    keyframes_.Clear();
+    up_sum_.setZero();
+    floor_finder_.Reset();
+  }
 
   StatusOr<std::optional<DepthEstimate>> Estimate(const Frame& frame) override {
     if (frame.color.empty()) {
@@ -129,8 +199,10 @@ class KeyframeMvsEstimator final : public DepthEstimator {
       e.camera = camera;
       if (sweep_ != nullptr) {
         HM_RETURN_IF_ERROR(sweep_->Compute(reference, sources_, &depth_, &confidence_));
-        if (floor_sweep_ != nullptr) {
+        if (const std::optional<PlaneSweepStereo::PlaneFamily> family = FloorFamily(frame, camera);
+            family.has_value()) {
           // The more confident of the two sweeping directions, per pixel.
+          floor_sweep_->SetPlaneFamily(family);
           HM_RETURN_IF_ERROR(
               floor_sweep_->Compute(reference, sources_, &floor_depth_, &floor_confidence_));
           for (size_t k = 0; k < depth_.size(); ++k) {
@@ -176,6 +248,36 @@ class KeyframeMvsEstimator final : public DepthEstimator {
   }
 
  private:
+  // The floor-parallel planes for this frame, or none (no floor sweep, or its floor is not
+  // found yet). Feeds the floor finder with the fronto-parallel sweep's depth_.
+  std::optional<PlaneSweepStereo::PlaneFamily> FloorFamily(const Frame& frame,
+                                                           const PinholeCamera& camera) {
+    if (floor_sweep_ == nullptr) return std::nullopt;
+    Eigen::Vector3d up;
+    if (options_.floor_up == "auto") {
+      // Image up (-y) of every frame so far, in the world.
+      up_sum_ -= frame.world_from_camera.RotationMatrix().col(1);
+      up = SnapToAxis(up_sum_, 30.0);
+    } else {
+      up = *FloorAxis(options_.floor_up);
+    }
+    double base = 0.0;
+    if (options_.floor_height == "auto") {
+      floor_finder_.Add(depth_, confidence_, camera, frame.world_from_camera, up);
+      const std::optional<double> floor = floor_finder_.Floor();
+      if (!floor.has_value()) return std::nullopt;
+      if (!logged_floor_ || std::abs(*floor - last_floor_) > 0.05) {
+        HM_LOG_DEBUG("mvs: floor at {:.2f} m along ({:.2f}, {:.2f}, {:.2f}) (frame {})", *floor,
+                     up.x(), up.y(), up.z(), frame.index);
+        logged_floor_ = true;
+        last_floor_ = *floor;
+      }
+      base = *floor;
+    }
+    return PlaneSweepStereo::PlaneFamily{up, base + options_.floor_min_height_m,
+                                         base + options_.floor_max_height_m};
+  }
+
   DepthEstimatorOptions options_;
   KeyframeStore keyframes_;
   std::unique_ptr<PlaneSweepStereo> sweep_;
@@ -184,7 +286,11 @@ class KeyframeMvsEstimator final : public DepthEstimator {
   std::vector<const Keyframe*> checked_;
   DepthImage depth_;
   Image<float> confidence_;
-  std::unique_ptr<PlaneSweepStereo> floor_sweep_;  // floor-parallel planes (floor_planes > 0)
+  std::unique_ptr<PlaneSweepStereo> floor_sweep_;     // floor-parallel planes (floor_planes > 0)
+  Eigen::Vector3d up_sum_ = Eigen::Vector3d::Zero();  // floor_up = auto
+  FloorFinder floor_finder_;                          // floor_height = auto
+  bool logged_floor_ = false;
+  double last_floor_ = 0.0;
   DepthImage floor_depth_;
   Image<float> floor_confidence_;
 };

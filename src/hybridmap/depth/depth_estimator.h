@@ -24,6 +24,32 @@ namespace hybridmap {
 /// The world unit axis named x, y, z, -x, -y or -z; empty for any other name.
 std::optional<Eigen::Vector3d> FloorAxis(const std::string& name);
 
+/// The signed world axis nearest to `v` (not zero) when within `max_angle_deg` of it, else `v`
+/// normalised.
+Eigen::Vector3d SnapToAxis(const Eigen::Vector3d& v, double max_angle_deg);
+
+/// Finds the floor's height along an up axis from depth images: a histogram (2 cm bins, +-20 m)
+/// of the heights of the confident points (confidence >= 0.6, every 4th pixel and row) of the
+/// images added so far; the floor is the peak of the lowest run of 6 cm sums that reach a fifth
+/// of the strongest (walls spread over many heights, the floor gathers in one), once 2000
+/// points are in. A new up axis (over 2 degrees from the last) starts it afresh.
+class FloorFinder {
+ public:
+  void Add(const DepthImage& depth, const Image<float>& confidence, const PinholeCamera& camera,
+           const Rigid3d& world_from_camera, const Eigen::Vector3d& up);
+  /// The floor's height (m along up), or none before enough points.
+  std::optional<double> Floor() const;
+  void Reset();
+
+ private:
+  static constexpr double kBinM = 0.02, kRangeM = 20.0;
+  static constexpr int kBins = 2000, kStride = 4, kMinPoints = 2000;
+  static constexpr float kMinConfidence = 0.6f;
+  std::vector<int> bins_;
+  size_t points_ = 0;
+  std::optional<Eigen::Vector3d> up_;
+};
+
 struct DepthEstimatorOptions {
   /// plane_sweep, sgbm or sensor.
   std::string type = "plane_sweep";
@@ -52,8 +78,16 @@ struct DepthEstimatorOptions {
   /// keeps the more confident of the two estimates. It helps where the floor (or a tabletop) is
   /// seen at a grazing angle, which a fronto-parallel window matches badly
   /// (docs/evaluation.md); it costs a second sweep.
+  ///
+  /// `floor_up = auto`: the mean of the cameras' up directions (image up) over the frames so
+  /// far, snapped to the nearest world axis when within 30 degrees of it (cameras held roughly
+  /// level, as a drone's, a phone's or a head's). `floor_height = auto`: the heights are
+  /// relative to the floor, estimated as the lowest strong peak of the heights of the
+  /// fronto-parallel sweep's confident points over the frames so far (no floor sweep until
+  /// enough points); `given`: world heights along `floor_up`.
   int floor_planes = 0;
   std::string floor_up = "z";
+  std::string floor_height = "given";
   double floor_min_height_m = -0.2;
   double floor_max_height_m = 1.0;
   KeyframeOptions keyframes;
@@ -76,9 +110,13 @@ struct DepthEstimatorOptions {
     v("geometric_drop_unchecked", geometric_drop_unchecked,
       "drop pixels that no keyframe with depth sees");
     v("floor_planes", floor_planes, "floor-parallel planes of a second sweep (0 = off)");
-    v("floor_up", floor_up, "world axis pointing up: x, y, z, -x, -y or -z");
-    v("floor_min_height_m", floor_min_height_m, "lowest floor-parallel plane (m along up)");
-    v("floor_max_height_m", floor_max_height_m, "highest floor-parallel plane (m along up)");
+    v("floor_up", floor_up, "world axis pointing up: x, y, z, -x, -y, -z or auto (from the poses)");
+    v("floor_height", floor_height,
+      "given (heights are world heights) or auto (relative to the floor the sweep finds)");
+    v("floor_min_height_m", floor_min_height_m,
+      "lowest floor-parallel plane (m along up; from the floor with floor_height = auto)");
+    v("floor_max_height_m", floor_max_height_m,
+      "highest floor-parallel plane (m along up; from the floor with floor_height = auto)");
     v("keyframes", keyframes, "keyframe selection");
     v("plane_sweep", plane_sweep, "plane-sweep stereo");
     v("sgbm", sgbm, "rectified semi-global block matching (OpenCV)");

@@ -155,6 +155,18 @@ TEST(DepthEstimatorTest, FloorPlanesHelpTheFloorSeenAtAGrazingAngle) {
   EXPECT_EQ(a.estimates, b.estimates);
   EXPECT_GT(b.raw.valid_fraction, a.raw.valid_fraction + 0.01) << "more of the floor matched";
   EXPECT_LE(b.raw.abs_rel, a.raw.abs_rel + 0.002);
+  // The up axis from the poses and the floor from the sweep's own depth: as good as given.
+  DepthEstimatorOptions automatic = floor;
+  automatic.floor_up = "auto";
+  automatic.floor_height = "auto";
+  automatic.floor_min_height_m = -0.1;  // from the floor found
+  const Scores c = RunPipeline(frames, automatic, none, nullptr, nullptr);
+  std::printf("floor planes found: abs-rel %.4f, valid %.3f\n", c.raw.abs_rel,
+              c.raw.valid_fraction);
+  EXPECT_GT(c.raw.valid_fraction, a.raw.valid_fraction + 0.01);
+  EXPECT_LE(c.raw.abs_rel, a.raw.abs_rel + 0.002);
+  automatic.floor_height = "measured";
+  EXPECT_NE(automatic.Validate().message().find("floor_height"), std::string::npos);
   floor.floor_up = "up";
   EXPECT_NE(floor.Validate().message().find("floor_up"), std::string::npos);
   floor.floor_up = "-y";
@@ -164,6 +176,51 @@ TEST(DepthEstimatorTest, FloorPlanesHelpTheFloorSeenAtAGrazingAngle) {
   floor = plain;
   floor.floor_planes = 2;
   EXPECT_NE(floor.Validate().message().find("floor_planes"), std::string::npos);
+}
+
+TEST(DepthEstimatorTest, SnapToAxisAndFloorFinder) {
+  EXPECT_EQ(SnapToAxis({0.37, 0.92, -0.1}, 30), Eigen::Vector3d(0, 1, 0));  // 23 degrees off y
+  EXPECT_EQ(SnapToAxis({0, 0, -2}, 30), Eigen::Vector3d(0, 0, -1));
+  const Eigen::Vector3d tilted = SnapToAxis({1, 1, 0}, 30);  // 45 degrees from both: kept
+  EXPECT_NEAR(tilted.x(), std::sqrt(0.5), 1e-12);
+  EXPECT_NEAR(tilted.norm(), 1.0, 1e-12);
+
+  // A camera 1.5 m above a floor at z = 0.3 (z up), looking 40 degrees down at it, with a wall
+  // and a lower noise layer; the floor is the lowest strong peak.
+  const PinholeCamera cam{160, 120, 100, 100, 79.5, 59.5};
+  const double pitch = 40 * M_PI / 180;
+  Eigen::Matrix3d r;  // camera x right, y down, z forward; world z up
+  r.col(0) = Eigen::Vector3d(1, 0, 0);
+  r.col(2) = Eigen::Vector3d(0, std::cos(pitch), -std::sin(pitch));
+  r.col(1) = r.col(2).cross(r.col(0));
+  const Rigid3d pose(Eigen::Quaterniond(r), Eigen::Vector3d(0, 0, 1.8));
+  DepthImage depth(160, 120);
+  Image<float> confidence(160, 120, 0.9f);
+  for (int y = 0; y < 120; ++y) {
+    for (int x = 0; x < 160; ++x) {
+      const Eigen::Vector3d ray = r * Eigen::Vector3d((x - 79.5) / 100, (y - 59.5) / 100, 1);
+      // The floor plane z = 0.3, or a wall at world y = 2.5 where it is nearer.
+      const double t_floor = ray.z() < 0 ? (0.3 - 1.8) / ray.z() : 1e9;
+      const double t_wall = ray.y() > 0 ? 2.5 / ray.y() : 1e9;
+      const double t = std::min(t_floor, t_wall);
+      depth(x, y) = t < 20 ? static_cast<float>(t) : 0.0f;  // depth = t (the ray has z = 1)
+    }
+  }
+  FloorFinder finder;
+  EXPECT_FALSE(finder.Floor().has_value());
+  finder.Add(depth, confidence, cam, pose, Eigen::Vector3d::UnitZ());
+  EXPECT_FALSE(finder.Floor().has_value()) << "1200 points are too few";
+  finder.Add(depth, confidence, cam, pose, Eigen::Vector3d::UnitZ());
+  ASSERT_TRUE(finder.Floor().has_value());
+  EXPECT_NEAR(*finder.Floor(), 0.3, 0.03);
+  // A few stray points far below do not move it.
+  DepthImage stray(160, 120);
+  for (int x = 0; x < 160; x += 4) stray(x, 60) = 6.0f;
+  finder.Add(stray, confidence, cam, pose, Eigen::Vector3d::UnitZ());
+  EXPECT_NEAR(*finder.Floor(), 0.3, 0.03);
+  // Unconfident points are not counted; another up axis starts afresh.
+  finder.Add(depth, Image<float>(160, 120, 0.1f), cam, pose, Eigen::Vector3d::UnitY());
+  EXPECT_FALSE(finder.Floor().has_value());
 }
 
 TEST(DepthEstimatorTest, FactoryAndNotReady) {
