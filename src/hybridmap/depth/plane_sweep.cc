@@ -489,10 +489,19 @@ double PlaneSweepStereo::PlaneInverseDepth(double i) const {
   return far + i * (near - far) / (options_.num_planes - 1);
 }
 
+bool PlaneSweepStereo::ConsistencyChecked() const {
+  // One source agreeing is implied when the cost is the best source's and the matching cost
+  // bound is below the agreement bound (by more than the costs' quantisation): then the check
+  // would keep every pixel the matching cost keeps, and its per-source costs are not stored.
+  const bool implied = options_.min_consistent_views == 1 && options_.best_k_sources == 1 &&
+                       options_.max_matching_cost + 0.02 <= options_.consistency_max_cost;
+  return options_.min_consistent_views > 0 && !implied;
+}
+
 void PlaneSweepStereo::Resize(int width, int height, int num_sources) {
   const size_t n = static_cast<size_t>(width) * height, d = options_.num_planes;
   const int num_groups = (options_.num_planes + kGroupPlanes - 1) / kGroupPlanes;
-  const bool consistency = options_.min_consistent_views > 0;
+  const bool consistency = ConsistencyChecked();
   if (width == width_ && height == height_ && num_sources == num_sources_ &&
       static_cast<int>(groups_.size()) == num_groups) {
     return;
@@ -539,7 +548,7 @@ void PlaneSweepStereo::SweepGroup(int group, const StereoView& reference,
   const int num_planes = options_.num_planes, s_count = static_cast<int>(sources.size());
   const float inv_area = 1.0f / static_cast<float>((2 * r + 1) * (2 * r + 1));
   const int k_best = std::min(options_.best_k_sources, s_count);
-  const bool consistency = options_.min_consistent_views > 0;
+  const bool consistency = ConsistencyChecked();
   const bool census = options_.cost == "census";
   const int num_offsets = static_cast<int>(census_offsets_.size());
   const float census_scale = census ? 2.0f / static_cast<float>(num_offsets) : 0.0f;
@@ -797,7 +806,8 @@ void PlaneSweepStereo::SelectDepth(int y_begin, int y_end, int num_sources, Dept
   const std::uint16_t* volume = options_.sgm_paths > 0 ? aggregated_.data() : cost_.data();
   const float margin_scale =
       1.0f / (static_cast<float>(std::max(options_.sgm_paths, 1)) * kCostScale);
-  const int need_views = std::min(options_.min_consistent_views, num_sources);
+  const int need_views =
+      ConsistencyChecked() ? std::min(options_.min_consistent_views, num_sources) : 0;
   const int q_max = static_cast<int>(options_.consistency_max_cost * kQuantScale);
   const int exclusion = options_.margin_exclusion > 0 ? options_.margin_exclusion : (d + 63) / 64;
   const float min_inv_std = options_.min_texture_std > 0

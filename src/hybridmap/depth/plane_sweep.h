@@ -136,6 +136,8 @@ class PlaneSweepStereo {
  private:
   struct GroupScratch;
   void Resize(int width, int height, int num_sources);
+  // Whether the source-agreement check runs (not when the options already imply it).
+  bool ConsistencyChecked() const;
   void SweepGroup(int group, const StereoView& reference, std::span<const StereoView> sources);
   void Aggregate();
   void SelectDepth(int y_begin, int y_end, int num_sources, DepthImage* depth,
