@@ -68,9 +68,9 @@ struct DepthEstimatorOptions {
   /// off); a pixel needs `geometric_min_consistent` of those that see it valid to agree within
   /// `geometric_max_relative_difference`; pixels no keyframe checks are kept unless
   /// `geometric_drop_unchecked`.
-  int geometric_views = 0;
+  int geometric_views = 4;
   int geometric_min_consistent = 1;
-  double geometric_max_relative_difference = 0.03;
+  double geometric_max_relative_difference = 0.065;
   bool geometric_drop_unchecked = false;
   /// Multiple sweeping directions (plane sweep only): a second sweep over planes parallel to
   /// the floor, `floor_planes` of them (0 = off) at heights floor_min_height_m ..
@@ -85,9 +85,9 @@ struct DepthEstimatorOptions {
   /// relative to the floor, estimated as the lowest strong peak of the heights of the
   /// fronto-parallel sweep's confident points over the frames so far (no floor sweep until
   /// enough points); `given`: world heights along `floor_up`.
-  int floor_planes = 0;
-  std::string floor_up = "z";
-  std::string floor_height = "given";
+  int floor_planes = 32;
+  std::string floor_up = "auto";
+  std::string floor_height = "auto";
   double floor_min_height_m = -0.2;
   double floor_max_height_m = 1.0;
   KeyframeOptions keyframes;

@@ -120,9 +120,12 @@ TEST(DepthEstimatorTest, SyntheticRoomDepthAndReconstruction) {
 
 TEST(DepthEstimatorTest, GeometricConsistencyWithKeyframeDepths) {
   const std::vector<Frame> frames = SidewaysRoomFrames(12);
-  DepthEstimatorOptions plain;
+  DepthEstimatorOptions plain;  // the check alone: no floor planes
+  plain.geometric_views = 0;
+  plain.floor_planes = 0;
   DepthEstimatorOptions checked = plain;
   checked.geometric_views = 4;
+  checked.geometric_max_relative_difference = 0.03;
   const PostProcessOptions none = PostProcessOptions::None();
   const Scores a = RunPipeline(frames, plain, none, nullptr, nullptr);
   const Scores b = RunPipeline(frames, checked, none, nullptr, nullptr);
@@ -141,10 +144,13 @@ TEST(DepthEstimatorTest, FloorPlanesHelpTheFloorSeenAtAGrazingAngle) {
   const std::vector<Frame> frames = RoomFrames(
       12, [](int i) { return Eigen::Vector3d(-0.4 + 0.06 * i, -1.9, 0.45); },
       [](int i) { return Eigen::Vector3d(0.2 * std::sin(0.1 * i), 1.0, 0.2); });
-  DepthEstimatorOptions plain;
+  DepthEstimatorOptions plain;  // the floor planes alone: no geometric check
+  plain.geometric_views = 0;
+  plain.floor_planes = 0;
   DepthEstimatorOptions floor = plain;
   floor.floor_planes = 32;
   floor.floor_up = "z";
+  floor.floor_height = "given";
   floor.floor_min_height_m = -0.1;
   floor.floor_max_height_m = 0.9;
   const PostProcessOptions none = PostProcessOptions::None();

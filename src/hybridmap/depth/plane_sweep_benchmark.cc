@@ -4,6 +4,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "hybridmap/depth/depth_estimator.h"
 #include "hybridmap/depth/plane_sweep.h"
 #include "hybridmap/depth/postprocess.h"
 #include "hybridmap/depth/sgbm_stereo.h"
@@ -57,6 +58,44 @@ void BM_PlaneSweep(benchmark::State& state) {
   }
   state.counters["valid"] = static_cast<double>(CountValid(depth)) / depth.size();
 }
+// The whole estimator (keyframes, both sweeps, the geometric check) per frame: frames 0-29 of
+// the subset warm it (keyframes, the floor found), then each iteration estimates the next of
+// frames 30-39 in turn. Arguments: threads; 0 = the defaults, 1 = the fronto-parallel sweep
+// alone (no floor planes, no geometric check).
+void BM_DepthEstimator(benchmark::State& state) {
+  static const std::vector<Frame> frames = [] {
+    auto source = OpenSequence(std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset");
+    HM_CHECK(source.ok()) << source.status().ToString();
+    std::vector<Frame> out;
+    for (int p = 0; p < 40; ++p) out.push_back(*(*source)->Read(p));
+    return out;
+  }();
+  DepthEstimatorOptions o;
+  if (state.range(1) == 1) {
+    o.floor_planes = 0;
+    o.geometric_views = 0;
+  }
+  ThreadPool pool(static_cast<int>(state.range(0)));
+  auto estimator = MakeDepthEstimator(o, &pool);
+  HM_CHECK(estimator.ok()) << estimator.status().ToString();
+  for (int p = 0; p < 30; ++p) HM_CHECK((*estimator)->Estimate(frames[p]).ok());
+  int next = 30, estimated = 0;
+  for (auto _ : state) {
+    auto e = (*estimator)->Estimate(frames[next]);
+    HM_CHECK(e.ok());
+    estimated += e->has_value();
+    next = next == 39 ? 30 : next + 1;
+  }
+  state.counters["estimated"] = static_cast<double>(estimated) / state.iterations();
+}
+BENCHMARK(BM_DepthEstimator)
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+
 BENCHMARK(BM_PlaneSweep)
     ->Args({1, 64, 0, 4, 4})
     ->Args({2, 64, 0, 4, 4})
