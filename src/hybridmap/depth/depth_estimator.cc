@@ -116,17 +116,14 @@ void FloorFinder::Add(const DepthImage& depth, const Image<float>& confidence,
 std::optional<double> FloorFinder::Floor() const {
   if (points_ < kMinPoints) return std::nullopt;
   // Three-bin sums (6 cm) against noise; the lowest that reaches a fifth of the strongest.
-  std::vector<int> smooth(kBins, 0);
+  auto sum = [this](int i) { return bins_[i - 1] + bins_[i] + bins_[i + 1]; };
   int best = 0;
+  for (int i = 1; i + 1 < kBins; ++i) best = std::max(best, sum(i));
   for (int i = 1; i + 1 < kBins; ++i) {
-    smooth[i] = bins_[i - 1] + bins_[i] + bins_[i + 1];
-    best = std::max(best, smooth[i]);
-  }
-  for (int i = 1; i + 1 < kBins; ++i) {
-    if (smooth[i] * 5 >= best) {
+    if (sum(i) * 5 >= best) {
       // The peak of this run of strong bins.
       int peak = i;
-      while (peak + 2 < kBins && smooth[peak + 1] >= smooth[peak]) ++peak;
+      while (peak + 2 < kBins && sum(peak + 1) >= sum(peak)) ++peak;
       return (peak + 0.5) * kBinM - kRangeM;
     }
   }
