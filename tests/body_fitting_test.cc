@@ -15,20 +15,14 @@
 #include "hybridmap/sim/body.h"
 #include "hybridmap/sim/bvh.h"
 #include "hybridmap/sim/simulator.h"
+#include "skeleton_testing.h"
 
 namespace hybridmap {
 namespace {
 
 const std::filesystem::path kData = std::filesystem::path(HYBRIDMAP_SOURCE_DIR) / "data";
 
-template <size_t N>
-people::Skeleton ToSkeleton(people::KeypointSetId set, const std::array<Eigen::Vector3d, N>& p) {
-  people::Skeleton s;
-  s.keypoint_set = set;
-  s.points_world.assign(p.begin(), p.end());
-  s.scores.assign(N, 1.0f);
-  return s;
-}
+using testing::ToSkeleton;
 
 TEST(BodyFittingWalkTest, FitsTheSimulatedWalkers) {
   auto model = LoadMpfb2BodyModel(kData / "body-model");

@@ -18,6 +18,7 @@
 #include "hybridmap/sim/body.h"
 #include "hybridmap/sim/bvh.h"
 #include "hybridmap/sim/simulator.h"
+#include "skeleton_testing.h"
 
 namespace hybridmap {
 namespace {
@@ -25,14 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 const fs::path kData = fs::path(HYBRIDMAP_SOURCE_DIR) / "data";
 
-template <size_t N>
-people::Skeleton ToSkeleton(people::KeypointSetId set, const std::array<Eigen::Vector3d, N>& p) {
-  people::Skeleton s;
-  s.keypoint_set = set;
-  s.points_world.assign(p.begin(), p.end());
-  s.scores.assign(N, 1.0f);
-  return s;
-}
+using testing::ToSkeleton;
 
 TEST(BodyPlausibilitySimTest, TrueWalkersArePlausible) {
   auto model = LoadMpfb2BodyModel(kData / "body-model");
