@@ -124,6 +124,8 @@ class Describer {
       out_ << sub.out_.str();
     } else {
       YAML::Emitter e;
+      e.SetDoublePrecision(15);  // 0.05, not 0.050000000000000003
+      e.SetFloatPrecision(7);
       e << field;
       out_ << "  " << prefix_ << name << " = " << e.c_str() << "\n      " << doc << "\n";
     }

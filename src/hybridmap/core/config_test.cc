@@ -60,7 +60,11 @@ TEST(ConfigTest, Overrides) {
   EXPECT_FALSE(config::ApplyOverride("inner=1", &o).ok());
   EXPECT_FALSE(config::ApplyOverride("threads", &o).ok());
   EXPECT_FALSE(config::ApplyOverride("inner.voxel_size_m=abc", &o).ok());
-  EXPECT_NE(config::Describe(o).find("inner.voxel_size_m = 0.02"), std::string::npos)
+  EXPECT_NE(config::Describe(o).find("inner.voxel_size_m = 0.02\n"), std::string::npos)
+      << config::Describe(o);
+  // As typed, not to 17 digits (0.050000000000000003).
+  ASSERT_TRUE(config::ApplyOverride("inner.voxel_size_m=0.05", &o).ok());
+  EXPECT_NE(config::Describe(o).find("inner.voxel_size_m = 0.05\n"), std::string::npos)
       << config::Describe(o);
 }
 
