@@ -9,8 +9,12 @@
 // `hybridmap sim` sequences: HYBRIDMAP_MASK_SEQUENCES=dir1:dir2:... (colon-separated), and
 // optionally HYBRIDMAP_MASKERS="name:key=value key=value;name2:..." (keys of
 // people::PeopleMaskerOptions) to measure other variants; HYBRIDMAP_MASK_SOURCES=truth,movenet,none
-// picks the skeleton sources; HYBRIDMAP_MASK_VERBOSE=1 prints every frame; HYBRIDMAP_MASK_DUMP=dir
-// writes every mask as dir/SOURCE/VARIANT/SEQUENCE-INDEX/frame-NNNNNN.mask.png (for a look, or
+// picks the skeleton sources. MoveNet's people are tracked and masked as `run` masks them (with
+// the mask-only people and the lost tracks); HYBRIDMAP_MASK_DETECTION="key=value ..." (keys of
+// people::SkeletonDetectorOptions), HYBRIDMAP_MASK_TRACKING="key=value ..." (of
+// people::SkeletonTrackerOptions) and HYBRIDMAP_MASK_UNSEEN_S=seconds (`people.mask_unseen_s`)
+// change that. HYBRIDMAP_MASK_VERBOSE=1 prints every frame; HYBRIDMAP_MASK_DUMP=dir writes every
+// mask as dir/SOURCE/VARIANT/SEQUENCE-INDEX/frame-NNNNNN.mask.png (for a look, or
 // `hybridmap eval-masks`).
 
 #include <fmt/format.h>
@@ -35,6 +39,7 @@
 #include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/model_testing.h"
 #include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/people/tracker.h"
 #include "hybridmap/server/offline_run.h"
 #include "hybridmap/sim/simulator.h"
 
@@ -243,14 +248,30 @@ class PeopleMasksTest : public ::testing::Test {
     if (name != "truth") {
       people::SkeletonDetectorOptions options;
       options.type = name;
+      if (const char* env = std::getenv("HYBRIDMAP_MASK_DETECTION"); env != nullptr) {
+        for (const std::string& o : Split(env, ' ')) {
+          const Status st = config::ApplyOverride(o, &options);
+          EXPECT_TRUE(st.ok()) << st.ToString();
+        }
+      }
       auto made = people::MakeSkeletonDetector(options);
       EXPECT_TRUE(made.ok()) << made.status().ToString();
       if (!made.ok()) return {};
       detector = std::move(*made);
     }
     std::vector<std::vector<std::vector<people::Skeleton>>> out;
+    double unseen_s = PeopleRunOptions{}.mask_unseen_s;
+    if (const char* env = std::getenv("HYBRIDMAP_MASK_UNSEEN_S")) unseen_s = std::atof(env);
     for (const Sequence& s : sequences_) {
       out.emplace_back();
+      people::SkeletonTrackerOptions tracking;
+      if (const char* env = std::getenv("HYBRIDMAP_MASK_TRACKING"); env != nullptr) {
+        for (const std::string& o : Split(env, ' ')) {
+          const Status st = config::ApplyOverride(o, &tracking);
+          EXPECT_TRUE(st.ok()) << st.ToString();
+        }
+      }
+      people::SkeletonTracker tracker(tracking);
       for (int i = 0; i < s.source->size(); ++i) {
         if (detector == nullptr) {
           out.back().push_back(TruthSkeletons(s.truth["frames"][i]));
@@ -266,11 +287,11 @@ class PeopleMasksTest : public ::testing::Test {
         if (frame->depth.has_value()) in.depth = &*frame->depth;
         auto found = detector->Detect(in);
         EXPECT_TRUE(found.ok()) << found.status().ToString();
-        std::vector<people::Skeleton> skeletons;
+        std::vector<people::Skeleton> skeletons;  // as `run` masks them
         if (found.ok()) {
-          for (auto& p : *found) {
-            if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
-          }
+          people::TrackPeople(std::move(*found), frame->timestamp_s,
+                              frame->world_from_camera.translation(), unseen_s, &tracker,
+                              &skeletons);
         }
         out.back().push_back(std::move(skeletons));
       }

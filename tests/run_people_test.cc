@@ -101,5 +101,59 @@ TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
   fs::remove_all(root);
 }
 
+// The people the tracker lost in a frame are masked where it expects them
+// (people.mask_unseen_s), but not published. Needs no model: the ground-truth detector drops the
+// people with fewer than 12 of their 17 keypoints in view, as a detector loses people partly hidden
+// or cut by the border.
+TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
+  const fs::path root =
+      fs::temp_directory_path() / ("hybridmap_run_people_lost_test_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  sim::SimOptions sim;
+  sim.frames = 16;
+  sim.fps = 4;
+  sim.people = 2;
+  sim.width = 320;
+  sim.height = 240;
+  sim.seed = 1;
+  sim.trajectory = "orbit";
+  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
+  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+  ASSERT_TRUE(sim::WriteSimSequence(sim, root / "seq").ok());
+  auto source = OpenSequence(root / "seq");
+  ASSERT_TRUE(source.ok());
+
+  auto run_with = [&](double unseen_s, const std::string& name) {
+    RunConfig run;
+    run.maps.use_octree = false;
+    run.picture.width_px = 160;
+    run.picture.height_px = 120;
+    run.people.detector = "ground_truth";
+    run.people.detection.ground_truth_file = (root / "seq" / "skeletons.json").string();
+    run.people.detection.ground_truth_min_visible = 12;
+    run.people.floor_known = true;
+    run.people.fit_bodies = false;
+    run.people.write_masks = true;
+    run.people.mask_unseen_s = unseen_s;
+    run.people_masks = "skeletons";
+    auto result = RunOffline(**source, run, root / name);
+    EXPECT_TRUE(result.ok()) << result.status().ToString();
+    auto masks = EvaluateMaskFolders((root / "seq").string(), (root / name / "masks").string());
+    EXPECT_TRUE(masks.ok()) << masks.status().ToString();
+    std::printf(
+        "mask_unseen_s %.1f: %zu skeletons published, %zu depth pixels removed, "
+        "coverage %.3f, IoU %.3f\n",
+        unseen_s, result.ok() ? result->skeletons : 0, result.ok() ? result->depopulated_pixels : 0,
+        masks.ok() ? masks->mean.coverage : 0.0, masks.ok() ? masks->mean.iou : 0.0);
+    return std::make_pair(*result, masks->mean);
+  };
+  const auto [frame_only, frame_only_masks] = run_with(0.0, "frame-only");
+  const auto [with_lost, with_lost_masks] = run_with(2.0, "with-lost");
+  EXPECT_EQ(with_lost.skeletons, frame_only.skeletons) << "lost tracks are not published";
+  EXPECT_GT(with_lost.depopulated_pixels, frame_only.depopulated_pixels);
+  EXPECT_GT(with_lost_masks.coverage, frame_only_masks.coverage + 0.1);  // 0.61 -> 0.86
+  fs::remove_all(root);
+}
+
 }  // namespace
 }  // namespace hybridmap

@@ -106,6 +106,10 @@ StatusOr<people::DetectedPerson> ParsePerson(const json& j, const std::string& f
       world.points_world.emplace_back(xyz[3 * k], xyz[3 * k + 1], xyz[3 * k + 2]);
     person.world = std::move(world);
   }
+  if (const auto m = j.find("mask_only"); m != j.end()) {
+    if (!m->is_boolean()) return InvalidArgumentError(field + ".mask_only is not true or false");
+    person.mask_only = m->get<bool>();
+  }
   return person;
 }
 
@@ -135,6 +139,7 @@ std::string DetectionsJson(const std::vector<people::DetectedPerson>& found) {
           {"keypoint_set", std::string(people::GetKeypointSet(p.world->keypoint_set).name)},
           {"keypoints", world}};
     }
+    if (p.mask_only) person["mask_only"] = true;
     list.push_back(std::move(person));
   }
   return json{{"people", list}}.dump();

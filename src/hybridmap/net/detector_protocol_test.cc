@@ -32,6 +32,7 @@ TEST(DetectorProtocolTest, DetectionsRoundTrip) {
   Detections d;
   d.sequence = 42;
   d.people = {Person(true), Person(false)};
+  d.people[1].mask_only = true;
   const auto payload = EncodeDetections(d);
   auto back = DecodeDetections(payload, ProtocolLimits());
   ASSERT_TRUE(back.ok()) << back.status().ToString();
@@ -50,6 +51,8 @@ TEST(DetectorProtocolTest, DetectionsRoundTrip) {
   ASSERT_EQ(a.world->points_world.size(), 33u);
   EXPECT_NEAR(a.world->points_world[32].z(), 1.6, 1e-9);
   EXPECT_FALSE(back->people[1].world.has_value());
+  EXPECT_FALSE(a.mask_only);
+  EXPECT_TRUE(back->people[1].mask_only);
 }
 
 TEST(DetectorProtocolTest, MinimalPersonGetsDefaults) {
@@ -95,6 +98,8 @@ TEST(DetectorProtocolTest, BadDetectionsNameTheField) {
       {R"({"people":[{"keypoint_set":"coco17","keypoints":[)" + seventeen +
            R"(],"world":{"keypoint_set":"coco17","keypoints":[[1,2,0.5]]}}]})",
        "people[0].world.keypoints has 1 points"},
+      {R"({"people":[{"keypoint_set":"coco17","mask_only":1,"keypoints":[)" + seventeen + "]}]}",
+       "people[0].mask_only is not true or false"},
   };
   for (const auto& c : cases) {
     auto r = ParseDetectionsJson(c.json);

@@ -99,6 +99,7 @@ struct Scores {
   int placed = 0;                       // found people with a world skeleton
   int blazepose = 0;                    // ... of which BlazePose-33
   std::vector<double> reprojection_px;  // world keypoints projected, against the truth
+  int mask_only = 0;                    // people for masks only (not scored)
 };
 
 // Greedy matching, best pairs first; a pair matches when the median keypoint error is under
@@ -196,11 +197,18 @@ Scores RunOnFrames(const std::string& type, bool floor_known = true, bool use_de
     EXPECT_TRUE(people.ok()) << people.status().ToString();
     if (!people.ok()) return s;
     EXPECT_LE(people->size(), 6u);
+    bool mask_only_seen = false;
     for (const DetectedPerson& p : *people) {
       EXPECT_EQ(p.image.points_px.size(), 17u);
-      EXPECT_GE(p.image.score, options.movenet.min_person_score);
+      // The people between the two thresholds are for masks only, and come last.
+      EXPECT_EQ(p.mask_only, p.image.score < options.movenet.min_person_score);
+      EXPECT_GE(p.image.score, options.mask_min_person_score);
+      EXPECT_TRUE(p.mask_only || !mask_only_seen) << "a mask-only person before another";
+      mask_only_seen |= p.mask_only;
+      s.mask_only += p.mask_only;
       EXPECT_GT(p.image.box_px.Area(), 0.0);
     }
+    std::erase_if(*people, [](const DetectedPerson& p) { return p.mask_only; });
     Score(*people, frame, truth.camera, &s);
   }
   const double recall = double(s.found) / s.truth;
@@ -211,12 +219,13 @@ Scores RunOnFrames(const std::string& type, bool floor_known = true, bool use_de
       "visible), found %d (recall %.2f), %d detections, %d false (precision %.2f); 2D keypoint "
       "error median %.1f px, mean %.1f px, p90 %.1f px, PCK@0.1 %.2f; world (floor %s%s) "
       "placed %d of %d (%d BlazePose), COCO-17 keypoint error median %.2f m, mean %.2f m, "
-      "reprojected median %.1f px\n",
+      "reprojected median %.1f px; mask-only people: %d\n",
       type.c_str(), truth.frames.size(), s.truth, kMinVisible, s.found, recall, s.detections,
       s.false_positives, precision, Percentile(s.errors_px, 0.5), Mean(s.errors_px),
       Percentile(s.errors_px, 0.9), pck, floor_known ? "known" : "unknown",
       use_depth ? ", depth image" : "", s.placed, s.found, s.blazepose,
-      Percentile(s.errors_world, 0.5), Mean(s.errors_world), Percentile(s.reprojection_px, 0.5));
+      Percentile(s.errors_world, 0.5), Mean(s.errors_world), Percentile(s.reprojection_px, 0.5),
+      s.mask_only);
   return s;
 }
 

@@ -118,6 +118,7 @@ class MoveNetDetector final : public SkeletonDetector {
         blazepose_(std::move(blazepose)),
         proposer_(std::move(proposer)),
         min_keypoint_score_(options.min_keypoint_score),
+        min_person_score_(options.movenet.min_person_score),
         use_depth_(options.use_depth),
         blazepose_max_people_(options.blazepose_max_people),
         blazepose_min_presence_(options.blazepose_min_presence),
@@ -135,7 +136,8 @@ class MoveNetDetector final : public SkeletonDetector {
     int lifted = 0;
     for (Skeleton2d& p : people) {
       DetectedPerson d;
-      if (blazepose_ != nullptr && lifted < blazepose_max_people_) {
+      d.mask_only = p.score < min_person_score_;
+      if (blazepose_ != nullptr && !d.mask_only && lifted < blazepose_max_people_) {
         if (const auto roi = RoiFromCoco17(p, min_keypoint_score_)) {
           ++lifted;
           HM_ASSIGN_OR_RETURN(BlazePoseResult pose, blazepose_->Run(*frame.color, *roi));
@@ -155,6 +157,9 @@ class MoveNetDetector final : public SkeletonDetector {
     if (proposer_ != nullptr && blazepose_ != nullptr && proposals_max_people_ > 0) {
       HM_RETURN_IF_ERROR(AddProposedPeople(frame, depth, &out));
     }
+    // The people for masks only last (MoveNet's order is by score, the proposals came after).
+    std::stable_partition(out.begin(), out.end(),
+                          [](const DetectedPerson& d) { return !d.mask_only; });
     return out;
   }
   KeypointSetId keypoint_set() const override {
@@ -171,7 +176,7 @@ class MoveNetDetector final : public SkeletonDetector {
       if (added >= proposals_max_people_) break;
       const PersonRoi roi = RoiFromPoseDetection(proposal);
       if (roi.side_px < kMinProposalSidePx) continue;
-      if (Explained(proposal, *out)) continue;
+      if (Explained(proposal, *out)) continue;  // by anyone, mask-only people too
       HM_ASSIGN_OR_RETURN(BlazePoseResult pose, blazepose_->Run(*frame.color, roi));
       if (pose.presence < blazepose_min_presence_) continue;
       Skeleton2d coco = Coco17FromBlazePose(pose.image);
@@ -194,6 +199,7 @@ class MoveNetDetector final : public SkeletonDetector {
   std::unique_ptr<BlazePose> blazepose_;         // null for "movenet"
   std::unique_ptr<BlazePoseDetector> proposer_;  // null without the detector's proposals
   double min_keypoint_score_;
+  double min_person_score_;  // below: mask_only
   bool use_depth_;
   int blazepose_max_people_;
   double blazepose_min_presence_;
@@ -238,6 +244,10 @@ Status SkeletonDetectorOptions::Validate() const {
   if (threads < 1 || threads > 16) {
     return InvalidArgumentError("threads must be in [1, 16], got " + std::to_string(threads));
   }
+  if (!(mask_min_person_score >= 0.0 && mask_min_person_score <= 1.0)) {
+    return InvalidArgumentError("mask_min_person_score must be in [0, 1], got " +
+                                std::to_string(mask_min_person_score));
+  }
   if (!(min_keypoint_score >= 0.0 && min_keypoint_score <= 1.0)) {
     return InvalidArgumentError("min_keypoint_score must be in [0, 1], got " +
                                 std::to_string(min_keypoint_score));
@@ -260,8 +270,10 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
       options.model_dir.empty() ? DefaultModelDir() : std::filesystem::path(options.model_dir);
   OnnxModelOptions runtime;
   runtime.intra_op_threads = options.threads;
+  MoveNetOptions movenet = options.movenet;  // down to the people for masks only
+  movenet.min_person_score = std::min(movenet.min_person_score, options.mask_min_person_score);
   HM_ASSIGN_OR_RETURN(std::unique_ptr<MoveNetMultiPose> net,
-                      MoveNetMultiPose::Create(dir, options.movenet, runtime));
+                      MoveNetMultiPose::Create(dir, movenet, runtime));
   std::unique_ptr<BlazePose> blazepose;
   std::unique_ptr<BlazePoseDetector> proposer;
   if (options.type == "movenet_blazepose") {

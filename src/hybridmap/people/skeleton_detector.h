@@ -20,13 +20,17 @@
 ///              by a least-squares fit to the 2D keypoints and scaled to the depth image or else
 ///              the floor (PlaceMetricSkeleton); other people fall back to the "movenet"
 ///              placement (COCO-17). `image` stays MoveNet's COCO-17. With `proposals` =
-///              "movenet+blazepose_detector" (the default) the BlazePose person detector
+///              "movenet+blazepose_detector" (default "movenet") the BlazePose person detector
 ///              (blazepose_detector.h) also proposes people on the whole frame: each proposal
 ///              whose mid-hip and mid-shoulder are not already those of a MoveNet person (or of
 ///              an earlier proposal) gets BlazePose on its body region; BlazePose's presence
 ///              flag rejects false proposals, and a result whose keypoints repeat a person
 ///              already found is dropped. These people come after MoveNet's, `image` their
 ///              COCO-17 keypoints taken from BlazePose-33, placed as above.
+///   Both MoveNet types also return the people scoring between `mask_min_person_score` and
+///              `movenet.min_person_score` as `mask_only` (COCO-17, no BlazePose): too unsure
+///              to track or publish, but worth masking (close people cut by the image border,
+///              of whom MoveNet sees a torso or the legs, score low).
 ///   "ground_truth"  replays a simulator sequence's skeletons.json (`ground_truth_file`) for the
 ///              frame `frame_index`, optionally with seeded noise (ground_truth_detector.h);
 ///              needs no model.
@@ -64,6 +68,9 @@ struct DetectorFrame {
 struct DetectedPerson {
   Skeleton2d image;
   std::optional<Skeleton> world;
+  /// Found with a score too low to track or publish: for people masks only (the callers mask
+  /// it, and neither track nor publish it). After the other people.
+  bool mask_only = false;
 };
 
 class SkeletonDetector {
@@ -88,6 +95,9 @@ struct SkeletonDetectorOptions {
   /// Place people with the frame's depth image when it has one (false: the floor only).
   bool use_depth = true;
   MoveNetOptions movenet;
+  /// MoveNet people scoring at least this but below movenet.min_person_score are returned as
+  /// `mask_only` (>= movenet.min_person_score: none).
+  double mask_min_person_score = 0.05;
   /// movenet_blazepose: at most this many people (the best) get BlazePose, ~7 ms each.
   int blazepose_max_people = 6;
   /// movenet_blazepose: BlazePose results with a lower presence flag are not used.
@@ -116,6 +126,8 @@ struct SkeletonDetectorOptions {
     v("min_keypoint_score", min_keypoint_score, "keypoints below do not place the person (0-1)");
     v("use_depth", use_depth, "place people with the frame's depth image (false: floor only)");
     v("movenet", movenet, "MoveNet MultiPose");
+    v("mask_min_person_score", mask_min_person_score,
+      "people scoring from this to movenet.min_person_score are for masks only (0-1)");
     v("blazepose_max_people", blazepose_max_people, "people per frame given BlazePose (0-6)");
     v("blazepose_min_presence", blazepose_min_presence, "BlazePose presence needed (0-1)");
     v("proposals", proposals,

@@ -287,8 +287,10 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
       track.measured.fill(kNaN);
       AddToSignature(signatures[s], &track);
       if (!IsGuessed(skeleton.placement)) AddToMeasured(signatures[s], &track);
-      tracks_.push_back(track);
       skeleton.track_id = track.id;
+      track.last = skeleton;
+      track.last_root = *roots[s];
+      tracks_.push_back(std::move(track));
       continue;
     }
     HM_CHECK(static_cast<size_t>(t) < old_tracks);
@@ -315,7 +317,43 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
     AddToSignature(signatures[s], &track);
     if (!IsGuessed(skeleton.placement)) AddToMeasured(signatures[s], &track);
     skeleton.track_id = track.id;
+    track.last = skeleton;
+    track.last_root = *roots[s];
   }
+}
+
+std::vector<Skeleton> SkeletonTracker::Unseen(double timestamp_s, double max_unseen_s) const {
+  std::vector<Skeleton> out;
+  for (const Track& track : tracks_) {
+    const double unseen_s = timestamp_s - track.last_seen_s;
+    if (!(unseen_s > 1e-9 && unseen_s <= max_unseen_s)) continue;
+    Skeleton s = track.last;
+    const Eigen::Vector3d shift = Predict(track, timestamp_s) - track.last_root;
+    for (Eigen::Vector3d& p : s.points_world) p += shift;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double timestamp_s,
+                                  const Eigen::Vector3d& camera_centre, double mask_unseen_s,
+                                  SkeletonTracker* tracker, std::vector<Skeleton>* to_mask) {
+  std::vector<Skeleton> tracked, mask_only;
+  for (DetectedPerson& p : found) {
+    if (!p.world.has_value()) continue;
+    (p.mask_only ? mask_only : tracked).push_back(std::move(*p.world));
+  }
+  tracker->Update(timestamp_s, &tracked, camera_centre);
+  if (to_mask != nullptr) {
+    to_mask->clear();
+    to_mask->insert(to_mask->end(), tracked.begin(), tracked.end());
+    for (Skeleton& s : mask_only) to_mask->push_back(std::move(s));
+    if (mask_unseen_s > 0.0) {
+      for (Skeleton& s : tracker->Unseen(timestamp_s, mask_unseen_s))
+        to_mask->push_back(std::move(s));
+    }
+  }
+  return tracked;
 }
 
 }  // namespace hybridmap::people

@@ -42,6 +42,7 @@
 
 #include "hybridmap/core/status.h"
 #include "hybridmap/people/skeleton.h"
+#include "hybridmap/people/skeleton_detector.h"
 
 namespace hybridmap::people {
 
@@ -126,6 +127,13 @@ class SkeletonTracker {
   /// Tracks alive after the last Update.
   int active_tracks() const { return static_cast<int>(tracks_.size()); }
 
+  /// The people the last Update did not see, where they are expected at `timestamp_s` (for
+  /// masks: a person the detector loses as the camera comes close, or behind another, is still
+  /// there): the last skeleton of every track unseen since it was last matched for at most
+  /// `max_unseen_s` (and not seen at `timestamp_s`), moved by the track's constant-velocity
+  /// prediction of its root; track ids set, scores and placement as last seen.
+  std::vector<Skeleton> Unseen(double timestamp_s, double max_unseen_s) const;
+
  private:
   struct Track {
     int id = 0;
@@ -137,6 +145,9 @@ class SkeletonTracker {
     // The same from measured placements only (the body's true size), a running mean.
     BodySignature measured;
     std::array<int, kSignatureBones> measured_count{};
+    // The last skeleton matched, and its own root (the track's root is smoothed).
+    Skeleton last;
+    Eigen::Vector3d last_root = Eigen::Vector3d::Zero();
   };
   // The factor that brings `signature` to the track's measured size (the median over the bones
   // measured often enough), or empty.
@@ -149,5 +160,14 @@ class SkeletonTracker {
   std::vector<Track> tracks_;
   int next_id_ = 0;
 };
+
+/// One frame's detections through `tracker`: the people placed in the world and not
+/// `mask_only` are tracked (track ids set) and returned, to publish. `to_mask`, when given,
+/// gets what the frame's people mask should remove: those, the mask-only people, and the
+/// tracker's people not seen in this frame for at most `mask_unseen_s` (0: none) where they
+/// are expected (SkeletonTracker::Unseen).
+std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double timestamp_s,
+                                  const Eigen::Vector3d& camera_centre, double mask_unseen_s,
+                                  SkeletonTracker* tracker, std::vector<Skeleton>* to_mask);
 
 }  // namespace hybridmap::people

@@ -150,6 +150,77 @@ TEST(SkeletonTrackerTest, NewTracksAndDroppedTracks) {
   EXPECT_EQ(one[0].track_id, 2);
 }
 
+TEST(SkeletonTrackerTest, UnseenPeopleAreWhereTheirTrackExpectsThem) {
+  SkeletonTrackerOptions options;
+  options.velocity_smoothing = 1.0;  // the last step's velocity
+  options.position_smoothing = 1.0;  // the measured root
+  options.max_prediction_s = 0.5;
+  SkeletonTracker tracker(options);
+  // A walker at 1 m/s along x and a person standing at (3, 3).
+  std::vector<Skeleton> two = {Body({0, 0, 0.9}, 1.75), Body({3, 3, 0.9}, 1.6)};
+  tracker.Update(0.0, &two);
+  two = {Body({0.1, 0, 0.9}, 1.75), Body({3, 3, 0.9}, 1.6)};
+  tracker.Update(0.1, &two);
+  EXPECT_TRUE(tracker.Unseen(0.1, 1.0).empty());  // both seen now
+  // Only the standing one is seen at 0.3 s: the walker is expected 0.2 m further, whole.
+  std::vector<Skeleton> one = {Body({3, 3, 0.9}, 1.6)};
+  tracker.Update(0.3, &one);
+  std::vector<Skeleton> unseen = tracker.Unseen(0.3, 1.0);
+  ASSERT_EQ(unseen.size(), 1u);
+  EXPECT_EQ(unseen[0].track_id, two[0].track_id);
+  const Skeleton expected = Body({0.3, 0, 0.9}, 1.75);
+  ASSERT_EQ(unseen[0].points_world.size(), expected.points_world.size());
+  for (size_t k = 0; k < expected.points_world.size(); ++k) {
+    EXPECT_LT((unseen[0].points_world[k] - expected.points_world[k]).norm(), 1e-9) << k;
+  }
+  EXPECT_EQ(unseen[0].scores, expected.scores);
+  // The prediction stops after max_prediction_s; past max_unseen_s the person is not masked.
+  tracker.Update(1.0, &one);
+  unseen = tracker.Unseen(1.0, 1.0);
+  ASSERT_EQ(unseen.size(), 1u);
+  EXPECT_NEAR(SkeletonRoot(unseen[0])->x(), 0.1 + 0.5, 1e-9);
+  tracker.Update(1.2, &one);
+  EXPECT_TRUE(tracker.Unseen(1.2, 1.0).empty());
+  EXPECT_EQ(tracker.Unseen(1.2, 1.5).size(), 1u);
+}
+
+TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
+  SkeletonTracker tracker;
+  auto person = [](const Eigen::Vector3d& root, bool mask_only) {
+    DetectedPerson p;
+    p.world = Body(root, 1.7);
+    p.mask_only = mask_only;
+    return p;
+  };
+  std::vector<DetectedPerson> found = {person({0, 0, 0.9}, false), person({2, 0, 0.9}, false)};
+  found.push_back(DetectedPerson{});  // not placed in the world: neither published nor masked
+  std::vector<Skeleton> to_mask;
+  std::vector<Skeleton> published =
+      TrackPeople(std::move(found), 0.0, Eigen::Vector3d(0, -3, 1.5), 1.0, &tracker, &to_mask);
+  EXPECT_EQ(published.size(), 2u);
+  EXPECT_EQ(to_mask.size(), 2u);
+  // Next frame: the first person seen, the second lost, a third only at a mask-only score.
+  found = {person({0.05, 0, 0.9}, false), person({-2, 1, 0.9}, true)};
+  published =
+      TrackPeople(std::move(found), 0.1, Eigen::Vector3d(0, -3, 1.5), 1.0, &tracker, &to_mask);
+  ASSERT_EQ(published.size(), 1u);
+  EXPECT_EQ(published[0].track_id, 0);
+  EXPECT_EQ(tracker.active_tracks(), 2);  // the mask-only person starts no track
+  ASSERT_EQ(to_mask.size(), 3u);          // the seen, the mask-only and the lost one
+  EXPECT_EQ(to_mask[0].track_id, 0);
+  EXPECT_EQ(to_mask[1].track_id, -1);
+  EXPECT_EQ(to_mask[2].track_id, 1);
+  EXPECT_NEAR(SkeletonRoot(to_mask[2])->x(), 2.0, 1e-9);
+  // Without mask_unseen_s the lost one is not masked; without to_mask only publishing.
+  found = {person({0.1, 0, 0.9}, false)};
+  TrackPeople(std::move(found), 0.2, Eigen::Vector3d(0, -3, 1.5), 0.0, &tracker, &to_mask);
+  EXPECT_EQ(to_mask.size(), 1u);
+  found = {person({0.15, 0, 0.9}, false), person({-2, 1, 0.9}, true)};
+  published =
+      TrackPeople(std::move(found), 0.3, Eigen::Vector3d(0, -3, 1.5), 1.0, &tracker, nullptr);
+  EXPECT_EQ(published.size(), 1u);
+}
+
 TEST(SkeletonTrackerTest, APersonBackInViewElsewhereKeepsTheTrack) {
   // Walking at 1 m/s along +x at 10 Hz, then out of view for 1.2 s in which they turn: they come
   // back 1.2 m from where the constant-velocity prediction would have put them after 0.5 s.

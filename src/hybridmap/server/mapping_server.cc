@@ -86,6 +86,10 @@ Status ServeConfig::Validate() const {
     return InvalidArgumentError("people_masks = skeletons needs a skeleton_detector");
   }
   HM_RETURN_IF_ERROR(masker.Validate().WithContext("masker"));
+  if (!(mask_unseen_s >= 0.0 && mask_unseen_s <= 60.0)) {
+    return InvalidArgumentError(
+        fmt::format("mask_unseen_s = {} must be in [0, 60]", mask_unseen_s));
+  }
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
 }
@@ -148,6 +152,8 @@ class Session {
                      config.people_masks == "skeletons"),
         min_keypoint_score_(config.detection.min_keypoint_score),
         masker_(masker),
+        mask_unseen_s_(config.mask_unseen_s),
+        mask_tracker_(config.tracking),
         tracker_(config.tracking),
         started_(Clock::now()) {
     worker_ = std::thread([this] { WorkerLoop(); });
@@ -309,7 +315,6 @@ class Session {
         if (found.ok()) {
           const bool estimated_depth = !sensor_depth && depth->width() == frame->color.width() &&
                                        depth->height() == frame->color.height();
-          std::vector<people::Skeleton> skeletons;
           for (people::DetectedPerson& p : *found) {
             // Detected before the estimated depth existed: placed again with it.
             if (estimated_depth && p.image.keypoint_set == people::KeypointSetId::kCoco17) {
@@ -318,8 +323,13 @@ class Session {
                                       &*depth, floor_known_, min_keypoint_score_);
               if (placed) p.world = std::move(placed);
             }
-            if (p.world) skeletons.push_back(std::move(*p.world));
           }
+          // Tracked apart from the skeleton worker (which sees other frames), for the people
+          // the detector loses in this frame (mask_unseen_s).
+          std::vector<people::Skeleton> skeletons;
+          people::TrackPeople(std::move(*found), frame->timestamp_s,
+                              frame->world_from_camera.translation(), mask_unseen_s_,
+                              &mask_tracker_, &skeletons);
           StatusOr<Mask> mask = masker_->MakeMask(*frame, skeletons);
           if (mask.ok()) {
             StatusOr<size_t> removed = DepopulateDepth(*mask, &*depth);
@@ -380,11 +390,10 @@ class Session {
           HM_LOG_WARN("session {}: skeleton detection failed: {}", id_, found.status().ToString());
         continue;
       }
-      std::vector<people::Skeleton> skeletons;
-      for (people::DetectedPerson& p : *found) {
-        if (p.world) skeletons.push_back(std::move(*p.world));
-      }
-      tracker_.Update(frame->timestamp_s, &skeletons, frame->world_from_camera.translation());
+      // Mask-only people (too unsure to publish) are dropped here.
+      std::vector<people::Skeleton> skeletons =
+          people::TrackPeople(std::move(*found), frame->timestamp_s,
+                              frame->world_from_camera.translation(), 0.0, &tracker_, nullptr);
       std::vector<std::optional<people::BodyPose>> bodies;
       if (sink_->fitter != nullptr) {
         const std::optional<Eigen::Vector3d> up =
@@ -454,6 +463,8 @@ class Session {
   const bool mask_people_;
   const double min_keypoint_score_;
   const people::PeopleMasker* const masker_;  // the server's; set when mask_people_
+  const double mask_unseen_s_;
+  people::SkeletonTracker mask_tracker_;  // mapping worker only
   std::atomic<std::uint64_t> depopulated_{0};
   people::SkeletonTracker tracker_;  // skeleton worker only
   std::ofstream skeletons_file_;     // skeleton worker only (after construction)

@@ -93,6 +93,10 @@ struct ServeConfig {
   /// people_masks = skeletons: the masker (as `run`'s people.masker: bounding_volumes,
   /// body_silhouettes, segmentation or union); its volumes are the section `bounding_volumes`.
   people::PeopleMaskerOptions masker;
+  /// people_masks = skeletons: the mapping worker also masks the people it tracked and the
+  /// detector lost in the frame, where they are expected, for this long (s; 0 = off), as
+  /// `run`'s people.mask_unseen_s.
+  double mask_unseen_s = 2.0;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -129,6 +133,8 @@ struct ServeConfig {
     v("bounding_volumes", masker.bounding_volumes, "people_masks = skeletons: the volumes");
     people::PeopleMaskerSelection selection{&masker};
     v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
+    v("mask_unseen_s", mask_unseen_s,
+      "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }

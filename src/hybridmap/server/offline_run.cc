@@ -44,6 +44,10 @@ Status PeopleRunOptions::Validate() const {
   HM_RETURN_IF_ERROR(detection.Validate());
   if (detector == "remote") HM_RETURN_IF_ERROR(remote.Validate().WithContext("people.remote"));
   HM_RETURN_IF_ERROR(tracking.Validate());
+  if (!(mask_unseen_s >= 0.0 && mask_unseen_s <= 60.0)) {
+    return InvalidArgumentError(
+        fmt::format("people.mask_unseen_s = {} must be in [0, 60]", mask_unseen_s));
+  }
   HM_RETURN_IF_ERROR(bodies.Validate().WithContext("people.bodies"));
   return masker.Validate();
 }
@@ -188,7 +192,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       frame->depth.reset();
       depth_camera = frame->depth_camera;
     }
-    std::vector<people::Skeleton> skeletons;
+    std::vector<people::Skeleton> skeletons;  // tracked, published
+    std::vector<people::Skeleton> to_mask;    // and the people to mask
     if (detector != nullptr) {
       ScopedTimer t(&stats, "skeletons");
       people::DetectorFrame in;
@@ -202,10 +207,9 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
         in.depth = &*depth;
       }
       HM_ASSIGN_OR_RETURN(std::vector<people::DetectedPerson> found, detector->Detect(in));
-      for (people::DetectedPerson& p : found) {
-        if (p.world.has_value()) skeletons.push_back(std::move(*p.world));
-      }
-      tracker->Update(frame->timestamp_s, &skeletons, frame->world_from_camera.translation());
+      skeletons = people::TrackPeople(std::move(found), frame->timestamp_s,
+                                      frame->world_from_camera.translation(),
+                                      config.people.mask_unseen_s, &*tracker, &to_mask);
       std::vector<std::optional<people::BodyPose>> bodies;
       if (fitter) {
         ScopedTimer b(&stats, "body_fitting");
@@ -238,7 +242,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       ScopedTimer t(&stats, "depopulate");
       StatusOr<Mask> made = [&] {
         ScopedTimer m(&stats, "people_mask");  // the masker alone (time per masker)
-        return masker->MakeMask(*frame, skeletons);
+        return masker->MakeMask(*frame, to_mask);
       }();
       HM_ASSIGN_OR_RETURN(const Mask mask, std::move(made));
       if (config.people.write_masks) {

@@ -51,6 +51,11 @@ struct PeopleRunOptions {
   /// people_masks = skeletons: the masker (type, union_of, dilation_px, segmentation: the
   /// section `masker`); its bounding volumes are the section `bounding_volumes`.
   people::PeopleMaskerOptions masker;
+  /// The masker also masks the tracked people the detector did not find in the frame, where
+  /// the tracker expects them, for this long after they were last seen (s; 0 = only the
+  /// frame's detections). With the detector's mask-only people (detection.
+  /// mask_min_person_score) it is what covers people the camera comes close to.
+  double mask_unseen_s = 2.0;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
   bool write_masks = false;
   /// Fit a body (people/body_fitting.h) to every skeleton: its pose parameters go into
@@ -71,6 +76,8 @@ struct PeopleRunOptions {
     v("bounding_volumes", masker.bounding_volumes, "people_masks = skeletons: the volumes");
     people::PeopleMaskerSelection selection{&masker};
     v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
+    v("mask_unseen_s", mask_unseen_s,
+      "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
     v("write_masks", write_masks, "write the people masks into masks/");
     v("fit_bodies", fit_bodies, "fit bodies to the skeletons (skeletons.jsonl, map.png)");
     v("bodies", bodies, "body fitting options");
