@@ -20,6 +20,26 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// An orbit around 2 people (seed 1), with the project's body model and motions.
+sim::SimOptions OrbitSim(int frames, int width, int height) {
+  sim::SimOptions sim;
+  sim.frames = frames;
+  sim.people = 2;
+  sim.width = width;
+  sim.height = height;
+  sim.trajectory = "orbit";
+  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
+  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
+  return sim;
+}
+
+// Writes `sim` as root/seq (root emptied first).
+void WriteSim(const sim::SimOptions& sim, const fs::path& root) {
+  fs::remove_all(root);
+  const Status written = sim::WriteSimSequence(sim, root / "seq");
+  ASSERT_TRUE(written.ok()) << written.ToString();
+}
+
 TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
   people::SkeletonDetectorOptions detection;
   auto probe = people::MakeSkeletonDetector(detection);
@@ -27,16 +47,8 @@ TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
 
   const fs::path root =
       fs::temp_directory_path() / ("hybridmap_run_people_test_" + std::to_string(getpid()));
-  fs::remove_all(root);
-  sim::SimOptions sim;
-  sim.frames = 24;
-  sim.people = 2;
-  sim.width = 480;
-  sim.height = 360;
-  sim.trajectory = "orbit";
-  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
-  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
-  ASSERT_TRUE(sim::WriteSimSequence(sim, root / "seq").ok());
+  sim::SimOptions sim = OrbitSim(24, 480, 360);
+  ASSERT_NO_FATAL_FAILURE(WriteSim(sim, root));
   auto source = OpenSequence(root / "seq");
   ASSERT_TRUE(source.ok());
 
@@ -108,18 +120,9 @@ TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
 TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   const fs::path root =
       fs::temp_directory_path() / ("hybridmap_run_people_lost_test_" + std::to_string(getpid()));
-  fs::remove_all(root);
-  sim::SimOptions sim;
-  sim.frames = 16;
+  sim::SimOptions sim = OrbitSim(16, 320, 240);
   sim.fps = 4;
-  sim.people = 2;
-  sim.width = 320;
-  sim.height = 240;
-  sim.seed = 1;
-  sim.trajectory = "orbit";
-  sim.body_model_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/body-model";
-  sim.mocap_dir = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/cmu-mocap";
-  ASSERT_TRUE(sim::WriteSimSequence(sim, root / "seq").ok());
+  ASSERT_NO_FATAL_FAILURE(WriteSim(sim, root));
   auto source = OpenSequence(root / "seq");
   ASSERT_TRUE(source.ok());
 
