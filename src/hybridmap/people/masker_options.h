@@ -34,6 +34,9 @@ struct PeopleMaskerOptions {
   int refine_iterations = 1;
   /// grabcut: a piece larger than this many pixels is cut at a smaller scale (0 = full size).
   int refine_max_pixels = 0;
+  /// grabcut: the mask's pixels farther than this inside its edge are sure foreground, which
+  /// GrabCut keeps (pixels; 0 = all probable foreground, GrabCut may drop any of them).
+  int refine_keep_px = 0;
   /// Square dilation of the final mask (pixels; 0 = none).
   int dilation_px = 0;
   BoundingVolumeOptions bounding_volumes;
@@ -60,6 +63,8 @@ struct PeopleMaskerOptions {
     v("refine_iterations", refine_iterations, "grabcut: iterations");
     v("refine_max_pixels", refine_max_pixels,
       "grabcut: larger pieces are cut at a smaller scale (pixels; 0 = full size)");
+    v("refine_keep_px", refine_keep_px,
+      "grabcut: the mask deeper than this inside its edge is kept (pixels; 0 = none)");
     v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
     v("segmentation", segmentation, "type segmentation: the learned person segmentation");
     v("body_silhouettes", body_silhouettes, "type body_silhouettes: the fitted bodies");

@@ -108,6 +108,10 @@ Status PeopleMaskerOptions::Validate() const {
     return InvalidArgumentError(fmt::format(
         "masker.refine_max_pixels = {} must be 0 (no limit) or at least 1000", refine_max_pixels));
   }
+  if (refine_keep_px < 0 || refine_keep_px > 100) {
+    return InvalidArgumentError(
+        fmt::format("masker.refine_keep_px = {} must be in 0..100", refine_keep_px));
+  }
   if (refine_iterations < 1 || refine_iterations > 20) {
     return InvalidArgumentError(
         fmt::format("masker.refine_iterations = {} must be in 1..20", refine_iterations));
@@ -249,13 +253,15 @@ StatusOr<Mask> DilatedMasker::MakeMask(const Frame& frame,
 }
 
 GrabCutRefinedMasker::GrabCutRefinedMasker(std::unique_ptr<PeopleMasker> inner, int band_px,
-                                           int iterations, int max_pixels)
+                                           int iterations, int max_pixels, int keep_px)
     : inner_(std::move(inner)),
       band_px_(band_px),
       iterations_(iterations),
-      max_pixels_(max_pixels) {
+      max_pixels_(max_pixels),
+      keep_px_(keep_px) {
   HM_CHECK(inner_ != nullptr);
   HM_CHECK(band_px > 0 && band_px <= 100 && iterations > 0 && iterations <= 20 && max_pixels >= 0);
+  HM_CHECK(keep_px >= 0 && keep_px <= 100);
 }
 
 StatusOr<Mask> GrabCutRefinedMasker::MakeMask(const Frame& frame,
@@ -271,6 +277,13 @@ StatusOr<Mask> GrabCutRefinedMasker::MakeMask(const Frame& frame,
   cv::dilate(
       in, grown,
       cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * band_px_ + 1, 2 * band_px_ + 1)));
+  cv::Mat core;  // sure foreground: the mask eroded by keep_px
+  if (keep_px_ > 0) {
+    cv::erode(
+        in, core,
+        cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * keep_px_ + 1, 2 * keep_px_ + 1)),
+        cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
+  }
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(grown, labels, stats, centroids, 8, CV_32S);
   const cv::Mat color(frame.color.height(), frame.color.width(), CV_8UC3,
@@ -297,7 +310,8 @@ StatusOr<Mask> GrabCutRefinedMasker::MakeMask(const Frame& frame,
           continue;
         }
         if (in_roi.at<std::uint8_t>(y, x) != 0) {
-          gc.at<std::uint8_t>(y, x) = cv::GC_PR_FGD;
+          const bool sure = !core.empty() && core.at<std::uint8_t>(y + y0, x + x0) != 0;
+          gc.at<std::uint8_t>(y, x) = sure ? cv::GC_FGD : cv::GC_PR_FGD;
           ++foreground;
         } else {
           gc.at<std::uint8_t>(y, x) = cv::GC_PR_BGD;
@@ -499,9 +513,9 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptio
     HM_ASSIGN_OR_RETURN(masker, MakeSingleMasker(options.type, options));
   }
   if (options.refine == "grabcut") {
-    masker = std::make_unique<GrabCutRefinedMasker>(std::move(masker), options.refine_band_px,
-                                                    options.refine_iterations,
-                                                    options.refine_max_pixels);
+    masker = std::make_unique<GrabCutRefinedMasker>(
+        std::move(masker), options.refine_band_px, options.refine_iterations,
+        options.refine_max_pixels, options.refine_keep_px);
   }
   if (options.dilation_px > 0) {
     masker = std::make_unique<DilatedMasker>(std::move(masker), options.dilation_px);

@@ -196,13 +196,15 @@ class DilatedMasker final : public PeopleMasker {
 /// piece of the mask grown by the band: the mask is probable foreground, the band probable
 /// background, the rest of the region background; the result is what GrabCut labels
 /// foreground (it trims what the mask has of the background and takes in what of the person
-/// it missed within the band).
+/// it missed within the band). With `keep_px` > 0 the mask's pixels farther than that inside
+/// its edge are sure foreground instead: GrabCut trims only the mask's rim.
 class GrabCutRefinedMasker final : public PeopleMasker {
  public:
   /// `inner` not null, band_px in 1..100, iterations in 1..20; a piece whose box has more than
-  /// `max_pixels` pixels (> 0) is cut at the scale that brings it to that many.
+  /// `max_pixels` pixels (> 0) is cut at the scale that brings it to that many; keep_px in
+  /// 0..100.
   GrabCutRefinedMasker(std::unique_ptr<PeopleMasker> inner, int band_px, int iterations,
-                       int max_pixels = 0);
+                       int max_pixels = 0, int keep_px = 0);
   StatusOr<Mask> MakeMask(const Frame& frame,
                           const std::vector<Skeleton>& skeletons) const override;
 
@@ -211,6 +213,7 @@ class GrabCutRefinedMasker final : public PeopleMasker {
   int band_px_;
   int iterations_;
   int max_pixels_;
+  int keep_px_;
 };
 
 /// Makes the masker `options.type` (PeopleMaskerOptions: masker_options.h): InvalidArgument

@@ -217,6 +217,63 @@ class FixedMasker final : public PeopleMasker {
   Mask mask_;
 };
 
+// A person whose lower half (dark trousers) has the background's colours: GrabCut alone gives
+// it to the background, with keep_px it keeps the mask's inside and trims only the rim.
+TEST(GrabCutRefinedMaskerTest, KeepsTheMasksInsideWhereThePersonLooksLikeTheBackground) {
+  Frame f;
+  f.color_camera = {160, 120, 100.0, 100.0, 79.5, 59.5};
+  f.color = ColorImage(160, 120);
+  Mask truth(160, 120, 0);
+  std::uint32_t seed = 11;
+  auto noise = [&seed] {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<std::uint8_t>((seed >> 24) % 40);
+  };
+  for (int y = 0; y < 120; ++y) {
+    for (int x = 0; x < 160; ++x) {
+      const double ex = (x - 80) / 22.0, ey = (y - 60) / 45.0;
+      const bool in = ex * ex + ey * ey <= 1.0;
+      truth(x, y) = in ? kMaskOn : 0;
+      const bool like_background = !in || y > 60;
+      f.color(x, y) = like_background ? Rgb8{static_cast<std::uint8_t>(40 + noise()),
+                                             static_cast<std::uint8_t>(110 + noise()),
+                                             static_cast<std::uint8_t>(150 + noise())}
+                                      : Rgb8{static_cast<std::uint8_t>(190 + noise()),
+                                             static_cast<std::uint8_t>(90 + noise()),
+                                             static_cast<std::uint8_t>(70 + noise())};
+    }
+  }
+  const Mask loose = DilateMask(truth, 4);
+  auto coverage = [&truth](const Mask& m) {
+    size_t inter = 0, t = 0;
+    for (size_t i = 0; i < m.size(); ++i) {
+      inter += m.data()[i] != 0 && truth.data()[i] != 0;
+      t += truth.data()[i] != 0;
+    }
+    return static_cast<double>(inter) / t;
+  };
+  GrabCutRefinedMasker plain(std::make_unique<FixedMasker>(loose), 12, 1);
+  GrabCutRefinedMasker keep(std::make_unique<FixedMasker>(loose), 12, 1, 0, 6);
+  auto a = plain.MakeMask(f, {});
+  auto b = keep.MakeMask(f, {});
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_LT(coverage(*a), 0.8) << "the trousers lost";
+  EXPECT_GT(coverage(*b), 0.9) << "the trousers kept";
+  EXPECT_LT(Count(*b), Count(loose)) << "the rim still trimmed";
+  // Every pixel deeper than 6 px inside the mask is kept (checked on those whose 15x15 square
+  // lies in the mask, all of them that deep).
+  for (int y = 7; y < 113; ++y) {
+    for (int x = 7; x < 153; ++x) {
+      bool deep = true;
+      for (int dy = -7; dy <= 7 && deep; ++dy)
+        for (int dx = -7; dx <= 7 && deep; ++dx) deep = loose(x + dx, y + dy) != 0;
+      if (deep) {
+        ASSERT_NE((*b)(x, y), 0) << x << ", " << y;
+      }
+    }
+  }
+}
+
 TEST(GrabCutRefinedMaskerTest, TrimsTheLooseMaskAndFillsWhatItMissed) {
   // A reddish ellipse (the person) on a blue-green textured background, 160x120.
   Frame f;
@@ -298,6 +355,10 @@ TEST(GrabCutRefinedMaskerTest, TrimsTheLooseMaskAndFillsWhatItMissed) {
   options.refine_iterations = 1;
   options.refine_max_pixels = 10;
   EXPECT_NE(options.Validate().message().find("refine_max_pixels"), std::string::npos);
+  options.refine_max_pixels = 0;
+  options.refine_keep_px = -1;
+  EXPECT_NE(options.Validate().message().find("refine_keep_px"), std::string::npos);
+  options.refine_keep_px = 0;
 }
 
 TEST(BoundingVolumeMaskerTest, PartsAreTheVolumesOfEachPerson) {
