@@ -193,7 +193,8 @@ std::vector<people::Skeleton> TruthSkeletons(const nlohmann::json& frame) {
 }
 
 struct Row {
-  MaskMetrics mean;  // per frame, per sequence, then over the sequences
+  MaskMetrics mean;    // per frame, per sequence, then over the sequences
+  MaskMetrics pooled;  // over the pixels of all the scored frames
   double ms_per_frame = 0;
   size_t frames = 0;
 };
@@ -311,7 +312,7 @@ class PeopleMasksTest : public ::testing::Test {
     EXPECT_TRUE(masker.ok()) << masker.status().ToString();
     Row row;
     if (!masker.ok()) return row;
-    MaskMetricsAccumulator over_sequences;
+    MaskMetricsAccumulator over_sequences, pixels;
     double seconds = 0;
     size_t calls = 0;
     for (size_t q = 0; q < sequences_.size(); ++q) {
@@ -343,6 +344,7 @@ class PeopleMasksTest : public ::testing::Test {
               m->estimate_pixels, m->iou, m->coverage);
         }
         frames.Add(*m);
+        pixels.Add(*m);
       }
       if (frames.frames() == 0) continue;
       row.frames += frames.frames();
@@ -350,6 +352,7 @@ class PeopleMasksTest : public ::testing::Test {
       over_sequences.Add(mean);
     }
     row.mean = over_sequences.Mean();
+    row.pooled = pixels.Pooled();
     row.ms_per_frame = 1e3 * seconds / std::max<size_t>(calls, 1);
     return row;
   }
@@ -363,8 +366,10 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   if (const char* env = std::getenv("HYBRIDMAP_MASK_SOURCES"); env != nullptr && *env)
     sources = Split(env, ',');
   std::map<std::pair<std::string, std::string>, Row> rows;
-  std::printf("| skeletons | masker | IoU | F1 | coverage | ms / frame | frames |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| skeletons | masker | IoU | F1 | coverage | ms / frame | frames | pooled IoU / "
+      "coverage |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
   for (const std::string& source : sources) {
     const auto skeletons = Skeletons(source);
     ASSERT_EQ(skeletons.size(), sequences_.size());
@@ -375,8 +380,9 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
       if (source == "none" && !whole_frame) continue;  // nothing to mask without skeletons
       const Row r = Evaluate(source, v, skeletons);
       rows[{source, v.name}] = r;
-      std::printf("| %s | %s | %.3f | %.3f | %.3f | %.1f | %zu |\n", source.c_str(), v.name.c_str(),
-                  r.mean.iou, r.mean.f1, r.mean.coverage, r.ms_per_frame, r.frames);
+      std::printf("| %s | %s | %.3f | %.3f | %.3f | %.1f | %zu | %.3f / %.3f |\n", source.c_str(),
+                  v.name.c_str(), r.mean.iou, r.mean.f1, r.mean.coverage, r.ms_per_frame, r.frames,
+                  r.pooled.iou, r.pooled.coverage);
       std::fflush(stdout);
     }
   }

@@ -42,13 +42,22 @@ StatusOr<MaskFilesResult> EvaluateMaskFolders(const std::string& truth_dir,
   }
   result.frames = acc.frames();
   result.mean = acc.Mean();
+  result.pooled = acc.Pooled();
   return result;
 }
 
 std::string ToJson(const MaskFilesResult& r) {
-  const nlohmann::json j = {{"frames", r.frames},          {"missing", r.missing},
-                            {"iou", r.mean.iou},           {"f1", r.mean.f1},
-                            {"coverage", r.mean.coverage}, {"precision", r.mean.precision}};
+  const nlohmann::json j = {{"frames", r.frames},
+                            {"missing", r.missing},
+                            {"iou", r.mean.iou},
+                            {"f1", r.mean.f1},
+                            {"coverage", r.mean.coverage},
+                            {"precision", r.mean.precision},
+                            {"pooled",
+                             {{"iou", r.pooled.iou},
+                              {"f1", r.pooled.f1},
+                              {"coverage", r.pooled.coverage},
+                              {"precision", r.pooled.precision}}}};
   return j.dump(2);
 }
 

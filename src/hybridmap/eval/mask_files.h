@@ -11,6 +11,7 @@ namespace hybridmap {
 
 struct MaskFilesResult {
   MaskMetrics mean;    // per frame, averaged over the frames compared
+  MaskMetrics pooled;  // over the pixels of all the frames compared
   size_t frames = 0;   // frames with both masks
   size_t missing = 0;  // ground-truth masks without an estimate (scored as an empty mask)
 };
@@ -20,7 +21,8 @@ struct MaskFilesResult {
 StatusOr<MaskFilesResult> EvaluateMaskFolders(const std::string& truth_dir,
                                               const std::string& estimate_dir);
 
-/// JSON with keys frames, missing, iou, f1, coverage, precision.
+/// JSON with keys frames, missing, iou, f1, coverage, precision (means per frame) and pooled
+/// (the same four over the pixels of all frames).
 std::string ToJson(const MaskFilesResult& result);
 
 }  // namespace hybridmap

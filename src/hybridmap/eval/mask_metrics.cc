@@ -4,6 +4,22 @@
 
 namespace hybridmap {
 
+namespace {
+
+// The metrics of the pixel counts in `m`.
+MaskMetrics FromCounts(MaskMetrics m) {
+  const double inter = static_cast<double>(m.intersection_pixels);
+  const double uni = static_cast<double>(m.estimate_pixels + m.truth_pixels) - inter;
+  m.iou = uni > 0 ? inter / uni : 1.0;
+  const double sum = static_cast<double>(m.estimate_pixels + m.truth_pixels);
+  m.f1 = sum > 0 ? 2.0 * inter / sum : 1.0;
+  m.coverage = m.truth_pixels > 0 ? inter / m.truth_pixels : 1.0;
+  m.precision = m.estimate_pixels > 0 ? inter / m.estimate_pixels : 1.0;
+  return m;
+}
+
+}  // namespace
+
 StatusOr<MaskMetrics> CompareMasks(const Mask& estimate, const Mask& truth) {
   if (estimate.width() != truth.width() || estimate.height() != truth.height()) {
     return InvalidArgumentError(fmt::format("mask sizes differ: estimate {}x{}, truth {}x{}",
@@ -17,14 +33,7 @@ StatusOr<MaskMetrics> CompareMasks(const Mask& estimate, const Mask& truth) {
     m.truth_pixels += t;
     m.intersection_pixels += e && t;
   }
-  const double inter = static_cast<double>(m.intersection_pixels);
-  const double uni = static_cast<double>(m.estimate_pixels + m.truth_pixels) - inter;
-  m.iou = uni > 0 ? inter / uni : 1.0;
-  const double sum = static_cast<double>(m.estimate_pixels + m.truth_pixels);
-  m.f1 = sum > 0 ? 2.0 * inter / sum : 1.0;
-  m.coverage = m.truth_pixels > 0 ? inter / m.truth_pixels : 1.0;
-  m.precision = m.estimate_pixels > 0 ? inter / m.estimate_pixels : 1.0;
-  return m;
+  return FromCounts(m);
 }
 
 void MaskMetricsAccumulator::Add(const MaskMetrics& m) {
@@ -33,6 +42,18 @@ void MaskMetricsAccumulator::Add(const MaskMetrics& m) {
   f1_ += m.f1;
   coverage_ += m.coverage;
   precision_ += m.precision;
+  estimate_pixels_ += m.estimate_pixels;
+  truth_pixels_ += m.truth_pixels;
+  intersection_pixels_ += m.intersection_pixels;
+}
+
+MaskMetrics MaskMetricsAccumulator::Pooled() const {
+  MaskMetrics m;
+  if (frames_ == 0) return m;
+  m.estimate_pixels = estimate_pixels_;
+  m.truth_pixels = truth_pixels_;
+  m.intersection_pixels = intersection_pixels_;
+  return FromCounts(m);
 }
 
 MaskMetrics MaskMetricsAccumulator::Mean() const {

@@ -21,16 +21,21 @@ struct MaskMetrics {
 /// Both masks must have the same size (non-zero pixels count as on).
 StatusOr<MaskMetrics> CompareMasks(const Mask& estimate, const Mask& truth);
 
-/// Means over the frames added (the paper averages per frame, then per sequence).
+/// Means over the frames added (the paper averages per frame, then per sequence), and the
+/// same metrics over the pixels of all the frames pooled (a frame showing a sliver of a person
+/// weighs as much as any other in the mean, by its pixels in the pooled figures).
 class MaskMetricsAccumulator {
  public:
   void Add(const MaskMetrics& m);
   size_t frames() const { return frames_; }
   MaskMetrics Mean() const;
+  /// From the summed pixel counts (which it also holds).
+  MaskMetrics Pooled() const;
 
  private:
   size_t frames_ = 0;
   double iou_ = 0, f1_ = 0, coverage_ = 0, precision_ = 0;
+  size_t estimate_pixels_ = 0, truth_pixels_ = 0, intersection_pixels_ = 0;
 };
 
 }  // namespace hybridmap

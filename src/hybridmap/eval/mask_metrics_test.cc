@@ -26,6 +26,18 @@ TEST(MaskMetricsTest, HandComputedCases) {
   EXPECT_EQ(acc.frames(), 2u);
   EXPECT_DOUBLE_EQ(acc.Mean().iou, (0.25 + 1.0) / 2);
   EXPECT_DOUBLE_EQ(acc.Mean().coverage, 0.75);
+  // Pooled: the pixels of both frames, I = 1, E = 3, T = 2 (the empty frame adds none).
+  EXPECT_DOUBLE_EQ(acc.Pooled().iou, 1.0 / 4.0);
+  EXPECT_DOUBLE_EQ(acc.Pooled().coverage, 1.0 / 2.0);
+  // A sliver missed weighs a whole frame in the mean, its pixels in the pooled figures.
+  Mask big(100, 1, kMaskOn), sliver(100, 1, 0);
+  sliver(0, 0) = kMaskOn;
+  MaskMetricsAccumulator two;
+  two.Add(*CompareMasks(big, big));
+  two.Add(*CompareMasks(Mask(100, 1, 0), sliver));
+  EXPECT_DOUBLE_EQ(two.Mean().coverage, 0.5);
+  EXPECT_DOUBLE_EQ(two.Pooled().coverage, 100.0 / 101.0);
+  EXPECT_EQ(two.Pooled().truth_pixels, 101u);
 }
 
 }  // namespace
@@ -56,8 +68,10 @@ TEST(MaskFilesTest, FoldersAreComparedFrameByFrame) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->frames, 2u);
   EXPECT_EQ(r->missing, 1u);
-  EXPECT_DOUBLE_EQ(r->mean.coverage, 0.25);  // (0.5 + 0) / 2
+  EXPECT_DOUBLE_EQ(r->mean.coverage, 0.25);    // (0.5 + 0) / 2
+  EXPECT_DOUBLE_EQ(r->pooled.coverage, 0.25);  // 1 of 4 pixels
   EXPECT_NE(ToJson(*r).find("\"coverage\""), std::string::npos);
+  EXPECT_NE(ToJson(*r).find("\"pooled\""), std::string::npos);
   EXPECT_FALSE(
       EvaluateMaskFolders((root / "estimate" / "x").string(), (root / "truth").string()).ok());
   EXPECT_FALSE(EvaluateMaskFolders((root / "estimate").string() + "/..", "/nonexistent").ok());
