@@ -150,6 +150,9 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
         masks.ok() ? masks->mean.coverage : 0.0, masks.ok() ? masks->mean.iou : 0.0);
     return std::make_pair(*result, masks->mean);
   };
+  RunConfig bad;
+  bad.people.mask_unseen_s = -1;
+  EXPECT_NE(bad.Validate().message().find("people.mask_unseen_s"), std::string::npos);
   const auto [frame_only, frame_only_masks] = run_with(0.0, "frame-only");
   const auto [with_lost, with_lost_masks] = run_with(2.0, "with-lost");
   EXPECT_EQ(with_lost.skeletons, frame_only.skeletons) << "lost tracks are not published";

@@ -55,6 +55,9 @@ TEST(SkeletonDetectorOptionsTest, ValidatesAndRoundTripsThroughYaml) {
   options = {};
   options.movenet.input_long_side_px = 250;
   EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.mask_min_person_score = 1.5;
+  EXPECT_NE(options.Validate().message().find("mask_min_person_score"), std::string::npos);
 
   SkeletonDetectorOptions read;
   options = {};

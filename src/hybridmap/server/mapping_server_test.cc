@@ -598,8 +598,23 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
   const SessionStats stats = (*server)->Sessions().at(0);
   (*server)->Shutdown();
   EXPECT_GT(stats.depopulated_pixels, 10000u);
+  // Every published skeleton got a body, or was counted rejected (or, rarely, failed to fit).
+  std::uint64_t rejected = 0;
+  for (std::uint64_t r : stats.bodies_rejected) rejected += r;
+  EXPECT_EQ(stats.bodies_rejected[0], 0u) << "index 0 is 'plausible'";
+  EXPECT_GT(stats.skeletons, 0u);
+  EXPECT_LE(stats.bodies + rejected, stats.skeletons);
+  EXPECT_GE(stats.bodies + rejected, stats.skeletons * 95 / 100);
 
   const fs::path session_dir = out / "serve" / ("session-" + std::to_string(result->session_id));
+  {
+    std::ifstream file(session_dir / "metrics.json");
+    ASSERT_TRUE(file) << "no metrics.json in " << session_dir;
+    const nlohmann::json metrics = nlohmann::json::parse(file);
+    ASSERT_EQ(metrics["sessions"].size(), 1u);
+    EXPECT_EQ(metrics["sessions"][0]["bodies_rejected"]["total"].get<std::uint64_t>(), rejected);
+    EXPECT_EQ(metrics["sessions"][0]["bodies"].get<std::uint64_t>(), stats.bodies);
+  }
   auto a = ReadPlyMesh(out / "offline" / "mesh.ply");
   auto b = ReadPlyMesh(session_dir / "mesh.ply");
   ASSERT_TRUE(a.ok() && b.ok());
@@ -639,6 +654,9 @@ TEST(MappingServerTest, ConfigIsValidated) {
   c = ServeConfig();
   c.masker.type = "mask_rcnn";
   EXPECT_NE(c.Validate().message().find("masker"), std::string::npos) << c.Validate().ToString();
+  c = ServeConfig();
+  c.mask_unseen_s = -1;
+  EXPECT_NE(c.Validate().message().find("mask_unseen_s"), std::string::npos);
   // The masker is configured like run's: the same keys.
   c = ServeConfig();
   ASSERT_TRUE(config::ApplyOverride("masker.type=union", &c).ok());
