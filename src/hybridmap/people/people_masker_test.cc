@@ -217,14 +217,13 @@ class FixedMasker final : public PeopleMasker {
   Mask mask_;
 };
 
-// A person whose lower half (dark trousers) has the background's colours: GrabCut alone gives
-// it to the background, with keep_px it keeps the mask's inside and trims only the rim.
-TEST(GrabCutRefinedMaskerTest, KeepsTheMasksInsideWhereThePersonLooksLikeTheBackground) {
+// A 160x120 frame: a reddish ellipse (the person, `truth`) on a blue-green textured
+// background; the person's rows from `person_coloured_rows` down have the background's colours.
+std::pair<Frame, Mask> EllipsePerson(std::uint32_t seed, int person_coloured_rows) {
   Frame f;
   f.color_camera = {160, 120, 100.0, 100.0, 79.5, 59.5};
   f.color = ColorImage(160, 120);
   Mask truth(160, 120, 0);
-  std::uint32_t seed = 11;
   auto noise = [&seed] {
     seed = seed * 1664525u + 1013904223u;
     return static_cast<std::uint8_t>((seed >> 24) % 40);
@@ -234,7 +233,7 @@ TEST(GrabCutRefinedMaskerTest, KeepsTheMasksInsideWhereThePersonLooksLikeTheBack
       const double ex = (x - 80) / 22.0, ey = (y - 60) / 45.0;
       const bool in = ex * ex + ey * ey <= 1.0;
       truth(x, y) = in ? kMaskOn : 0;
-      const bool like_background = !in || y > 60;
+      const bool like_background = !in || y >= person_coloured_rows;
       f.color(x, y) = like_background ? Rgb8{static_cast<std::uint8_t>(40 + noise()),
                                              static_cast<std::uint8_t>(110 + noise()),
                                              static_cast<std::uint8_t>(150 + noise())}
@@ -243,6 +242,13 @@ TEST(GrabCutRefinedMaskerTest, KeepsTheMasksInsideWhereThePersonLooksLikeTheBack
                                              static_cast<std::uint8_t>(70 + noise())};
     }
   }
+  return {std::move(f), std::move(truth)};
+}
+
+// A person whose lower half (dark trousers) has the background's colours: GrabCut alone gives
+// it to the background, with keep_px it keeps the mask's inside and trims only the rim.
+TEST(GrabCutRefinedMaskerTest, KeepsTheMasksInsideWhereThePersonLooksLikeTheBackground) {
+  auto [f, truth] = EllipsePerson(11, /*person_coloured_rows=*/61);
   const Mask loose = DilateMask(truth, 4);
   auto coverage = [&truth](const Mask& m) {
     size_t inter = 0, t = 0;
@@ -275,29 +281,7 @@ TEST(GrabCutRefinedMaskerTest, KeepsTheMasksInsideWhereThePersonLooksLikeTheBack
 }
 
 TEST(GrabCutRefinedMaskerTest, TrimsTheLooseMaskAndFillsWhatItMissed) {
-  // A reddish ellipse (the person) on a blue-green textured background, 160x120.
-  Frame f;
-  f.color_camera = {160, 120, 100.0, 100.0, 79.5, 59.5};
-  f.color = ColorImage(160, 120);
-  Mask truth(160, 120, 0);
-  std::uint32_t seed = 7;
-  auto noise = [&seed] {
-    seed = seed * 1664525u + 1013904223u;
-    return static_cast<int>((seed >> 24) % 40);
-  };
-  for (int y = 0; y < 120; ++y) {
-    for (int x = 0; x < 160; ++x) {
-      const double ex = (x - 80) / 22.0, ey = (y - 60) / 45.0;
-      const bool in = ex * ex + ey * ey <= 1.0;
-      truth(x, y) = in ? kMaskOn : 0;
-      f.color(x, y) = in ? Rgb8{static_cast<std::uint8_t>(190 + noise()),
-                                static_cast<std::uint8_t>(90 + noise()),
-                                static_cast<std::uint8_t>(70 + noise())}
-                         : Rgb8{static_cast<std::uint8_t>(40 + noise()),
-                                static_cast<std::uint8_t>(110 + noise()),
-                                static_cast<std::uint8_t>(150 + noise())};
-    }
-  }
+  auto [f, truth] = EllipsePerson(7, /*person_coloured_rows=*/120);
   // The inner mask: the ellipse grown by 6 px, less its left 5 columns (a missed arm).
   Mask loose = DilateMask(truth, 6);
   for (int y = 0; y < 120; ++y)
