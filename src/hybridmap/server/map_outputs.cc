@@ -75,9 +75,15 @@ void PeopleHistory::Add(double timestamp_s, const std::vector<people::Skeleton>&
       overlay_.tracks.back().id = static_cast<int>(overlay_.tracks.size()) - 1;
     }
     PeopleOverlay::Track& t = overlay_.tracks[it->second];
-    t.last = s;
+    // With bodies fitted, only skeletons that got a body are drawn (one refused a body, say an
+    // implausible one, is not): the last that got one, with its body of the same moment.
+    if (bodies.empty()) {
+      t.last = s;
+    } else if (i < bodies.size() && bodies[i].has_value()) {
+      t.last = s;
+      t.body = bodies[i];
+    }
     t.last_seen_s = timestamp_s;
-    t.body = i < bodies.size() ? bodies[i] : std::nullopt;
     if (std::optional<Eigen::Vector3d> a = Anchor(s)) {
       // A point every 5 cm is enough for a path.
       if (t.path.empty() || (t.path.back() - *a).norm() > 0.05) t.path.push_back(*a);

@@ -22,6 +22,8 @@ namespace hybridmap {
 struct PeopleOverlay {
   struct Track {
     int id = -1;  // picks the colour
+    /// The newest skeleton, or with bodies fitted the newest that got a body (empty while none
+    /// has: a skeleton refused a body, say an implausible one, is not drawn).
     people::Skeleton last;
     double last_seen_s = 0;
     std::vector<Eigen::Vector3d> path;

@@ -55,6 +55,26 @@ TEST(MapOutputsTest, PeopleHistoryKeepsPathsPerTrackAndSource) {
   EXPECT_NEAR(o.tracks[2].last.points_world[0].y(), 1.0, 1e-9);
 }
 
+TEST(MapOutputsTest, PeopleHistoryDrawsTheLastSkeletonWithABody) {
+  PeopleHistory h;
+  people::BodyPose pose;
+  h.Add(0.0, {Person(0, 0, 0)}, 0, {std::nullopt});  // refused a body: not drawn
+  EXPECT_TRUE(h.overlay().tracks[0].last.points_world.empty());
+  EXPECT_EQ(h.overlay().tracks[0].path.size(), 1u) << "but its path is";
+  h.Add(0.1, {Person(0.1, 0, 0)}, 0, {pose});
+  h.Add(0.2, {Person(3.0, 0, 0)}, 0, {std::nullopt});  // refused a body: not drawn
+  const PeopleOverlay::Track& t = h.overlay().tracks[0];
+  EXPECT_NEAR(t.last.points_world[0].x(), 0.1, 1e-9);
+  EXPECT_TRUE(t.body.has_value());
+  EXPECT_DOUBLE_EQ(t.last_seen_s, 0.2);
+  EXPECT_NEAR(t.path.back().x(), 3.0, 1e-9) << "the path goes on";
+  // Without bodies (fit_bodies off) every skeleton is drawn.
+  PeopleHistory plain;
+  plain.Add(0.0, {Person(0, 0, 0)});
+  plain.Add(0.1, {Person(3.0, 0, 0)});
+  EXPECT_NEAR(plain.overlay().tracks[0].last.points_world[0].x(), 3.0, 1e-9);
+}
+
 TEST(MapOutputsTest, PictureShowsRecentSkeletonsAndEveryPath) {
   PictureOptions options;
   options.width_px = 320;
