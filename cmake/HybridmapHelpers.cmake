@@ -21,7 +21,20 @@ function(hybridmap_test name)
   if(NOT ARG_LABELS)
     set(ARG_LABELS unit)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  hybridmap_label_discovered_tests(${name} "${ARG_LABELS}")
+endfunction()
+
+# hybridmap_label_discovered_tests(TARGET LABELS): gives every test gtest_discover_tests found
+# in TARGET (its default TEST_LIST) all of LABELS (a list), by a script CTest runs after the
+# discovered tests' own; gtest_discover_tests' PROPERTIES LABELS keeps only the first label.
+function(hybridmap_label_discovered_tests target labels)
+  set(script "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
+  file(WRITE "${script}"
+       "foreach(t IN LISTS ${target}_TESTS)\n"
+       "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\n"
+       "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${script}")
 endfunction()
 
 # hybridmap_benchmark(NAME SOURCES ... DEPS ...): a Google Benchmark executable (not a test).

@@ -30,7 +30,6 @@ hybridmap_test(skeleton_accuracy_test
   DEPS hybridmap::server hybridmap::sim hybridmap::eval
   LABELS "integration;model")
 
-# Label model only: hybridmap_test's gtest_discover_tests keeps just the first of several labels.
 hybridmap_test(people_masks_test
   SOURCES people_masks_test.cc
   DEPS hybridmap::server hybridmap::people hybridmap::sim hybridmap::eval hybridmap::io

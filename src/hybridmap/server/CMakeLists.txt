@@ -25,5 +25,6 @@ if(HYBRIDMAP_BUILD_TESTS)
   target_link_options(pooled_queue_tsan_test PRIVATE -fsanitize=thread)
   target_link_libraries(pooled_queue_tsan_test PRIVATE GTest::gtest GTest::gtest_main Threads::Threads)
   gtest_discover_tests(pooled_queue_tsan_test TEST_PREFIX "tsan."
-    PROPERTIES LABELS "unit;tsan" ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1" DISCOVERY_TIMEOUT 60)
+    PROPERTIES ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1" DISCOVERY_TIMEOUT 60)
+  hybridmap_label_discovered_tests(pooled_queue_tsan_test "unit;tsan")
 endif()
