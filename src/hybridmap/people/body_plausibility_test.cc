@@ -20,6 +20,18 @@ namespace {
 
 const Eigen::Vector3d kUp(0, 0, 1);
 
+// A skeleton from rows of x, y, z (world, m) and score.
+template <size_t N>
+Skeleton FromRows(KeypointSetId set, const double (&rows)[N][4]) {
+  Skeleton s;
+  s.keypoint_set = set;
+  for (const auto& q : rows) {
+    s.points_world.emplace_back(q[0], q[1], q[2]);
+    s.scores.push_back(static_cast<float>(q[3]));
+  }
+  return s;
+}
+
 // out/demo-sim/skeletons.json, frame 40, person 0: a walker's true COCO-17 world points.
 Skeleton TrueWalker() {
   Skeleton s;
@@ -185,8 +197,6 @@ TEST(BodyPlausibilityTest, TooFewConfidentKeypointsFail) {
 TEST(BodyPlausibilityTest, TheDemosWrongBodiesFail) {
   // Frame 73, track 2 (MoveNet alone, COCO-17): one confident keypoint, the rest the detector's
   // guesses on the far wall; its body leant across the table.
-  Skeleton leaning;
-  leaning.keypoint_set = KeypointSetId::kCoco17;
   const double lean[17][4] = {
       {1.999, 3.135, 1.765, 0.11},  {2.036, 3.238, 1.794, 0.06}, {1.997, 3.167, 1.916, 0.05},
       {2.010, 3.218, 1.983, 0.05},  {1.993, 3.159, 1.922, 0.04}, {2.009, 3.145, 1.706, 0.06},
@@ -194,10 +204,7 @@ TEST(BodyPlausibilityTest, TheDemosWrongBodiesFail) {
       {2.043, 3.134, 1.322, 0.11},  {2.063, 3.116, 1.048, 0.06}, {1.865, 2.507, 0.651, 0.12},
       {1.887, 2.555, 0.623, 0.16},  {1.874, 2.385, 0.075, 0.06}, {1.931, 2.510, -0.004, 0.09},
       {1.843, 2.277, -0.026, 0.02}, {1.868, 2.342, -0.028, 0.02}};
-  for (const auto& q : lean) {
-    leaning.points_world.emplace_back(q[0], q[1], q[2]);
-    leaning.scores.push_back(static_cast<float>(q[3]));
-  }
+  const Skeleton leaning = FromRows(KeypointSetId::kCoco17, lean);
   PlausibilityResult r = CheckBodyPlausibility(leaning, {}, 0.0, kUp);
   EXPECT_EQ(r.reason, Implausibility::kKeypoints) << r.detail;
   // Even taken at its word, its torso is 1.2 m long.
@@ -209,8 +216,6 @@ TEST(BodyPlausibilityTest, TheDemosWrongBodiesFail) {
 
   // Frame 79, track 1 (BlazePose-33): the person half hidden, the legs found folded up over
   // the hips; its body was crumpled.
-  Skeleton crumpled;
-  crumpled.keypoint_set = KeypointSetId::kBlazePose33;
   const double crumple[33][4] = {
       {3.333, 1.896, 1.274, 1.00}, {3.328, 1.900, 1.292, 1.00}, {3.328, 1.901, 1.293, 1.00},
       {3.328, 1.901, 1.293, 1.00}, {3.318, 1.904, 1.290, 1.00}, {3.318, 1.904, 1.291, 1.00},
@@ -223,10 +228,7 @@ TEST(BodyPlausibilityTest, TheDemosWrongBodiesFail) {
       {3.495, 1.804, 0.968, 1.00}, {3.533, 1.823, 1.125, 0.82}, {3.463, 1.952, 1.128, 0.16},
       {3.493, 1.912, 1.384, 0.47}, {3.465, 1.949, 1.381, 0.32}, {3.484, 1.925, 1.409, 0.47},
       {3.453, 1.955, 1.401, 0.45}, {3.470, 1.947, 1.482, 0.45}, {3.453, 1.986, 1.478, 0.37}};
-  for (const auto& q : crumple) {
-    crumpled.points_world.emplace_back(q[0], q[1], q[2]);
-    crumpled.scores.push_back(static_cast<float>(q[3]));
-  }
+  const Skeleton crumpled = FromRows(KeypointSetId::kBlazePose33, crumple);
   r = CheckBodyPlausibility(crumpled, {}, 0.0, kUp);
   EXPECT_EQ(r.reason, Implausibility::kNotUpright) << r.detail;
   EXPECT_NE(r.detail.find("ankle"), std::string::npos) << r.detail;

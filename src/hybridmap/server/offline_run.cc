@@ -207,9 +207,11 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
         in.depth = &*depth;
       }
       HM_ASSIGN_OR_RETURN(std::vector<people::DetectedPerson> found, detector->Detect(in));
-      skeletons = people::TrackPeople(std::move(found), frame->timestamp_s,
-                                      frame->world_from_camera.translation(),
-                                      config.people.mask_unseen_s, &*tracker, &to_mask);
+      // The people to mask only when masking (no copies and no predictions otherwise).
+      skeletons =
+          people::TrackPeople(std::move(found), frame->timestamp_s,
+                              frame->world_from_camera.translation(), config.people.mask_unseen_s,
+                              &*tracker, config.people_masks == "skeletons" ? &to_mask : nullptr);
       std::vector<std::optional<people::BodyPose>> bodies;
       if (fitter) {
         ScopedTimer b(&stats, "body_fitting");
