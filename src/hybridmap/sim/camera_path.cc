@@ -61,18 +61,26 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
   const Eigen::Vector3d centre(room.width_m / 2, room.depth_m / 2, 0.9);
   const std::uint32_t jitter_seed = static_cast<std::uint32_t>(rng());
   FloorGrid grid(room, 0.1, 0.5);
-  // Keeps the camera at least 1.2 m (horizontally) from every person: pushed straight away.
+  // Keeps the camera at least 1.2 m (horizontally) from every person: pushed straight away,
+  // inside the room, again until no person is that close (a push away from one person can
+  // bring it close to another, or the walls push it back).
   auto avoid_people = [&](double t, Eigen::Vector3d p) {
     if (!people) return p;
-    for (const Eigen::Vector2d& q : people(t)) {
-      Eigen::Vector2d d = p.head<2>() - q;
-      const double n = d.norm();
-      if (n >= 1.2) continue;
-      d = n > 1e-6 ? Eigen::Vector2d(d / n) : Eigen::Vector2d(1, 0);
-      p.head<2>() += (1.2 - n) * d;
+    const std::vector<Eigen::Vector2d> where = people(t);
+    for (int pass = 0; pass < 20; ++pass) {
+      bool moved = false;
+      for (const Eigen::Vector2d& q : where) {
+        Eigen::Vector2d d = p.head<2>() - q;
+        const double n = d.norm();
+        if (n >= 1.2 - 1e-9) continue;
+        d = n > 1e-6 ? Eigen::Vector2d(d / n) : Eigen::Vector2d(1, 0);
+        p.head<2>() += (1.2 - n) * d;
+        moved = true;
+      }
+      p.x() = std::clamp(p.x(), 0.2, room.width_m - 0.2);
+      p.y() = std::clamp(p.y(), 0.2, room.depth_m - 0.2);
+      if (!moved) break;
     }
-    p.x() = std::clamp(p.x(), 0.2, room.width_m - 0.2);
-    p.y() = std::clamp(p.y(), 0.2, room.depth_m - 0.2);
     return p;
   };
   auto random_free = [&](Eigen::Vector2d* p) {
