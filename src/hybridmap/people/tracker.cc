@@ -349,8 +349,20 @@ std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double time
     to_mask->insert(to_mask->end(), tracked.begin(), tracked.end());
     for (Skeleton& s : mask_only) to_mask->push_back(std::move(s));
     if (mask_unseen_s > 0.0) {
-      for (Skeleton& s : tracker->Unseen(timestamp_s, mask_unseen_s))
-        to_mask->push_back(std::move(s));
+      std::vector<Eigen::Vector3d> frame_roots;
+      for (const Skeleton& s : *to_mask) {
+        if (std::optional<Eigen::Vector3d> root = SkeletonRoot(s)) frame_roots.push_back(*root);
+      }
+      const double gate = tracker->options().max_match_distance_m;
+      for (Skeleton& s : tracker->Unseen(timestamp_s, mask_unseen_s)) {
+        const std::optional<Eigen::Vector3d> root = SkeletonRoot(s);
+        const bool found_again =
+            root.has_value() && std::any_of(frame_roots.begin(), frame_roots.end(),
+                                             [&](const Eigen::Vector3d& r) {
+                                               return (r - *root).norm() < gate;
+                                             });
+        if (!found_again) to_mask->push_back(std::move(s));
+      }
     }
   }
   return tracked;

@@ -127,6 +127,8 @@ class SkeletonTracker {
   /// Tracks alive after the last Update.
   int active_tracks() const { return static_cast<int>(tracks_.size()); }
 
+  const SkeletonTrackerOptions& options() const { return options_; }
+
   /// The people the last Update did not see, where they are expected at `timestamp_s` (for
   /// masks: a person the detector loses as the camera comes close, or behind another, is still
   /// there): the last skeleton of every track unseen since it was last matched for at most
@@ -165,7 +167,10 @@ class SkeletonTracker {
 /// `mask_only` are tracked (track ids set) and returned, to publish. `to_mask`, when given,
 /// gets what the frame's people mask should remove: those, the mask-only people, and the
 /// tracker's people not seen in this frame for at most `mask_unseen_s` (0: none) where they
-/// are expected (SkeletonTracker::Unseen).
+/// are expected (SkeletonTracker::Unseen), except those expected within the tracker's gate
+/// (`max_match_distance_m`) of a person of the frame: that person is most likely the lost one,
+/// found again under a new track or at a mask-only score, and masking both would mask the
+/// person twice, once where they were.
 std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double timestamp_s,
                                   const Eigen::Vector3d& camera_centre, double mask_unseen_s,
                                   SkeletonTracker* tracker, std::vector<Skeleton>* to_mask);

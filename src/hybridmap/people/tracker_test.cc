@@ -221,6 +221,30 @@ TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
   EXPECT_EQ(published.size(), 1u);
 }
 
+TEST(SkeletonTrackerTest, ALostTrackFoundAgainNearbyIsMaskedOnce) {
+  SkeletonTracker tracker;
+  auto person = [](const Eigen::Vector3d& root, bool mask_only) {
+    DetectedPerson p;
+    p.world = Body(root, 1.7);
+    p.mask_only = mask_only;
+    return p;
+  };
+  std::vector<Skeleton> to_mask;
+  std::vector<DetectedPerson> found = {person({0, 0, 0.9}, false), person({3, 0, 0.9}, false)};
+  TrackPeople(std::move(found), 0.0, Eigen::Vector3d(0, -3, 1.5), 2.0, &tracker, &to_mask);
+  // Both lost: the first comes back 0.4 m away at a mask-only score (inside the 0.6 m gate),
+  // so its track is not masked as well; the second is nowhere near anyone and is.
+  found = {person({0.4, 0, 0.9}, true)};
+  TrackPeople(std::move(found), 0.1, Eigen::Vector3d(0, -3, 1.5), 2.0, &tracker, &to_mask);
+  ASSERT_EQ(to_mask.size(), 2u);
+  EXPECT_EQ(to_mask[0].track_id, -1);
+  EXPECT_EQ(to_mask[1].track_id, 1);
+  // Farther than the gate: a different person, both masked.
+  found = {person({0.8, 0, 0.9}, true)};
+  TrackPeople(std::move(found), 0.2, Eigen::Vector3d(0, -3, 1.5), 2.0, &tracker, &to_mask);
+  EXPECT_EQ(to_mask.size(), 3u);
+}
+
 TEST(SkeletonTrackerTest, APersonBackInViewElsewhereKeepsTheTrack) {
   // Walking at 1 m/s along +x at 10 Hz, then out of view for 1.2 s in which they turn: they come
   // back 1.2 m from where the constant-velocity prediction would have put them after 0.5 s.
