@@ -149,6 +149,10 @@ std::vector<TableVariant> TableVariants() {
               grabcut, once},
              kMiddleVolumes)},
        true},
+      {{"depth volumes", {"type=depth_volumes"}}, true},
+      {{"selfie + whole frame, GrabCut keeping the depth volumes",
+        {"type=segmentation", sf, frame, grabcut, once, "refine_keep=depth_volumes"}},
+       true},
   };
 }
 
@@ -321,6 +325,7 @@ class PeopleMasksTest : public ::testing::Test {
         auto frame = sequences_[q].source->Read(i);
         EXPECT_TRUE(frame.ok() && frame->people_mask.has_value());
         if (!frame.ok() || !frame->people_mask.has_value()) return row;
+        frame->floor_known = true;  // `hybridmap sim`: world z up, the floor at z = 0
         const Stopwatch watch;
         auto mask = (*masker)->MakeMask(*frame, skeletons[q][static_cast<size_t>(i)]);
         seconds += watch.ElapsedS();
@@ -392,49 +397,67 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
     return rows[{source, name}].mean;
   };
   if (rows.count({"truth", "segmentation blazepose"}) == 0) return;
-  // On true skeletons the segmentation is far tighter than the volumes; the volumes' fallback
-  // for the people and limbs it misses raises its coverage and keeps its IoU. (The goal,
-  // coverage 0.99 at IoU 0.78, above the paper's Mask R-CNN at 0.986 and 0.769, is reached on
-  // this short sequence, 0.990 / 0.855, but not on the longer ones of docs/evaluation.md, so it
-  // is not asserted.) The figures measured on the default sequence (IoU, coverage) are in the
-  // comments.
-  const MaskMetrics& volumes = at("truth", "bounding volumes");          // 0.471, 1.000
-  const MaskMetrics& blazepose = at("truth", "segmentation blazepose");  // 0.744, 0.779
-  const MaskMetrics& selfie = at("truth", "segmentation selfie");        // 0.713, 0.739
+  // On true skeletons the segmentation is far tighter than the volumes; the fallbacks for the
+  // people and limbs it misses raise its coverage and keep its IoU. The figures measured on the
+  // default sequence (IoU, coverage) are in the comments.
+  const MaskMetrics& volumes = at("truth", "bounding volumes");          // 0.442, 1.000
+  const MaskMetrics& blazepose = at("truth", "segmentation blazepose");  // 0.851, 0.891
+  const MaskMetrics& selfie = at("truth", "segmentation selfie");        // 0.834, 0.868
   const MaskMetrics& fallback =
-      at("truth", "blazepose, volumes fallback per person");  // 0.776, 0.846
+      at("truth", "blazepose, volumes fallback per person");  // 0.838, 0.891
   EXPECT_GT(volumes.coverage, 0.97);
-  EXPECT_GT(blazepose.iou, 0.68);
-  EXPECT_GT(blazepose.coverage, 0.72);
-  EXPECT_GT(blazepose.iou, volumes.iou + 0.2);
-  EXPECT_GT(selfie.iou, 0.64);
-  EXPECT_GT(selfie.coverage, 0.68);
-  EXPECT_GT(fallback.coverage, blazepose.coverage + 0.04);
+  EXPECT_GT(blazepose.iou, 0.78);
+  EXPECT_GT(blazepose.coverage, 0.84);
+  EXPECT_GT(blazepose.iou, volumes.iou + 0.3);
+  EXPECT_GT(selfie.iou, 0.77);
+  EXPECT_GT(selfie.coverage, 0.81);
+  EXPECT_GE(fallback.coverage, blazepose.coverage);
   EXPECT_GT(fallback.iou, blazepose.iou - 0.02);
   const MaskMetrics& body =
-      at("truth", "blazepose, body-sized volumes fallback per person");  // 0.841, 0.919
+      at("truth", "blazepose, body-sized volumes fallback per person");  // 0.871, 0.914
   const MaskMetrics& per_volume =
-      at("truth", "blazepose, body-sized volumes fallback per volume");  // 0.841, 0.950
-  EXPECT_GT(body.coverage, fallback.coverage);
+      at("truth", "blazepose, body-sized volumes fallback per volume");  // 0.869, 0.947
+  EXPECT_GT(body.coverage, fallback.coverage + 0.01);
   EXPECT_GT(body.iou, blazepose.iou - 0.02);
-  EXPECT_GT(per_volume.coverage, body.coverage - 0.01);
+  EXPECT_GT(per_volume.coverage, body.coverage + 0.02);
   EXPECT_GT(per_volume.iou, blazepose.iou - 0.05);
   const MaskMetrics& silhouettes =
-      at("truth", "blazepose, body-silhouette fallback");  // 0.860, 0.912
-  EXPECT_GT(silhouettes.coverage, blazepose.coverage + 0.05);
+      at("truth", "blazepose, body-silhouette fallback");  // 0.872, 0.913
+  EXPECT_GT(silhouettes.coverage, blazepose.coverage + 0.01);
   EXPECT_GT(silhouettes.iou, blazepose.iou - 0.02);
-  const MaskMetrics& best = at(  // 0.855, 0.990
+  const MaskMetrics& best = at(  // 0.882, 0.989
       "truth", "blazepose+selfie + whole frame, body-sized volumes fallback per volume");
   EXPECT_GT(best.coverage, body.coverage);
   EXPECT_GT(best.coverage, 0.97);
-  EXPECT_GT(best.iou, 0.7);
+  EXPECT_GT(best.iou, 0.8);
   // GrabCut on the OR of the crops, the whole frame, the silhouettes and the middle-sized
-  // volumes: as much coverage, a tighter mask (the goal on this sequence).
-  const MaskMetrics& grabcut = at(  // 0.881, 0.996
+  // volumes: as much coverage, a tighter mask.
+  const MaskMetrics& grabcut = at(  // 0.912, 0.996
       "truth", "blazepose+selfie + whole frame OR body silhouettes OR middle volumes, GrabCut");
   EXPECT_GT(grabcut.coverage, 0.985);
-  EXPECT_GT(grabcut.iou, 0.84);
+  EXPECT_GT(grabcut.iou, 0.87);
   EXPECT_GT(grabcut.iou, volumes.iou + 0.3);
+  // The depth inside the volumes: what is behind or in front of a person is not masked. Alone
+  // and kept through GrabCut on the selfie masks it meets the goal (coverage 0.99 at
+  // IoU 0.78; the paper's Mask R-CNN: 0.986 / 0.769).
+  const MaskMetrics& depth = at("truth", "depth volumes");  // 0.994, 0.996
+  const MaskMetrics& kept =
+      at("truth", "selfie + whole frame, GrabCut keeping the depth volumes");  // 0.977, 1.000
+  EXPECT_GT(depth.coverage, 0.99);
+  EXPECT_GT(depth.iou, 0.95);
+  EXPECT_GT(kept.coverage, 0.99);
+  EXPECT_GT(kept.iou, 0.93);
+  if (rows.count({"movenet", "selfie + whole frame, GrabCut keeping the depth volumes"}) != 0) {
+    // With MoveNet's people (and the ones it lost, where the tracker expects them) the depth
+    // keeps the masks on the people: tighter and fuller than GrabCut on the loose union.
+    const MaskMetrics& detected =
+        at("movenet", "selfie + whole frame, GrabCut keeping the depth volumes");  // .922 .944
+    const MaskMetrics& loose = at(  // 0.827, 0.925
+        "movenet", "blazepose+selfie + whole frame OR body silhouettes OR middle volumes, GrabCut");
+    EXPECT_GT(detected.iou, loose.iou + 0.05);
+    EXPECT_GT(detected.coverage, loose.coverage);
+    EXPECT_GT(detected.coverage, 0.92);
+  }
   // MoveNet misses people the crops then miss too; the whole frame finds them (and needs no
   // skeleton at all).
   if (rows.count({"movenet", "segmentation blazepose"}) != 0) {

@@ -19,6 +19,9 @@ struct Frame {
   std::optional<DepthImage> depth;  // metres, 0 = invalid
   PinholeCamera depth_camera;       // valid when depth is set
   Rigid3d world_from_camera;
+  /// World z points up and z = 0 is the floor (what the run's or the session's settings say:
+  /// people.floor_known, a gravity-aligned client), for the people maskers.
+  bool floor_known = false;
   /// People mask (0/255, the colour image's size) when the sequence ships one (ground truth of
   /// synthetic sequences: frame-%06d.mask.png), for evaluation and ground-truth depopulation.
   std::optional<Mask> people_mask;

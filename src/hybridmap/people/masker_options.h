@@ -13,7 +13,8 @@ namespace hybridmap::people {
 
 /// Which masker, and the options of every type (only the chosen ones are used).
 struct PeopleMaskerOptions {
-  /// "bounding_volumes", "segmentation", "body_silhouettes" or "union" (people_masker.h).
+  /// "bounding_volumes", "segmentation", "body_silhouettes", "depth_volumes" or "union"
+  /// (people_masker.h).
   std::string type = "bounding_volumes";
   /// type "union": the maskers ORed, comma-separated (any types but "union").
   std::string union_of = "segmentation,bounding_volumes";
@@ -37,11 +38,15 @@ struct PeopleMaskerOptions {
   /// grabcut: the mask's pixels farther than this inside its edge are sure foreground, which
   /// GrabCut keeps (pixels; 0 = all probable foreground, GrabCut may drop any of them).
   int refine_keep_px = 0;
+  /// grabcut: the pixels of this masker's mask (a single type, usually "depth_volumes"; empty =
+  /// none) join the mask as sure foreground, which GrabCut keeps.
+  std::string refine_keep = "";
   /// Square dilation of the final mask (pixels; 0 = none).
   int dilation_px = 0;
   BoundingVolumeOptions bounding_volumes;
   SegmentationMaskerOptions segmentation;
   BodySilhouetteOptions body_silhouettes;
+  DepthVolumeOptions depth_volumes;
 
   template <typename V>
   void Visit(V& v) {
@@ -52,7 +57,8 @@ struct PeopleMaskerOptions {
   /// where they were before maskers had types; see PeopleMaskerSelection).
   template <typename V>
   void VisitSelection(V& v) {
-    v("type", type, "people masker: bounding_volumes, segmentation, body_silhouettes or union");
+    v("type", type,
+      "people masker: bounding_volumes, segmentation, body_silhouettes, depth_volumes or union");
     v("union_of", union_of, "type union: the maskers ORed, comma-separated");
     v("union_fallback_share", union_fallback_share,
       "type union: 0 = OR all; else the first, the others' pieces where it covers less (0-1)");
@@ -65,9 +71,12 @@ struct PeopleMaskerOptions {
       "grabcut: larger pieces are cut at a smaller scale (pixels; 0 = full size)");
     v("refine_keep_px", refine_keep_px,
       "grabcut: the mask deeper than this inside its edge is kept (pixels; 0 = none)");
+    v("refine_keep", refine_keep,
+      "grabcut: a masker whose mask joins as sure foreground (e.g. depth_volumes; empty = none)");
     v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
     v("segmentation", segmentation, "type segmentation: the learned person segmentation");
     v("body_silhouettes", body_silhouettes, "type body_silhouettes: the fitted bodies");
+    v("depth_volumes", depth_volumes, "type depth_volumes: the depth inside the volumes");
   }
   Status Validate() const;
 };

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <string_view>
 #include <unordered_map>
@@ -29,6 +31,27 @@ Status BoundingVolumeOptions::Validate() const {
     return InvalidArgumentError(fmt::format("slices = {} must be in 4..64", slices));
   if (dilation_px < 0 || dilation_px > 100) {
     return InvalidArgumentError(fmt::format("dilation_px = {} must be in 0..100", dilation_px));
+  }
+  return Status::Ok();
+}
+
+Status DepthVolumeOptions::Validate() const {
+  HM_RETURN_IF_ERROR(volumes.Validate().WithContext("depth_volumes.volumes"));
+  if (!(margin_m >= 0 && margin_m <= 2)) {
+    return InvalidArgumentError(
+        fmt::format("depth_volumes.margin_m = {} must be in [0, 2]", margin_m));
+  }
+  if (!(margin_growth_mps >= 0 && margin_growth_mps <= 10)) {
+    return InvalidArgumentError(fmt::format(
+        "depth_volumes.margin_growth_mps = {} must be in [0, 10]", margin_growth_mps));
+  }
+  if (!(max_margin_m >= 0 && max_margin_m <= 2)) {
+    return InvalidArgumentError(
+        fmt::format("depth_volumes.max_margin_m = {} must be in [0, 2]", max_margin_m));
+  }
+  if (!(floor_clearance_m >= 0 && floor_clearance_m <= 0.5)) {
+    return InvalidArgumentError(fmt::format(
+        "depth_volumes.floor_clearance_m = {} must be in [0, 0.5]", floor_clearance_m));
   }
   return Status::Ok();
 }
@@ -69,7 +92,8 @@ Status SegmentationMaskerOptions::Validate() const {
 
 namespace {
 
-constexpr std::string_view kMaskerTypes = "bounding_volumes, segmentation, body_silhouettes, union";
+constexpr std::string_view kMaskerTypes =
+    "bounding_volumes, segmentation, body_silhouettes, depth_volumes, union";
 
 // The comma-separated names of `list`, trimmed; empty names are kept (and then rejected).
 std::vector<std::string> SplitList(const std::string& list) {
@@ -87,7 +111,8 @@ std::vector<std::string> SplitList(const std::string& list) {
 }
 
 bool KnownSingleType(const std::string& type) {
-  return type == "bounding_volumes" || type == "segmentation" || type == "body_silhouettes";
+  return type == "bounding_volumes" || type == "segmentation" || type == "body_silhouettes" ||
+         type == "depth_volumes";
 }
 
 }  // namespace
@@ -124,6 +149,17 @@ Status PeopleMaskerOptions::Validate() const {
     return InvalidArgumentError("masker.union_fallback_pieces = '" + union_fallback_pieces +
                                 "' is not one of parts, people");
   }
+  if (!refine_keep.empty() && (refine_keep == "union" || !KnownSingleType(refine_keep))) {
+    return InvalidArgumentError(
+        fmt::format("masker.refine_keep = '{}' is not one of bounding_volumes, segmentation, "
+                    "body_silhouettes, depth_volumes (or empty)",
+                    refine_keep));
+  }
+  if (!refine_keep.empty() && refine != "grabcut") {
+    return InvalidArgumentError(fmt::format(
+        "masker.refine_keep = '{}' needs masker.refine = grabcut (it is '{}')", refine_keep,
+        refine));
+  }
   std::vector<std::string> types{type};
   if (type == "union") {
     types = SplitList(union_of);
@@ -131,7 +167,7 @@ Status PeopleMaskerOptions::Validate() const {
       if (t == "union" || !KnownSingleType(t)) {
         return InvalidArgumentError(
             fmt::format("masker.union_of = '{}': '{}' is not one of bounding_volumes, "
-                        "segmentation, body_silhouettes",
+                        "segmentation, body_silhouettes, depth_volumes",
                         union_of, t));
       }
     }
@@ -139,11 +175,14 @@ Status PeopleMaskerOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("people masker '{}' is not built (available: {})", type, kMaskerTypes));
   }
+  if (!refine_keep.empty()) types.push_back(refine_keep);
   for (const std::string& t : types) {
     if (t == "bounding_volumes") HM_RETURN_IF_ERROR(bounding_volumes.Validate());
     if (t == "segmentation") HM_RETURN_IF_ERROR(segmentation.Validate());
     if (t == "body_silhouettes")
       HM_RETURN_IF_ERROR(body_silhouettes.Validate().WithContext("masker.body_silhouettes"));
+    if (t == "depth_volumes")
+      HM_RETURN_IF_ERROR(depth_volumes.Validate().WithContext("masker"));
   }
   return Status::Ok();
 }
@@ -253,8 +292,10 @@ StatusOr<Mask> DilatedMasker::MakeMask(const Frame& frame,
 }
 
 GrabCutRefinedMasker::GrabCutRefinedMasker(std::unique_ptr<PeopleMasker> inner, int band_px,
-                                           int iterations, int max_pixels, int keep_px)
+                                           int iterations, int max_pixels, int keep_px,
+                                           std::unique_ptr<PeopleMasker> keep)
     : inner_(std::move(inner)),
+      keep_(std::move(keep)),
       band_px_(band_px),
       iterations_(iterations),
       max_pixels_(max_pixels),
@@ -270,6 +311,15 @@ StatusOr<Mask> GrabCutRefinedMasker::MakeMask(const Frame& frame,
   if (mask.empty() || frame.color.width() != mask.width() ||
       frame.color.height() != mask.height()) {
     return mask;
+  }
+  Mask kept;  // sure foreground from the keep masker, ORed into the mask
+  if (keep_ != nullptr) {
+    HM_ASSIGN_OR_RETURN(kept, keep_->MakeMask(frame, skeletons));
+    if (kept.width() != mask.width() || kept.height() != mask.height()) {
+      return InternalError(fmt::format("grabcut: the kept mask is {}x{}, the mask {}x{}",
+                                       kept.width(), kept.height(), mask.width(), mask.height()));
+    }
+    for (size_t i = 0; i < mask.size(); ++i) mask.data()[i] |= kept.data()[i];
   }
   const cv::Mat in(mask.height(), mask.width(), CV_8UC1, mask.data());
   if (cv::countNonZero(in) == 0) return mask;
@@ -310,7 +360,8 @@ StatusOr<Mask> GrabCutRefinedMasker::MakeMask(const Frame& frame,
           continue;
         }
         if (in_roi.at<std::uint8_t>(y, x) != 0) {
-          const bool sure = !core.empty() && core.at<std::uint8_t>(y + y0, x + x0) != 0;
+          const bool sure = (!core.empty() && core.at<std::uint8_t>(y + y0, x + x0) != 0) ||
+                            (!kept.empty() && kept(x + x0, y + y0) != 0);
           gc.at<std::uint8_t>(y, x) = sure ? cv::GC_FGD : cv::GC_PR_FGD;
           ++foreground;
         } else {
@@ -409,63 +460,77 @@ struct Shapes {
 
 }  // namespace
 
+StatusOr<std::vector<BodyVolume>> SkeletonVolumes(const Skeleton& s,
+                                                 const BoundingVolumeOptions& options) {
+  const KeypointSet& set = GetKeypointSet(s.keypoint_set);
+  if (s.points_world.size() != static_cast<size_t>(set.size())) {
+    return InvalidArgumentError(fmt::format("skeleton has {} keypoints, its set {} has {}",
+                                            s.points_world.size(), set.name, set.size()));
+  }
+  auto get = [&](std::string_view name, Eigen::Vector3d* p) {
+    const int i = set.Find(name);
+    if (i < 0) return false;
+    if (!s.scores.empty() && s.scores[static_cast<size_t>(i)] < options.min_score) return false;
+    if (!s.points_world[static_cast<size_t>(i)].allFinite()) return false;
+    *p = s.points_world[static_cast<size_t>(i)];
+    return true;
+  };
+  std::vector<BodyVolume> out;
+  int part = 0;
+  auto limb = [&](std::string_view base, std::string_view top, double rb, double rt,
+                  double stretch) {
+    Eigen::Vector3d a, b;
+    if (get(base, &a) && get(top, &b) && (b - a).norm() >= 1e-6)
+      out.push_back({a, a + stretch * (b - a), rb, rt, part});
+    ++part;
+  };
+  for (const char* side : {"left", "right"}) {
+    const std::string l(side);
+    limb(l + "_elbow", l + "_wrist", options.forearm_radius_m, options.forearm_radius_m,
+         options.forearm_stretch);
+    limb(l + "_shoulder", l + "_elbow", options.upper_arm_radius_m, options.upper_arm_radius_m,
+         options.upper_arm_stretch);
+    limb(l + "_hip", l + "_knee", options.thigh_base_radius_m, options.thigh_top_radius_m,
+         options.thigh_stretch);
+    limb(l + "_knee", l + "_ankle", options.shin_radius_m, options.shin_radius_m,
+         options.shin_stretch);
+  }
+  Eigen::Vector3d nose, ls, rs, lh, rh;
+  const bool have_nose = get("nose", &nose);
+  const bool have_shoulders = get("left_shoulder", &ls) && get("right_shoulder", &rs);
+  const bool have_hips = get("left_hip", &lh) && get("right_hip", &rh);
+  if (have_hips) {
+    const Eigen::Vector3d mid_hip = 0.5 * (lh + rh);
+    // The torso runs from the nose, or from the neck when the face was not seen.
+    const std::optional<Eigen::Vector3d> top =
+        have_nose ? std::optional(nose)
+                  : (have_shoulders ? std::optional<Eigen::Vector3d>(0.5 * (ls + rs))
+                                    : std::nullopt);
+    if (top.has_value() && (*top - mid_hip).norm() >= 1e-6)
+      out.push_back({*top, mid_hip, options.torso_radius_m, options.torso_radius_m, 8});
+  }
+  if (have_nose && have_shoulders) {
+    const double r = options.head_radius_factor * (nose - 0.5 * (ls + rs)).norm();
+    if (r > 1e-3) out.push_back({nose, nose, r, r, 9});
+  }
+  return out;
+}
+
 StatusOr<Image<int>> BoundingVolumeMasker::MakeParts(const Frame& frame,
                                                      const std::vector<Skeleton>& skeletons) const {
   HM_RETURN_IF_ERROR(frame.color_camera.Validate().WithContext("bounding volume masker"));
   Rasterizer raster(frame.color_camera);
   Shapes shapes{&raster, frame.world_from_camera.Inverse(), options_.slices};
   for (size_t person = 0; person < skeletons.size(); ++person) {
-    const Skeleton& s = skeletons[person];
-    const int first_id = static_cast<int>(person) * kBoundingVolumeParts;
-    const KeypointSet& set = GetKeypointSet(s.keypoint_set);
-    if (s.points_world.size() != static_cast<size_t>(set.size())) {
-      return InvalidArgumentError(fmt::format("skeleton has {} keypoints, its set {} has {}",
-                                              s.points_world.size(), set.name, set.size()));
-    }
-    auto get = [&](std::string_view name, Eigen::Vector3d* p) {
-      const int i = set.Find(name);
-      if (i < 0) return false;
-      if (!s.scores.empty() && s.scores[static_cast<size_t>(i)] < options_.min_score) return false;
-      if (!s.points_world[static_cast<size_t>(i)].allFinite()) return false;
-      *p = s.points_world[static_cast<size_t>(i)];
-      return true;
-    };
-    auto limb = [&](std::string_view base, std::string_view top, double rb, double rt,
-                    double stretch) {
-      Eigen::Vector3d a, b;
-      if (get(base, &a) && get(top, &b)) shapes.Cylinder(a, a + stretch * (b - a), rb, rt);
-      ++shapes.id;
-    };
-    shapes.id = first_id;
-    for (const char* side : {"left", "right"}) {
-      const std::string l(side);
-      limb(l + "_elbow", l + "_wrist", options_.forearm_radius_m, options_.forearm_radius_m,
-           options_.forearm_stretch);
-      limb(l + "_shoulder", l + "_elbow", options_.upper_arm_radius_m, options_.upper_arm_radius_m,
-           options_.upper_arm_stretch);
-      limb(l + "_hip", l + "_knee", options_.thigh_base_radius_m, options_.thigh_top_radius_m,
-           options_.thigh_stretch);
-      limb(l + "_knee", l + "_ankle", options_.shin_radius_m, options_.shin_radius_m,
-           options_.shin_stretch);
-    }
-    Eigen::Vector3d nose, ls, rs, lh, rh;
-    const bool have_nose = get("nose", &nose);
-    const bool have_shoulders = get("left_shoulder", &ls) && get("right_shoulder", &rs);
-    const bool have_hips = get("left_hip", &lh) && get("right_hip", &rh);
-    shapes.id = first_id + 8;
-    if (have_hips) {
-      const Eigen::Vector3d mid_hip = 0.5 * (lh + rh);
-      // The torso runs from the nose, or from the neck when the face was not seen.
-      if (have_nose) {
-        shapes.Cylinder(nose, mid_hip, options_.torso_radius_m, options_.torso_radius_m);
-      } else if (have_shoulders) {
-        shapes.Cylinder(0.5 * (ls + rs), mid_hip, options_.torso_radius_m, options_.torso_radius_m);
+    HM_ASSIGN_OR_RETURN(const std::vector<BodyVolume> volumes,
+                        SkeletonVolumes(skeletons[person], options_));
+    for (const BodyVolume& v : volumes) {
+      shapes.id = static_cast<int>(person) * kBoundingVolumeParts + v.part;
+      if (v.is_sphere()) {
+        shapes.Sphere(v.a, v.radius_a);
+      } else {
+        shapes.Cylinder(v.a, v.b, v.radius_a, v.radius_b);
       }
-    }
-    shapes.id = first_id + 9;
-    if (have_nose && have_shoulders) {
-      const double r = options_.head_radius_factor * (nose - 0.5 * (ls + rs)).norm();
-      if (r > 1e-3) shapes.Sphere(nose, r);
     }
   }
   return raster.ids();
@@ -477,6 +542,106 @@ StatusOr<Mask> BoundingVolumeMasker::MakeMask(const Frame& frame,
   Mask mask(frame.color_camera.width, frame.color_camera.height, 0);
   for (size_t i = 0; i < mask.size(); ++i) mask.data()[i] = ids.data()[i] >= 0 ? kMaskOn : 0;
   return DilateMask(mask, options_.dilation_px);
+}
+
+DepthVolumeMasker::DepthVolumeMasker(const DepthVolumeOptions& options) : options_(options) {
+  HM_CHECK(options.Validate().ok()) << options.Validate().ToString();
+}
+
+namespace {
+
+// A volume in the camera frame, with its radii grown by the margin and its box.
+struct CameraVolume {
+  Eigen::Vector3d a, axis;  // axis = b - a
+  double inv_length2 = 0.0;  // 1 / |axis|^2, 0 for a sphere
+  double radius_a = 0.0, radius_b = 0.0;
+  Eigen::Vector3d lo, hi;
+};
+
+bool Inside(const CameraVolume& v, const Eigen::Vector3d& p) {
+  if ((p.array() < v.lo.array()).any() || (p.array() > v.hi.array()).any()) return false;
+  const Eigen::Vector3d d = p - v.a;
+  const double t = std::clamp(d.dot(v.axis) * v.inv_length2, 0.0, 1.0);
+  const double r = v.radius_a + t * (v.radius_b - v.radius_a);
+  return (d - t * v.axis).squaredNorm() <= r * r;
+}
+
+}  // namespace
+
+StatusOr<Mask> DepthVolumeMasker::MakeMask(const Frame& frame,
+                                           const std::vector<Skeleton>& skeletons) const {
+  HM_RETURN_IF_ERROR(frame.color_camera.Validate().WithContext("depth volume masker"));
+  Mask mask(frame.color_camera.width, frame.color_camera.height, 0);
+  if (!frame.depth.has_value() || frame.depth->empty() || skeletons.empty()) return mask;
+  const DepthImage& depth = *frame.depth;
+  HM_RETURN_IF_ERROR(frame.depth_camera.Validate().WithContext("depth volume masker"));
+  if (frame.depth_camera.width != depth.width() || frame.depth_camera.height != depth.height()) {
+    return InvalidArgumentError(fmt::format(
+        "depth volume masker: the depth image is {}x{}, its camera {}x{}", depth.width(),
+        depth.height(), frame.depth_camera.width, frame.depth_camera.height));
+  }
+  const Rigid3d camera_from_world = frame.world_from_camera.Inverse();
+  std::vector<CameraVolume> volumes;
+  for (const Skeleton& s : skeletons) {
+    HM_ASSIGN_OR_RETURN(const std::vector<BodyVolume> body,
+                        SkeletonVolumes(s, options_.volumes));
+    for (const BodyVolume& v : body) {
+      CameraVolume c;
+      c.a = camera_from_world * v.a;
+      c.axis = camera_from_world * v.b - c.a;
+      const double length2 = c.axis.squaredNorm();
+      c.inv_length2 = length2 > 1e-12 ? 1.0 / length2 : 0.0;
+      const double margin =
+          s.unseen_s > 0.0
+              ? std::min(options_.margin_m + options_.margin_growth_mps * s.unseen_s,
+                         std::max(options_.margin_m, options_.max_margin_m))
+              : options_.margin_m;
+      c.radius_a = v.radius_a + margin;
+      c.radius_b = v.radius_b + margin;
+      const double r = std::max(c.radius_a, c.radius_b);
+      c.lo = c.a.cwiseMin(c.a + c.axis).array() - r;
+      c.hi = c.a.cwiseMax(c.a + c.axis).array() + r;
+      volumes.push_back(c);
+    }
+  }
+  if (volumes.empty()) return mask;
+  // The depth pixels inside a volume, then the colour pixels that map onto them.
+  const PinholeCamera& dc = frame.depth_camera;
+  Mask inside(depth.width(), depth.height(), 0);
+  for (int y = 0; y < depth.height(); ++y) {
+    const float* row = depth.Row(y);
+    std::uint8_t* out = inside.Row(y);
+    for (int x = 0; x < depth.width(); ++x) {
+      const double z = row[x];
+      if (!(z > 0.0) || !std::isfinite(z)) continue;
+      const Eigen::Vector3d p = dc.Unproject(x, y, z);
+      bool in = false;
+      for (const CameraVolume& v : volumes) {
+        if (Inside(v, p)) {
+          in = true;
+          break;
+        }
+      }
+      if (in && frame.floor_known &&
+          (frame.world_from_camera * p).z() < options_.floor_clearance_m) {
+        in = false;
+      }
+      if (in) out[x] = kMaskOn;
+    }
+  }
+  const bool same = inside.width() == mask.width() && inside.height() == mask.height();
+  if (same) return inside;
+  for (int y = 0; y < mask.height(); ++y) {
+    const std::uint8_t* in_row =
+        inside.Row(std::min(inside.height() - 1,
+                            static_cast<int>((y + 0.5) * inside.height() / mask.height())));
+    std::uint8_t* out = mask.Row(y);
+    for (int x = 0; x < mask.width(); ++x) {
+      out[x] = in_row[std::min(inside.width() - 1,
+                               static_cast<int>((x + 0.5) * inside.width() / mask.width()))];
+    }
+  }
+  return mask;
 }
 
 namespace {
@@ -492,11 +657,29 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakeSingleMasker(const std::string& type
     return std::unique_ptr<PeopleMasker>(std::move(masker));
   }
   if (type == "body_silhouettes") return MakeBodySilhouetteMasker(options.body_silhouettes);
+  if (type == "depth_volumes")
+    return std::unique_ptr<PeopleMasker>(new DepthVolumeMasker(options.depth_volumes));
   return InvalidArgumentError(
       fmt::format("people masker '{}' is not built (available: {})", type, kMaskerTypes));
 }
 
 }  // namespace
+
+StatusOr<Mask> MakeMaskWithDepth(const PeopleMasker& masker, Frame* frame,
+                                 std::optional<DepthImage>* depth,
+                                 const PinholeCamera& depth_camera, bool floor_known,
+                                 const std::vector<Skeleton>& skeletons) {
+  std::swap(frame->depth, *depth);
+  const PinholeCamera frame_depth_camera = frame->depth_camera;
+  const bool frame_floor_known = frame->floor_known;
+  frame->depth_camera = depth_camera;
+  frame->floor_known = floor_known;
+  StatusOr<Mask> mask = masker.MakeMask(*frame, skeletons);
+  std::swap(frame->depth, *depth);
+  frame->depth_camera = frame_depth_camera;
+  frame->floor_known = frame_floor_known;
+  return mask;
+}
 
 StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptions& options) {
   HM_RETURN_IF_ERROR(options.Validate());
@@ -513,9 +696,13 @@ StatusOr<std::unique_ptr<PeopleMasker>> MakePeopleMasker(const PeopleMaskerOptio
     HM_ASSIGN_OR_RETURN(masker, MakeSingleMasker(options.type, options));
   }
   if (options.refine == "grabcut") {
+    std::unique_ptr<PeopleMasker> keep;
+    if (!options.refine_keep.empty()) {
+      HM_ASSIGN_OR_RETURN(keep, MakeSingleMasker(options.refine_keep, options));
+    }
     masker = std::make_unique<GrabCutRefinedMasker>(
         std::move(masker), options.refine_band_px, options.refine_iterations,
-        options.refine_max_pixels, options.refine_keep_px);
+        options.refine_max_pixels, options.refine_keep_px, std::move(keep));
   }
   if (options.dilation_px > 0) {
     masker = std::make_unique<DilatedMasker>(std::move(masker), options.dilation_px);

@@ -10,11 +10,14 @@
 ///                       projection (SegmentationMasker, segmentation_masker.h)
 ///   "body_silhouettes"  the silhouettes of bodies fitted to the skeletons (BodySilhouetteMasker,
 ///                       body_silhouette_masker.h)
+///   "depth_volumes"     the pixels whose depth lies inside the skeletons' bounding volumes
+///                       (DepthVolumeMasker)
 ///   "union"             the OR of the maskers named in `union_of`, or with `union_fallback_share`
 ///                       the first of them, and the others only for the limbs and people it misses
 /// and `dilation_px` grows the mask of any of them.
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -142,6 +145,51 @@ class PeopleMasker {
                                          const std::vector<Skeleton>& skeletons) const;
 };
 
+/// One bounding volume of a skeleton (world, metres): a tapered cylinder from `a` (radius_a) to
+/// `b` (radius_b), or a sphere on `a` when a == b; `part` as kBoundingVolumeParts numbers them.
+struct BodyVolume {
+  Eigen::Vector3d a, b;
+  double radius_a = 0.0, radius_b = 0.0;
+  int part = 0;
+  bool is_sphere() const { return a == b; }
+};
+
+/// The bounding volumes of one skeleton (BoundingVolumeOptions' shapes and radii), the volumes
+/// whose keypoints are missing or scored below `min_score` left out. InvalidArgument when the
+/// skeleton's keypoints do not match its set.
+StatusOr<std::vector<BodyVolume>> SkeletonVolumes(const Skeleton& skeleton,
+                                                 const BoundingVolumeOptions& options);
+
+/// The depth-volume masker (DepthVolumeMasker): the pixels whose depth, back-projected, lies
+/// inside a skeleton's bounding volumes (`volumes`, every radius grown by `margin_m`). Unlike
+/// the rendered volumes it leaves out what is seen behind or in front of a person (the wall
+/// behind a misplaced skeleton), and it finds a person's pixels wherever the depth puts them
+/// near the skeleton, whatever their colour. Where the frame's floor is known (Frame::floor_known:
+/// world z up, z = 0 the floor), points lower than `floor_clearance_m` are the floor, not feet. A frame without depth gets
+/// an empty mask. The depth image may be smaller than the colour image (the same camera,
+/// scaled, as DepopulateDepth assumes).
+struct DepthVolumeOptions {
+  BoundingVolumeOptions volumes;
+  double margin_m = 0.15;
+  /// A tracker's prediction of a person unseen for t seconds (Skeleton::unseen_s) gets
+  /// margin_m + t * this, up to max_margin_m (the prediction's error grows with t).
+  double margin_growth_mps = 0.0;
+  double max_margin_m = 0.6;
+  /// With the frame's floor known (Frame::floor_known), points lower are the floor (m).
+  double floor_clearance_m = 0.03;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("volumes", volumes, "the volumes a depth point must lie in");
+    v("margin_m", margin_m, "added to every volume radius (m)");
+    v("margin_growth_mps", margin_growth_mps,
+      "margin growth per second a predicted person has been unseen (m/s)");
+    v("max_margin_m", max_margin_m, "largest margin of a predicted person (m)");
+    v("floor_clearance_m", floor_clearance_m, "with floor_known: lower points are floor (m)");
+  }
+  Status Validate() const;
+};
+
 /// Bounding volumes per person (BoundingVolumeMasker::MakeParts labels person * this + volume:
 /// the left forearm, upper arm, thigh and shin 0-3, the right ones 4-7, torso 8, head 9).
 inline constexpr int kBoundingVolumeParts = 10;
@@ -158,6 +206,17 @@ class BoundingVolumeMasker final : public PeopleMasker {
 
  private:
   BoundingVolumeOptions options_;
+};
+
+class DepthVolumeMasker final : public PeopleMasker {
+ public:
+  /// Options must be valid.
+  explicit DepthVolumeMasker(const DepthVolumeOptions& options);
+  StatusOr<Mask> MakeMask(const Frame& frame,
+                          const std::vector<Skeleton>& skeletons) const override;
+
+ private:
+  DepthVolumeOptions options_;
 };
 
 /// The OR of several maskers (all must give masks of the frame's size); with a fallback share
@@ -197,24 +256,36 @@ class DilatedMasker final : public PeopleMasker {
 /// background, the rest of the region background; the result is what GrabCut labels
 /// foreground (it trims what the mask has of the background and takes in what of the person
 /// it missed within the band). With `keep_px` > 0 the mask's pixels farther than that inside
-/// its edge are sure foreground instead: GrabCut trims only the mask's rim.
+/// its edge are sure foreground instead: GrabCut trims only the mask's rim. With a `keep`
+/// masker (the depth volumes) its mask joins the mask as sure foreground.
 class GrabCutRefinedMasker final : public PeopleMasker {
  public:
   /// `inner` not null, band_px in 1..100, iterations in 1..20; a piece whose box has more than
   /// `max_pixels` pixels (> 0) is cut at the scale that brings it to that many; keep_px in
   /// 0..100.
+  /// `keep` (optional): its mask joins as sure foreground.
   GrabCutRefinedMasker(std::unique_ptr<PeopleMasker> inner, int band_px, int iterations,
-                       int max_pixels = 0, int keep_px = 0);
+                       int max_pixels = 0, int keep_px = 0,
+                       std::unique_ptr<PeopleMasker> keep = nullptr);
   StatusOr<Mask> MakeMask(const Frame& frame,
                           const std::vector<Skeleton>& skeletons) const override;
 
  private:
   std::unique_ptr<PeopleMasker> inner_;
+  std::unique_ptr<PeopleMasker> keep_;
   int band_px_;
   int iterations_;
   int max_pixels_;
   int keep_px_;
 };
+
+/// `masker`'s mask of `frame` with `depth` (seen by `depth_camera`: the depth about to be
+/// fused, sensor or estimated, which the depth volumes test) in place of the frame's own, and
+/// `floor_known`; the frame is as it was afterwards.
+StatusOr<Mask> MakeMaskWithDepth(const PeopleMasker& masker, Frame* frame,
+                                 std::optional<DepthImage>* depth,
+                                 const PinholeCamera& depth_camera, bool floor_known,
+                                 const std::vector<Skeleton>& skeletons);
 
 /// Makes the masker `options.type` (PeopleMaskerOptions: masker_options.h): InvalidArgument
 /// for an unknown type or bad options, NotFound naming a missing model or body-model file,

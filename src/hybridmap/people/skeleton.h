@@ -41,13 +41,15 @@ const char* PlacementName(Placement p);
 
 /// One person in the world: keypoints in metres in the world frame, a confidence in [0, 1]
 /// each (0 = not observed; the point is then a guess), a track id that is stable across
-/// frames (-1 = not yet tracked), and how it was placed.
+/// frames (-1 = not yet tracked), and how it was placed. A tracker's prediction of a person
+/// this frame did not see (SkeletonTracker::Unseen) says for how long they have been unseen.
 struct Skeleton {
   KeypointSetId keypoint_set = KeypointSetId::kCoco17;
   std::vector<Eigen::Vector3d> points_world;
   std::vector<float> scores;
   int track_id = -1;
   Placement placement = Placement::kUnknown;
+  double unseen_s = 0.0;
 };
 
 }  // namespace hybridmap::people

@@ -330,6 +330,7 @@ std::vector<Skeleton> SkeletonTracker::Unseen(double timestamp_s, double max_uns
     Skeleton s = track.last;
     const Eigen::Vector3d shift = Predict(track, timestamp_s) - track.last_root;
     for (Eigen::Vector3d& p : s.points_world) p += shift;
+    s.unseen_s = unseen_s;
     out.push_back(std::move(s));
   }
   return out;

@@ -330,7 +330,8 @@ class Session {
           people::TrackPeople(std::move(*found), frame->timestamp_s,
                               frame->world_from_camera.translation(), mask_unseen_s_,
                               &mask_tracker_, &skeletons);
-          StatusOr<Mask> mask = masker_->MakeMask(*frame, skeletons);
+          StatusOr<Mask> mask = people::MakeMaskWithDepth(*masker_, &*frame, &depth, depth_camera,
+                                                          floor_known_, skeletons);
           if (mask.ok()) {
             StatusOr<size_t> removed = DepopulateDepth(*mask, &*depth);
             if (removed.ok()) depopulated_ += *removed;

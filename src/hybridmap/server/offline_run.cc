@@ -244,7 +244,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       ScopedTimer t(&stats, "depopulate");
       StatusOr<Mask> made = [&] {
         ScopedTimer m(&stats, "people_mask");  // the masker alone (time per masker)
-        return masker->MakeMask(*frame, to_mask);
+        return people::MakeMaskWithDepth(*masker, &*frame, &depth, depth_camera,
+                                         config.people.floor_known, to_mask);
       }();
       HM_ASSIGN_OR_RETURN(const Mask mask, std::move(made));
       if (config.people.write_masks) {
