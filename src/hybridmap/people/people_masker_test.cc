@@ -109,6 +109,23 @@ TEST(PeopleMaskerFactoryTest, TypesUnionsAndDilation) {
   EXPECT_TRUE(options.Validate().ok());  // the segmentation is not used
   options.union_of = "segmentation,bounding_volumes";
   EXPECT_NE(options.Validate().message().find("threshold"), std::string::npos);
+  options.segmentation.threshold = 0.5;
+  // The depth volumes: a type of their own, in unions, and kept through GrabCut.
+  options.union_of = "bounding_volumes,depth_volumes";
+  EXPECT_TRUE(MakePeopleMasker(options).ok());
+  options.depth_volumes.margin_m = -0.1;
+  EXPECT_NE(options.Validate().message().find("depth_volumes.margin_m"), std::string::npos);
+  options.depth_volumes.margin_m = 0.15;
+  options.refine_keep = "depth_volumes";
+  EXPECT_NE(options.Validate().message().find("refine = grabcut"), std::string::npos);
+  options.refine = "grabcut";
+  EXPECT_TRUE(MakePeopleMasker(options).ok());
+  options.refine_keep = "union";
+  EXPECT_NE(options.Validate().message().find("refine_keep"), std::string::npos);
+  options.refine_keep = "depth_volumes";
+  options.depth_volumes.floor_clearance_m = 1;
+  EXPECT_NE(options.Validate().message().find("floor_clearance_m"), std::string::npos);
+  options = PeopleMaskerOptions();
 
   // A union of bounding volumes with themselves is the same mask; dilation grows it, and equals
   // the bounding volumes' own dilation.
@@ -343,6 +360,202 @@ TEST(GrabCutRefinedMaskerTest, TrimsTheLooseMaskAndFillsWhatItMissed) {
   options.refine_keep_px = -1;
   EXPECT_NE(options.Validate().message().find("refine_keep_px"), std::string::npos);
   options.refine_keep_px = 0;
+}
+
+// The trousers case with the depth volumes' share kept: GrabCut keeps every kept pixel (and
+// learns the person's colours from them) where alone it gives the trousers away.
+TEST(GrabCutRefinedMaskerTest, KeepsTheKeepMaskersPixels) {
+  auto [f, truth] = EllipsePerson(11, /*person_coloured_rows=*/61);
+  const Mask loose = DilateMask(truth, 4);
+  Mask lower = truth;  // the trousers: the person's rows from 61 down
+  for (int y = 0; y < 61; ++y)
+    for (int x = 0; x < 160; ++x) lower(x, y) = 0;
+  GrabCutRefinedMasker plain(std::make_unique<FixedMasker>(loose), 12, 1);
+  GrabCutRefinedMasker keep(std::make_unique<FixedMasker>(loose), 12, 1, 0, 0,
+                            std::make_unique<FixedMasker>(lower));
+  auto a = plain.MakeMask(f, {});
+  auto b = keep.MakeMask(f, {});
+  ASSERT_TRUE(a.ok() && b.ok());
+  size_t lost_plain = 0;
+  for (size_t i = 0; i < lower.size(); ++i) {
+    if (lower.data()[i] == 0) continue;
+    lost_plain += a->data()[i] == 0;
+    ASSERT_NE(b->data()[i], 0) << "kept pixel " << i << " dropped";
+  }
+  EXPECT_GT(lost_plain, Count(lower) / 2) << "without keep GrabCut gives the trousers away";
+  EXPECT_LT(Count(*b), Count(loose)) << "the rim above still trimmed";
+  // A kept mask alone (the inner mask empty) is refined too and keeps its pixels.
+  GrabCutRefinedMasker only(std::make_unique<FixedMasker>(Mask(160, 120, 0)), 12, 1, 0, 0,
+                            std::make_unique<FixedMasker>(lower));
+  auto c = only.MakeMask(f, {});
+  ASSERT_TRUE(c.ok());
+  EXPECT_GE(Count(*c), Count(lower));
+  // A kept mask of the wrong size is an error, not a crash.
+  GrabCutRefinedMasker wrong(std::make_unique<FixedMasker>(loose), 12, 1, 0, 0,
+                             std::make_unique<FixedMasker>(Mask(80, 60, kMaskOn)));
+  EXPECT_FALSE(wrong.MakeMask(f, {}).ok());
+}
+
+// A room seen by a camera 1 m above the floor looking along world +y (world z up, the floor at
+// z = 0): a wall at y = 6 and a person-sized board at y = 3 (|x| < 0.25, z up to 1.75), the
+// depth ray-cast; and the standing skeleton in front of it, in world coordinates.
+struct DepthScene {
+  Frame frame;
+  Mask board;  // the board's pixels
+};
+
+DepthScene BoardScene(int depth_width, int depth_height, double board_x = 0.0) {
+  DepthScene scene;
+  Frame& f = scene.frame;
+  f.color_camera = {120, 90, 60.0, 60.0, 59.5, 44.5};
+  f.color = ColorImage(120, 90);
+  Eigen::Matrix3d r;
+  r << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // camera x, y (down), z (forward) in the world
+  f.world_from_camera = Rigid3d(r, Eigen::Vector3d(0, 0, 1.0));
+  f.depth_camera = f.color_camera.Scaled(depth_width, depth_height);
+  DepthImage depth(depth_width, depth_height, 0.0f);
+  scene.board = Mask(120, 90, 0);
+  auto cast = [&](const PinholeCamera& cam, int x, int y, bool* on_board) {
+    const Eigen::Vector3d d = r * cam.Unproject(x, y, 1.0);  // world ray, camera z = 1
+    double t = 6.0 / d.y();                                   // the wall
+    if (d.z() < 0) t = std::min(t, -1.0 / d.z());             // the floor
+    const double tb = 3.0 / d.y();
+    const Eigen::Vector3d pb = Eigen::Vector3d(0, 0, 1.0) + tb * d;
+    *on_board = std::abs(pb.x() - board_x) < 0.25 && pb.z() > 0 && pb.z() < 1.75;
+    return *on_board ? tb : t;
+  };
+  bool on = false;
+  for (int y = 0; y < depth_height; ++y)
+    for (int x = 0; x < depth_width; ++x) depth(x, y) = static_cast<float>(cast(f.depth_camera, x, y, &on));
+  for (int y = 0; y < 90; ++y) {
+    for (int x = 0; x < 120; ++x) {
+      cast(f.color_camera, x, y, &on);
+      scene.board(x, y) = on ? kMaskOn : 0;
+    }
+  }
+  f.depth = std::move(depth);
+  return scene;
+}
+
+Skeleton StandingWorld(double x, double y) {
+  Skeleton s;
+  s.keypoint_set = KeypointSetId::kCoco17;
+  s.points_world.assign(17, Eigen::Vector3d(x, y, 1.6));
+  auto set = [&](int i, double dx, double z) { s.points_world[i] = Eigen::Vector3d(x + dx, y, z); };
+  set(coco17::kLeftShoulder, 0.2, 1.45);
+  set(coco17::kRightShoulder, -0.2, 1.45);
+  set(coco17::kLeftElbow, 0.25, 1.15);
+  set(coco17::kRightElbow, -0.25, 1.15);
+  set(coco17::kLeftWrist, 0.25, 0.9);
+  set(coco17::kRightWrist, -0.25, 0.9);
+  set(coco17::kLeftHip, 0.12, 0.95);
+  set(coco17::kRightHip, -0.12, 0.95);
+  set(coco17::kLeftKnee, 0.12, 0.5);
+  set(coco17::kRightKnee, -0.12, 0.5);
+  set(coco17::kLeftAnkle, 0.12, 0.08);
+  set(coco17::kRightAnkle, -0.12, 0.08);
+  s.scores.assign(17, 1.0f);
+  return s;
+}
+
+// Share of `truth` covered by `m`, and the pixels of `m` off `truth`.
+std::pair<double, size_t> CoverageAndExtra(const Mask& m, const Mask& truth) {
+  size_t inter = 0, t = 0, extra = 0;
+  for (size_t i = 0; i < m.size(); ++i) {
+    inter += m.data()[i] != 0 && truth.data()[i] != 0;
+    t += truth.data()[i] != 0;
+    extra += m.data()[i] != 0 && truth.data()[i] == 0;
+  }
+  return {t > 0 ? static_cast<double>(inter) / t : 0.0, extra};
+}
+
+TEST(DepthVolumeMaskerTest, MasksTheDepthInsideTheVolumesAndNotTheWallBehind) {
+  DepthScene scene = BoardScene(120, 90);
+  scene.frame.floor_known = true;
+  DepthVolumeMasker masker{DepthVolumeOptions()};
+  auto mask = masker.MakeMask(scene.frame, {StandingWorld(0, 3)});
+  ASSERT_TRUE(mask.ok()) << mask.status().ToString();
+  const auto [coverage, extra] = CoverageAndExtra(*mask, scene.board);
+  EXPECT_GT(coverage, 0.97);
+  EXPECT_EQ(extra, 0u) << "neither the wall behind nor the floor";
+  // The rendered volumes cover the board too, but with the wall and floor around it.
+  BoundingVolumeMasker rendered{BoundingVolumeOptions()};
+  auto loose = rendered.MakeMask(scene.frame, {StandingWorld(0, 3)});
+  ASSERT_TRUE(loose.ok());
+  EXPECT_GT(CoverageAndExtra(*loose, scene.board).second, Count(scene.board) / 2);
+  // A skeleton placed 0.2 m beside the person still finds it (the margin); one 1.5 m away
+  // masks nothing: there is only the wall and the floor there.
+  auto beside = masker.MakeMask(scene.frame, {StandingWorld(0.2, 3.1)});
+  ASSERT_TRUE(beside.ok());
+  EXPECT_GT(CoverageAndExtra(*beside, scene.board).first, 0.9);
+  auto away = masker.MakeMask(scene.frame, {StandingWorld(1.5, 3)});
+  ASSERT_TRUE(away.ok());
+  EXPECT_EQ(Count(*away), 0u);
+  // Without the floor known the floor around the feet joins the mask.
+  scene.frame.floor_known = false;
+  auto with_floor = masker.MakeMask(scene.frame, {StandingWorld(0, 3)});
+  ASSERT_TRUE(with_floor.ok());
+  EXPECT_GT(CoverageAndExtra(*with_floor, scene.board).second, 10u);
+}
+
+TEST(DepthVolumeMaskerTest, AMarginThatGrowsWhileAPersonIsUnseen) {
+  DepthScene scene = BoardScene(120, 90, /*board_x=*/0.5);  // the person walked on 0.5 m
+  scene.frame.floor_known = true;
+  DepthVolumeOptions options;
+  options.volumes.forearm_radius_m = options.volumes.upper_arm_radius_m = 0.08;
+  options.volumes.thigh_base_radius_m = options.volumes.thigh_top_radius_m = 0.1;
+  options.volumes.shin_radius_m = 0.08;
+  options.volumes.torso_radius_m = 0.2;
+  options.margin_growth_mps = 0.5;
+  DepthVolumeMasker masker{options};
+  Skeleton predicted = StandingWorld(0, 3);
+  auto seen = masker.MakeMask(scene.frame, {predicted});
+  predicted.unseen_s = 1.0;  // margin 0.15 + 0.5
+  auto unseen = masker.MakeMask(scene.frame, {predicted});
+  ASSERT_TRUE(seen.ok() && unseen.ok());
+  const double seen_coverage = CoverageAndExtra(*seen, scene.board).first;
+  EXPECT_LT(seen_coverage, 0.6);
+  EXPECT_GT(CoverageAndExtra(*unseen, scene.board).first, seen_coverage + 0.3);
+  EXPECT_EQ(CoverageAndExtra(*unseen, scene.board).second, 0u);
+}
+
+TEST(DepthVolumeMaskerTest, SmallerDepthNoDepthAndBadDepth) {
+  // Depth at half the colour size: the mask is the colour image's and still covers most of the
+  // board (10 px wide here: each depth pixel is 2x2 colour pixels, so the edges are coarse).
+  DepthScene half = BoardScene(60, 45);
+  half.frame.floor_known = true;
+  DepthVolumeMasker masker{DepthVolumeOptions()};
+  auto mask = masker.MakeMask(half.frame, {StandingWorld(0, 3)});
+  ASSERT_TRUE(mask.ok()) << mask.status().ToString();
+  EXPECT_EQ(mask->width(), 120);
+  EXPECT_EQ(mask->height(), 90);
+  EXPECT_GT(CoverageAndExtra(*mask, half.board).first, 0.7);
+  EXPECT_LT(CoverageAndExtra(*mask, half.board).second, Count(half.board) / 4);
+  // No depth: an empty mask (the other maskers of a union still mask).
+  Frame none = half.frame;
+  none.depth.reset();
+  auto empty = masker.MakeMask(none, {StandingWorld(0, 3)});
+  ASSERT_TRUE(empty.ok());
+  EXPECT_EQ(Count(*empty), 0u);
+  // A depth camera that is not the depth image's size is an error naming both.
+  Frame bad = half.frame;
+  bad.depth_camera = bad.color_camera;
+  auto err = masker.MakeMask(bad, {StandingWorld(0, 3)});
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.status().message().find("60x45"), std::string::npos) << err.status().ToString();
+  // MakeMaskWithDepth lends the depth and the floor to the frame and gives them back.
+  Frame plain = half.frame;
+  std::optional<DepthImage> lent = std::move(plain.depth);
+  plain.depth.reset();
+  plain.floor_known = false;
+  auto with = MakeMaskWithDepth(masker, &plain, &lent, half.frame.depth_camera, true,
+                                {StandingWorld(0, 3)});
+  ASSERT_TRUE(with.ok());
+  EXPECT_EQ(Count(*with), Count(*mask));
+  EXPECT_FALSE(plain.depth.has_value());
+  EXPECT_FALSE(plain.floor_known);
+  ASSERT_TRUE(lent.has_value());
+  EXPECT_EQ(lent->width(), 60);
 }
 
 TEST(BoundingVolumeMaskerTest, PartsAreTheVolumesOfEachPerson) {

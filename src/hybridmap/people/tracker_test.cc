@@ -174,6 +174,8 @@ TEST(SkeletonTrackerTest, UnseenPeopleAreWhereTheirTrackExpectsThem) {
     EXPECT_LT((unseen[0].points_world[k] - expected.points_world[k]).norm(), 1e-9) << k;
   }
   EXPECT_EQ(unseen[0].scores, expected.scores);
+  EXPECT_NEAR(unseen[0].unseen_s, 0.2, 1e-9);  // last seen at 0.1 s
+  EXPECT_EQ(one[0].unseen_s, 0.0);
   // The prediction stops after max_prediction_s; past max_unseen_s the person is not masked.
   tracker.Update(1.0, &one);
   unseen = tracker.Unseen(1.0, 1.0);
