@@ -1,6 +1,7 @@
 // Time per people masker (PeopleMasker::MakeMask) on a 640x480 frame of data/people-sim-frames
 // (frame-000016: three people in view) with the ground-truth COCO-17 skeletons of 1 or 3 of
-// them; the segmentation models at 1 intra-op thread (the masker's default).
+// them, and its depth (a perfect sensor, for the depth volumes); the segmentation models at 1
+// intra-op thread (the masker's default).
 //   build/bench/masker_benchmark --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
@@ -35,6 +36,11 @@ StatusOr<std::pair<Frame, std::vector<Skeleton>>> TestFrame() {
       for (int k = 0; k < 4; ++k) m(r, k) = f["world_from_camera"][r][k];
     }
     frame.world_from_camera = *Rigid3d::FromMatrix(m);
+    frame.floor_known = true;
+    const std::string stem = f["image"].get<std::string>().substr(0, 12);  // frame-000016
+    HM_ASSIGN_OR_RETURN(DepthImage depth, ReadDepthPng(kData / (stem + ".depth.png")));
+    frame.depth = std::move(depth);
+    frame.depth_camera = frame.color_camera;
     std::vector<Skeleton> people;
     for (const auto& p : f["people"]) {
       if (p["mask_pixels"].get<int>() == 0) continue;
@@ -129,6 +135,15 @@ HM_MASKER_BENCHMARK(
     "bounding_volumes.thigh_top_radius_m=0.110 bounding_volumes.thigh_stretch=1.149 "
     "bounding_volumes.shin_radius_m=0.103 bounding_volumes.shin_stretch=1.299 "
     "bounding_volumes.torso_radius_m=0.266 bounding_volumes.head_radius_factor=0.815");
+// The depth inside the original's volumes (margin 0.15 m), alone and kept as sure foreground
+// by GrabCut on the selfie crops and whole frame (the best of docs/evaluation.md with depth).
+HM_MASKER_BENCHMARK(depth_volumes, "type=depth_volumes");
+HM_MASKER_BENCHMARK(selfie_whole_frame_grabcut_keep_depth_volumes,
+                    "type=segmentation segmentation.model=selfie segmentation.full_frame=true "
+                    "refine=grabcut refine_keep=depth_volumes");
+HM_MASKER_BENCHMARK(selfie_whole_frame_grabcut_keep_depth_volumes_30k,
+                    "type=segmentation segmentation.model=selfie segmentation.full_frame=true "
+                    "refine=grabcut refine_keep=depth_volumes refine_max_pixels=30000");
 
 }  // namespace
 }  // namespace hybridmap::people
