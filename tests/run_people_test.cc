@@ -126,8 +126,11 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   auto source = OpenSequence(root / "seq");
   ASSERT_TRUE(source.ok());
 
-  auto run_with = [&](double unseen_s, const std::string& name) {
+  auto run_with = [&](double unseen_s, const std::string& name,
+                      const std::string& masker = "bounding_volumes", double growth_mps = 0.0) {
     RunConfig run;
+    run.people.masker.type = masker;
+    run.people.masker.depth_volumes.margin_growth_mps = growth_mps;
     run.maps.use_octree = false;
     run.picture.width_px = 160;
     run.picture.height_px = 120;
@@ -144,9 +147,9 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
     auto masks = EvaluateMaskFolders((root / "seq").string(), (root / name / "masks").string());
     EXPECT_TRUE(masks.ok()) << masks.status().ToString();
     std::printf(
-        "mask_unseen_s %.1f: %zu skeletons published, %zu depth pixels removed, "
+        "%s, mask_unseen_s %.1f: %zu skeletons published, %zu depth pixels removed, "
         "coverage %.3f, IoU %.3f\n",
-        unseen_s, result.ok() ? result->skeletons : 0, result.ok() ? result->depopulated_pixels : 0,
+        name.c_str(), unseen_s, result.ok() ? result->skeletons : 0, result.ok() ? result->depopulated_pixels : 0,
         masks.ok() ? masks->mean.coverage : 0.0, masks.ok() ? masks->mean.iou : 0.0);
     return std::make_pair(*result, masks->mean);
   };
@@ -158,6 +161,20 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   EXPECT_EQ(with_lost.skeletons, frame_only.skeletons) << "lost tracks are not published";
   EXPECT_GT(with_lost.depopulated_pixels, frame_only.depopulated_pixels);
   EXPECT_GT(with_lost_masks.coverage, frame_only_masks.coverage + 0.1);  // 0.61 -> 0.86
+  // The depth inside the same people's volumes: `run` lends the masker the depth it fuses and
+  // the floor, so the masks hold the people and not the wall behind them or the floor (IoU
+  // 0.33 -> 0.76). A lost track's prediction goes stale (it stops after 0.5 s, the track is
+  // masked for 2 s), so its person drifts out of the volumes (coverage 0.86 -> 0.77) unless the
+  // margin grows while the person is unseen (0.5 m/s: coverage 0.93 at IoU 0.91).
+  const auto [depth, depth_masks] = run_with(2.0, "depth-volumes", "depth_volumes");
+  const auto [growing, growing_masks] = run_with(2.0, "depth-growing", "depth_volumes", 0.5);
+  EXPECT_EQ(depth.skeletons, frame_only.skeletons);
+  EXPECT_GT(depth_masks.iou, with_lost_masks.iou + 0.3);
+  EXPECT_GT(depth_masks.coverage, frame_only_masks.coverage + 0.1);
+  EXPECT_LT(depth.depopulated_pixels, with_lost.depopulated_pixels / 2);
+  EXPECT_GT(growing_masks.coverage, with_lost_masks.coverage + 0.03);
+  EXPECT_GT(growing_masks.coverage, depth_masks.coverage + 0.1);
+  EXPECT_GT(growing_masks.iou, depth_masks.iou + 0.05);
   fs::remove_all(root);
 }
 
