@@ -574,7 +574,10 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
   run.people.detector = "movenet";
   run.people.floor_known = true;
   run.people_masks = "skeletons";
-  run.people.masker.type = "segmentation";  // a learned masker, in both
+  // A learned masker and the depth inside the volumes, in both: the mapping worker lends the
+  // masker the session's depth and floor as `run` does, or the meshes would differ.
+  run.people.masker.type = "union";
+  run.people.masker.union_of = "segmentation,depth_volumes";
   run.maps.use_octree = false;
   run.picture.width_px = 320;
   run.picture.height_px = 240;
@@ -584,7 +587,8 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
   ServeConfig config = TestConfig(out / "serve");
   config.skeleton_detector = "movenet";
   config.people_masks = "skeletons";
-  config.masker.type = "segmentation";
+  config.masker.type = "union";
+  config.masker.union_of = "segmentation,depth_volumes";
   config.maps.use_octree = false;
   auto server = MappingServer::Start(config);
   ASSERT_TRUE(server.ok()) << server.status().ToString();
