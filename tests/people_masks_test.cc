@@ -452,7 +452,7 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
     // keeps the masks on the people: tighter and fuller than GrabCut on the loose union.
     const MaskMetrics& detected =
         at("movenet", "selfie + whole frame, GrabCut keeping the depth volumes");  // .922 .944
-    const MaskMetrics& loose = at(  // 0.827, 0.925
+    const MaskMetrics& loose = at(                                                 // 0.827, 0.925
         "movenet", "blazepose+selfie + whole frame OR body silhouettes OR middle volumes, GrabCut");
     EXPECT_GT(detected.iou, loose.iou + 0.05);
     EXPECT_GT(detected.coverage, loose.coverage);

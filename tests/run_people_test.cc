@@ -149,8 +149,9 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
     std::printf(
         "%s, mask_unseen_s %.1f: %zu skeletons published, %zu depth pixels removed, "
         "coverage %.3f, IoU %.3f\n",
-        name.c_str(), unseen_s, result.ok() ? result->skeletons : 0, result.ok() ? result->depopulated_pixels : 0,
-        masks.ok() ? masks->mean.coverage : 0.0, masks.ok() ? masks->mean.iou : 0.0);
+        name.c_str(), unseen_s, result.ok() ? result->skeletons : 0,
+        result.ok() ? result->depopulated_pixels : 0, masks.ok() ? masks->mean.coverage : 0.0,
+        masks.ok() ? masks->mean.iou : 0.0);
     return std::make_pair(*result, masks->mean);
   };
   RunConfig bad;

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <string_view>
 #include <unordered_map>
 
@@ -42,16 +42,16 @@ Status DepthVolumeOptions::Validate() const {
         fmt::format("depth_volumes.margin_m = {} must be in [0, 2]", margin_m));
   }
   if (!(margin_growth_mps >= 0 && margin_growth_mps <= 10)) {
-    return InvalidArgumentError(fmt::format(
-        "depth_volumes.margin_growth_mps = {} must be in [0, 10]", margin_growth_mps));
+    return InvalidArgumentError(
+        fmt::format("depth_volumes.margin_growth_mps = {} must be in [0, 10]", margin_growth_mps));
   }
   if (!(max_margin_m >= 0 && max_margin_m <= 2)) {
     return InvalidArgumentError(
         fmt::format("depth_volumes.max_margin_m = {} must be in [0, 2]", max_margin_m));
   }
   if (!(floor_clearance_m >= 0 && floor_clearance_m <= 0.5)) {
-    return InvalidArgumentError(fmt::format(
-        "depth_volumes.floor_clearance_m = {} must be in [0, 0.5]", floor_clearance_m));
+    return InvalidArgumentError(
+        fmt::format("depth_volumes.floor_clearance_m = {} must be in [0, 0.5]", floor_clearance_m));
   }
   return Status::Ok();
 }
@@ -156,9 +156,9 @@ Status PeopleMaskerOptions::Validate() const {
                     refine_keep));
   }
   if (!refine_keep.empty() && refine != "grabcut") {
-    return InvalidArgumentError(fmt::format(
-        "masker.refine_keep = '{}' needs masker.refine = grabcut (it is '{}')", refine_keep,
-        refine));
+    return InvalidArgumentError(
+        fmt::format("masker.refine_keep = '{}' needs masker.refine = grabcut (it is '{}')",
+                    refine_keep, refine));
   }
   std::vector<std::string> types{type};
   if (type == "union") {
@@ -181,8 +181,7 @@ Status PeopleMaskerOptions::Validate() const {
     if (t == "segmentation") HM_RETURN_IF_ERROR(segmentation.Validate());
     if (t == "body_silhouettes")
       HM_RETURN_IF_ERROR(body_silhouettes.Validate().WithContext("masker.body_silhouettes"));
-    if (t == "depth_volumes")
-      HM_RETURN_IF_ERROR(depth_volumes.Validate().WithContext("masker"));
+    if (t == "depth_volumes") HM_RETURN_IF_ERROR(depth_volumes.Validate().WithContext("masker"));
   }
   return Status::Ok();
 }
@@ -461,7 +460,7 @@ struct Shapes {
 }  // namespace
 
 StatusOr<std::vector<BodyVolume>> SkeletonVolumes(const Skeleton& s,
-                                                 const BoundingVolumeOptions& options) {
+                                                  const BoundingVolumeOptions& options) {
   const KeypointSet& set = GetKeypointSet(s.keypoint_set);
   if (s.points_world.size() != static_cast<size_t>(set.size())) {
     return InvalidArgumentError(fmt::format("skeleton has {} keypoints, its set {} has {}",
@@ -503,9 +502,9 @@ StatusOr<std::vector<BodyVolume>> SkeletonVolumes(const Skeleton& s,
     const Eigen::Vector3d mid_hip = 0.5 * (lh + rh);
     // The torso runs from the nose, or from the neck when the face was not seen.
     const std::optional<Eigen::Vector3d> top =
-        have_nose ? std::optional(nose)
-                  : (have_shoulders ? std::optional<Eigen::Vector3d>(0.5 * (ls + rs))
-                                    : std::nullopt);
+        have_nose
+            ? std::optional(nose)
+            : (have_shoulders ? std::optional<Eigen::Vector3d>(0.5 * (ls + rs)) : std::nullopt);
     if (top.has_value() && (*top - mid_hip).norm() >= 1e-6)
       out.push_back({*top, mid_hip, options.torso_radius_m, options.torso_radius_m, 8});
   }
@@ -552,7 +551,7 @@ namespace {
 
 // A volume in the camera frame, with its radii grown by the margin and its box.
 struct CameraVolume {
-  Eigen::Vector3d a, axis;  // axis = b - a
+  Eigen::Vector3d a, axis;   // axis = b - a
   double inv_length2 = 0.0;  // 1 / |axis|^2, 0 for a sphere
   double radius_a = 0.0, radius_b = 0.0;
   Eigen::Vector3d lo, hi;
@@ -583,8 +582,7 @@ StatusOr<Mask> DepthVolumeMasker::MakeMask(const Frame& frame,
   const Rigid3d camera_from_world = frame.world_from_camera.Inverse();
   std::vector<CameraVolume> volumes;
   for (const Skeleton& s : skeletons) {
-    HM_ASSIGN_OR_RETURN(const std::vector<BodyVolume> body,
-                        SkeletonVolumes(s, options_.volumes));
+    HM_ASSIGN_OR_RETURN(const std::vector<BodyVolume> body, SkeletonVolumes(s, options_.volumes));
     for (const BodyVolume& v : body) {
       CameraVolume c;
       c.a = camera_from_world * v.a;
@@ -592,10 +590,9 @@ StatusOr<Mask> DepthVolumeMasker::MakeMask(const Frame& frame,
       const double length2 = c.axis.squaredNorm();
       c.inv_length2 = length2 > 1e-12 ? 1.0 / length2 : 0.0;
       const double margin =
-          s.unseen_s > 0.0
-              ? std::min(options_.margin_m + options_.margin_growth_mps * s.unseen_s,
-                         std::max(options_.margin_m, options_.max_margin_m))
-              : options_.margin_m;
+          s.unseen_s > 0.0 ? std::min(options_.margin_m + options_.margin_growth_mps * s.unseen_s,
+                                      std::max(options_.margin_m, options_.max_margin_m))
+                           : options_.margin_m;
       c.radius_a = v.radius_a + margin;
       c.radius_b = v.radius_b + margin;
       const double r = std::max(c.radius_a, c.radius_b);
@@ -632,9 +629,8 @@ StatusOr<Mask> DepthVolumeMasker::MakeMask(const Frame& frame,
   const bool same = inside.width() == mask.width() && inside.height() == mask.height();
   if (same) return inside;
   for (int y = 0; y < mask.height(); ++y) {
-    const std::uint8_t* in_row =
-        inside.Row(std::min(inside.height() - 1,
-                            static_cast<int>((y + 0.5) * inside.height() / mask.height())));
+    const std::uint8_t* in_row = inside.Row(std::min(
+        inside.height() - 1, static_cast<int>((y + 0.5) * inside.height() / mask.height())));
     std::uint8_t* out = mask.Row(y);
     for (int x = 0; x < mask.width(); ++x) {
       out[x] = in_row[std::min(inside.width() - 1,

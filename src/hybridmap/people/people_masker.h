@@ -158,16 +158,16 @@ struct BodyVolume {
 /// whose keypoints are missing or scored below `min_score` left out. InvalidArgument when the
 /// skeleton's keypoints do not match its set.
 StatusOr<std::vector<BodyVolume>> SkeletonVolumes(const Skeleton& skeleton,
-                                                 const BoundingVolumeOptions& options);
+                                                  const BoundingVolumeOptions& options);
 
 /// The depth-volume masker (DepthVolumeMasker): the pixels whose depth, back-projected, lies
 /// inside a skeleton's bounding volumes (`volumes`, every radius grown by `margin_m`). Unlike
 /// the rendered volumes it leaves out what is seen behind or in front of a person (the wall
 /// behind a misplaced skeleton), and it finds a person's pixels wherever the depth puts them
 /// near the skeleton, whatever their colour. Where the frame's floor is known (Frame::floor_known:
-/// world z up, z = 0 the floor), points lower than `floor_clearance_m` are the floor, not feet. A frame without depth gets
-/// an empty mask. The depth image may be smaller than the colour image (the same camera,
-/// scaled, as DepopulateDepth assumes).
+/// world z up, z = 0 the floor), points lower than `floor_clearance_m` are the floor, not feet. A
+/// frame without depth gets an empty mask. The depth image may be smaller than the colour image
+/// (the same camera, scaled, as DepopulateDepth assumes).
 struct DepthVolumeOptions {
   BoundingVolumeOptions volumes;
   double margin_m = 0.15;

@@ -417,8 +417,8 @@ DepthScene BoardScene(int depth_width, int depth_height, double board_x = 0.0) {
   scene.board = Mask(120, 90, 0);
   auto cast = [&](const PinholeCamera& cam, int x, int y, bool* on_board) {
     const Eigen::Vector3d d = r * cam.Unproject(x, y, 1.0);  // world ray, camera z = 1
-    double t = 6.0 / d.y();                                   // the wall
-    if (d.z() < 0) t = std::min(t, -1.0 / d.z());             // the floor
+    double t = 6.0 / d.y();                                  // the wall
+    if (d.z() < 0) t = std::min(t, -1.0 / d.z());            // the floor
     const double tb = 3.0 / d.y();
     const Eigen::Vector3d pb = Eigen::Vector3d(0, 0, 1.0) + tb * d;
     *on_board = std::abs(pb.x() - board_x) < 0.25 && pb.z() > 0 && pb.z() < 1.75;
@@ -426,7 +426,8 @@ DepthScene BoardScene(int depth_width, int depth_height, double board_x = 0.0) {
   };
   bool on = false;
   for (int y = 0; y < depth_height; ++y)
-    for (int x = 0; x < depth_width; ++x) depth(x, y) = static_cast<float>(cast(f.depth_camera, x, y, &on));
+    for (int x = 0; x < depth_width; ++x)
+      depth(x, y) = static_cast<float>(cast(f.depth_camera, x, y, &on));
   for (int y = 0; y < 90; ++y) {
     for (int x = 0; x < 120; ++x) {
       cast(f.color_camera, x, y, &on);

@@ -358,10 +358,9 @@ std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double time
       for (Skeleton& s : tracker->Unseen(timestamp_s, mask_unseen_s)) {
         const std::optional<Eigen::Vector3d> root = SkeletonRoot(s);
         const bool found_again =
-            root.has_value() && std::any_of(frame_roots.begin(), frame_roots.end(),
-                                             [&](const Eigen::Vector3d& r) {
-                                               return (r - *root).norm() < gate;
-                                             });
+            root.has_value() &&
+            std::any_of(frame_roots.begin(), frame_roots.end(),
+                        [&](const Eigen::Vector3d& r) { return (r - *root).norm() < gate; });
         if (!found_again) to_mask->push_back(std::move(s));
       }
     }
