@@ -627,7 +627,7 @@ StatusOr<Mask> DepthVolumeMasker::MakeMask(const Frame& frame,
     }
   }
   const bool same = inside.width() == mask.width() && inside.height() == mask.height();
-  if (same) return inside;
+  if (same) return DilateMask(inside, options_.volumes.dilation_px);
   for (int y = 0; y < mask.height(); ++y) {
     const std::uint8_t* in_row = inside.Row(std::min(
         inside.height() - 1, static_cast<int>((y + 0.5) * inside.height() / mask.height())));
@@ -637,7 +637,7 @@ StatusOr<Mask> DepthVolumeMasker::MakeMask(const Frame& frame,
                                static_cast<int>((x + 0.5) * inside.width() / mask.width()))];
     }
   }
-  return mask;
+  return DilateMask(mask, options_.volumes.dilation_px);
 }
 
 namespace {

@@ -167,7 +167,8 @@ StatusOr<std::vector<BodyVolume>> SkeletonVolumes(const Skeleton& skeleton,
 /// near the skeleton, whatever their colour. Where the frame's floor is known (Frame::floor_known:
 /// world z up, z = 0 the floor), points lower than `floor_clearance_m` are the floor, not feet. A
 /// frame without depth gets an empty mask. The depth image may be smaller than the colour image
-/// (the same camera, scaled, as DepopulateDepth assumes).
+/// (the same camera, scaled, as DepopulateDepth assumes). `volumes.dilation_px` dilates the mask;
+/// `volumes.slices` is not used (nothing is rendered).
 struct DepthVolumeOptions {
   BoundingVolumeOptions volumes;
   double margin_m = 0.15;

@@ -492,6 +492,12 @@ TEST(DepthVolumeMaskerTest, MasksTheDepthInsideTheVolumesAndNotTheWallBehind) {
   auto away = masker.MakeMask(scene.frame, {StandingWorld(1.5, 3)});
   ASSERT_TRUE(away.ok());
   EXPECT_EQ(Count(*away), 0u);
+  // The volumes' dilation dilates the mask.
+  DepthVolumeOptions dilate;
+  dilate.volumes.dilation_px = 2;
+  auto dilated = DepthVolumeMasker(dilate).MakeMask(scene.frame, {StandingWorld(0, 3)});
+  ASSERT_TRUE(dilated.ok());
+  EXPECT_GT(Count(*dilated), Count(*mask));
   // Without the floor known the floor around the feet joins the mask.
   scene.frame.floor_known = false;
   auto with_floor = masker.MakeMask(scene.frame, {StandingWorld(0, 3)});
