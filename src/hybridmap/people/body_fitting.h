@@ -77,6 +77,12 @@ struct BodyFittingOptions {
 
   template <typename V>
   void Visit(V& v) {
+    VisitFitting(v);
+    v("plausibility", plausibility, "skeletons that get no body (implausible)");
+  }
+  /// Every field but `plausibility` (for users that fit every skeleton: the silhouette masker).
+  template <typename V>
+  void VisitFitting(V& v) {
     v("body_model", body_model, "MPFB2 folder or SMPL .npz (empty: data/body-model)");
     v("fit_shape", fit_shape, "fit the torso-length shape parameter");
     v("smpl_kappa", smpl_kappa, "SMPL: beta_2 per metre of torso length difference");
@@ -84,9 +90,17 @@ struct BodyFittingOptions {
     v("original_shoulder_chain", original_shoulder_chain,
       "reproduce the original system's shoulder rotations (comparison only)");
     v("min_score", min_score, "keypoints scored below this are missing");
-    v("plausibility", plausibility, "skeletons that get no body (implausible)");
   }
   Status Validate() const;
+};
+
+/// A config section of the BodyFittingOptions fields but `plausibility`.
+struct BodyFittingSelection {
+  BodyFittingOptions* options;
+  template <typename V>
+  void Visit(V& v) {
+    options->VisitFitting(v);
+  }
 };
 
 /// The body model used when BodyFittingOptions::body_model is empty: data/body-model of the

@@ -16,9 +16,12 @@ struct BodySilhouetteOptions {
   /// Square dilation of the mask, in pixels (0: none).
   int dilation_px = 0;
 
+  /// The masker fits every skeleton it is given (a person is masked whether or not the body
+  /// would be drawn), so `fitting.plausibility` is not a key of its section.
   template <typename V>
   void Visit(V& v) {
-    v("fitting", fitting, "body model and fitting");
+    BodyFittingSelection fit{&fitting};
+    v("fitting", fit, "body model and fitting");
     v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
   }
   Status Validate() const;

@@ -4,6 +4,7 @@
 
 #include <set>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/people/masker_options.h"
 #include "hybridmap/people/segmentation_masker.h"
 
@@ -125,6 +126,12 @@ TEST(PeopleMaskerFactoryTest, TypesUnionsAndDilation) {
   options.refine_keep = "depth_volumes";
   options.depth_volumes.floor_clearance_m = 1;
   EXPECT_NE(options.Validate().message().find("floor_clearance_m"), std::string::npos);
+  options = PeopleMaskerOptions();
+  // The silhouettes fit every skeleton: their fitting section has no plausibility keys.
+  EXPECT_TRUE(config::ApplyOverride("body_silhouettes.fitting.fit_shape=false", &options).ok());
+  EXPECT_FALSE(options.body_silhouettes.fitting.fit_shape);
+  EXPECT_FALSE(
+      config::ApplyOverride("body_silhouettes.fitting.plausibility.enabled=false", &options).ok());
   options = PeopleMaskerOptions();
 
   // A union of bounding volumes with themselves is the same mask; dilation grows it, and equals
