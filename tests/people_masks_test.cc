@@ -37,6 +37,7 @@
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/people/masker_options.h"
+#include "hybridmap/people/masker_variants.h"
 #include "hybridmap/people/model_testing.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/people/tracker.h"
@@ -72,26 +73,8 @@ struct TableVariant {
   bool checked = false;
 };
 
-// Body-sized bounding volumes (about the synthetic people's limb radii; the hands, feet and
-// head a little short): too tight alone, but a good fallback for the segmentation.
-const std::vector<std::string> kBodyVolumes{
-    "bounding_volumes.forearm_radius_m=0.07",    "bounding_volumes.forearm_stretch=1.4",
-    "bounding_volumes.upper_arm_radius_m=0.08",  "bounding_volumes.upper_arm_stretch=1.1",
-    "bounding_volumes.thigh_base_radius_m=0.12", "bounding_volumes.thigh_top_radius_m=0.09",
-    "bounding_volumes.thigh_stretch=1.1",        "bounding_volumes.shin_radius_m=0.08",
-    "bounding_volumes.shin_stretch=1.2",         "bounding_volumes.torso_radius_m=0.2",
-    "bounding_volumes.head_radius_factor=0.6"};
-
-// Volumes a third of the way from the body-sized ones to the original's: loose enough to cover
-// what the segmentation and the silhouettes miss, tight enough for GrabCut to trim (chosen on
-// the tuning sequences of docs/evaluation.md).
-const std::vector<std::string> kMiddleVolumes{
-    "bounding_volumes.forearm_radius_m=0.113",    "bounding_volumes.forearm_stretch=1.928",
-    "bounding_volumes.upper_arm_radius_m=0.120",  "bounding_volumes.upper_arm_stretch=1.232",
-    "bounding_volumes.thigh_base_radius_m=0.146", "bounding_volumes.thigh_top_radius_m=0.110",
-    "bounding_volumes.thigh_stretch=1.149",       "bounding_volumes.shin_radius_m=0.103",
-    "bounding_volumes.shin_stretch=1.299",        "bounding_volumes.torso_radius_m=0.266",
-    "bounding_volumes.head_radius_factor=0.815"};
+const std::vector<std::string> kBodyVolumes = people::BodySizedVolumes();
+const std::vector<std::string> kMiddleVolumes = people::MiddleVolumes();
 
 std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());

@@ -12,6 +12,7 @@
 #include "hybridmap/core/config.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/people/masker_options.h"
+#include "hybridmap/people/masker_variants.h"
 #include "hybridmap/people/model_testing.h"
 
 namespace hybridmap::people {
@@ -54,7 +55,7 @@ StatusOr<std::pair<Frame, std::vector<Skeleton>>> TestFrame() {
   return NotFoundError("frame-000016.jpg is not in " + (kData / "people.json").string());
 }
 
-void BM_Masker(benchmark::State& state, const char* overrides) {
+void BM_Masker(benchmark::State& state, const std::string& overrides) {
   PeopleMaskerOptions options;
   std::istringstream in(overrides);
   for (std::string o; in >> o;) {
@@ -111,14 +112,9 @@ HM_MASKER_BENCHMARK(blazepose_body_silhouette_fallback,
 // The best of docs/evaluation.md: BlazePose and selfie crops, the selfie on the whole frame, and
 // body-sized volumes, volume by volume, for the limbs and people they miss.
 HM_MASKER_BENCHMARK(
-    best_union,
-    "type=union union_fallback_share=0.2 segmentation.model=blazepose+selfie "
-    "segmentation.full_frame=true bounding_volumes.forearm_radius_m=0.07 "
-    "bounding_volumes.forearm_stretch=1.4 bounding_volumes.upper_arm_radius_m=0.08 "
-    "bounding_volumes.upper_arm_stretch=1.1 bounding_volumes.thigh_base_radius_m=0.12 "
-    "bounding_volumes.thigh_top_radius_m=0.09 bounding_volumes.thigh_stretch=1.1 "
-    "bounding_volumes.shin_radius_m=0.08 bounding_volumes.shin_stretch=1.2 "
-    "bounding_volumes.torso_radius_m=0.2 bounding_volumes.head_radius_factor=0.6");
+    best_union, JoinOverrides("type=union union_fallback_share=0.2 "
+                              "segmentation.model=blazepose+selfie segmentation.full_frame=true",
+                              BodySizedVolumes()));
 // GrabCut refinement (docs/evaluation.md): the crops, the whole frame and the body silhouettes
 // ORed, refined by one GrabCut iteration; and the same with the middle-sized volumes ORed in.
 HM_MASKER_BENCHMARK(union_silhouettes_grabcut,
@@ -127,14 +123,11 @@ HM_MASKER_BENCHMARK(union_silhouettes_grabcut,
                     "refine=grabcut refine_iterations=1");
 HM_MASKER_BENCHMARK(
     union_silhouettes_volumes_grabcut,
-    "type=union union_of=segmentation,body_silhouettes,bounding_volumes "
-    "segmentation.model=blazepose+selfie segmentation.full_frame=true refine=grabcut "
-    "refine_iterations=1 bounding_volumes.forearm_radius_m=0.113 "
-    "bounding_volumes.forearm_stretch=1.928 bounding_volumes.upper_arm_radius_m=0.120 "
-    "bounding_volumes.upper_arm_stretch=1.232 bounding_volumes.thigh_base_radius_m=0.146 "
-    "bounding_volumes.thigh_top_radius_m=0.110 bounding_volumes.thigh_stretch=1.149 "
-    "bounding_volumes.shin_radius_m=0.103 bounding_volumes.shin_stretch=1.299 "
-    "bounding_volumes.torso_radius_m=0.266 bounding_volumes.head_radius_factor=0.815");
+    JoinOverrides("type=union union_of=segmentation,body_silhouettes,bounding_volumes "
+                  "segmentation.model=blazepose+selfie segmentation.full_frame=true "
+                  "refine=grabcut refine_iterations=1",
+                  MiddleVolumes()));
+
 // The depth inside the original's volumes (margin 0.15 m), alone and kept as sure foreground
 // by GrabCut on the selfie crops and whole frame (the best of docs/evaluation.md with depth).
 HM_MASKER_BENCHMARK(depth_volumes, "type=depth_volumes");
