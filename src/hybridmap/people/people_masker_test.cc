@@ -445,24 +445,11 @@ DepthScene BoardScene(int depth_width, int depth_height, double board_x = 0.0) {
   return scene;
 }
 
+// Standing(x) turned upright in a world with z up: 3 m ahead becomes world y = `y`, the ankles
+// 8 cm above the floor.
 Skeleton StandingWorld(double x, double y) {
-  Skeleton s;
-  s.keypoint_set = KeypointSetId::kCoco17;
-  s.points_world.assign(17, Eigen::Vector3d(x, y, 1.6));
-  auto set = [&](int i, double dx, double z) { s.points_world[i] = Eigen::Vector3d(x + dx, y, z); };
-  set(coco17::kLeftShoulder, 0.2, 1.45);
-  set(coco17::kRightShoulder, -0.2, 1.45);
-  set(coco17::kLeftElbow, 0.25, 1.15);
-  set(coco17::kRightElbow, -0.25, 1.15);
-  set(coco17::kLeftWrist, 0.25, 0.9);
-  set(coco17::kRightWrist, -0.25, 0.9);
-  set(coco17::kLeftHip, 0.12, 0.95);
-  set(coco17::kRightHip, -0.12, 0.95);
-  set(coco17::kLeftKnee, 0.12, 0.5);
-  set(coco17::kRightKnee, -0.12, 0.5);
-  set(coco17::kLeftAnkle, 0.12, 0.08);
-  set(coco17::kRightAnkle, -0.12, 0.08);
-  s.scores.assign(17, 1.0f);
+  Skeleton s = Standing(x);
+  for (Eigen::Vector3d& p : s.points_world) p = Eigen::Vector3d(p.x(), y + p.z() - 3, 0.93 - p.y());
   return s;
 }
 

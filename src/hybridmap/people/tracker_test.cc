@@ -186,15 +186,17 @@ TEST(SkeletonTrackerTest, UnseenPeopleAreWhereTheirTrackExpectsThem) {
   EXPECT_EQ(tracker.Unseen(1.2, 1.5).size(), 1u);
 }
 
+// A detected person of height 1.7 m placed at `root`.
+DetectedPerson Found(const Eigen::Vector3d& root, bool mask_only) {
+  DetectedPerson p;
+  p.world = Body(root, 1.7);
+  p.mask_only = mask_only;
+  return p;
+}
+
 TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
   SkeletonTracker tracker;
-  auto person = [](const Eigen::Vector3d& root, bool mask_only) {
-    DetectedPerson p;
-    p.world = Body(root, 1.7);
-    p.mask_only = mask_only;
-    return p;
-  };
-  std::vector<DetectedPerson> found = {person({0, 0, 0.9}, false), person({2, 0, 0.9}, false)};
+  std::vector<DetectedPerson> found = {Found({0, 0, 0.9}, false), Found({2, 0, 0.9}, false)};
   found.push_back(DetectedPerson{});  // not placed in the world: neither published nor masked
   std::vector<Skeleton> to_mask;
   std::vector<Skeleton> published =
@@ -202,7 +204,7 @@ TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
   EXPECT_EQ(published.size(), 2u);
   EXPECT_EQ(to_mask.size(), 2u);
   // Next frame: the first person seen, the second lost, a third only at a mask-only score.
-  found = {person({0.05, 0, 0.9}, false), person({-2, 1, 0.9}, true)};
+  found = {Found({0.05, 0, 0.9}, false), Found({-2, 1, 0.9}, true)};
   published =
       TrackPeople(std::move(found), 0.1, Eigen::Vector3d(0, -3, 1.5), 1.0, &tracker, &to_mask);
   ASSERT_EQ(published.size(), 1u);
@@ -214,10 +216,10 @@ TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
   EXPECT_EQ(to_mask[2].track_id, 1);
   EXPECT_NEAR(SkeletonRoot(to_mask[2])->x(), 2.0, 1e-9);
   // Without mask_unseen_s the lost one is not masked; without to_mask only publishing.
-  found = {person({0.1, 0, 0.9}, false)};
+  found = {Found({0.1, 0, 0.9}, false)};
   TrackPeople(std::move(found), 0.2, Eigen::Vector3d(0, -3, 1.5), 0.0, &tracker, &to_mask);
   EXPECT_EQ(to_mask.size(), 1u);
-  found = {person({0.15, 0, 0.9}, false), person({-2, 1, 0.9}, true)};
+  found = {Found({0.15, 0, 0.9}, false), Found({-2, 1, 0.9}, true)};
   published =
       TrackPeople(std::move(found), 0.3, Eigen::Vector3d(0, -3, 1.5), 1.0, &tracker, nullptr);
   EXPECT_EQ(published.size(), 1u);
@@ -225,24 +227,18 @@ TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
 
 TEST(SkeletonTrackerTest, ALostTrackFoundAgainNearbyIsMaskedOnce) {
   SkeletonTracker tracker;
-  auto person = [](const Eigen::Vector3d& root, bool mask_only) {
-    DetectedPerson p;
-    p.world = Body(root, 1.7);
-    p.mask_only = mask_only;
-    return p;
-  };
   std::vector<Skeleton> to_mask;
-  std::vector<DetectedPerson> found = {person({0, 0, 0.9}, false), person({3, 0, 0.9}, false)};
+  std::vector<DetectedPerson> found = {Found({0, 0, 0.9}, false), Found({3, 0, 0.9}, false)};
   TrackPeople(std::move(found), 0.0, Eigen::Vector3d(0, -3, 1.5), 2.0, &tracker, &to_mask);
   // Both lost: the first comes back 0.4 m away at a mask-only score (inside the 0.6 m gate),
   // so its track is not masked as well; the second is nowhere near anyone and is.
-  found = {person({0.4, 0, 0.9}, true)};
+  found = {Found({0.4, 0, 0.9}, true)};
   TrackPeople(std::move(found), 0.1, Eigen::Vector3d(0, -3, 1.5), 2.0, &tracker, &to_mask);
   ASSERT_EQ(to_mask.size(), 2u);
   EXPECT_EQ(to_mask[0].track_id, -1);
   EXPECT_EQ(to_mask[1].track_id, 1);
   // Farther than the gate: a different person, both masked.
-  found = {person({0.8, 0, 0.9}, true)};
+  found = {Found({0.8, 0, 0.9}, true)};
   TrackPeople(std::move(found), 0.2, Eigen::Vector3d(0, -3, 1.5), 2.0, &tracker, &to_mask);
   EXPECT_EQ(to_mask.size(), 3u);
 }
