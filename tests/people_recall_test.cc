@@ -10,7 +10,9 @@
 // HYBRIDMAP_RECALL_SEQUENCES=dir1:dir2 scores other `hybridmap sim` sequences instead, and
 // HYBRIDMAP_RECALL_VERBOSE=1 prints every missed person (size, cut by the border, occluded),
 // HYBRIDMAP_RECALL_ZOOM=N adds a run with N x N zoom windows, HYBRIDMAP_RECALL_MIN_SCORE the
-// person detector's threshold.
+// person detector's threshold, HYBRIDMAP_RECALL_DETECTION="key=value ..." sets keys of
+// people::SkeletonDetectorOptions (e.g. movenet.input_fill=0.8). The people scored are the
+// ones the detector publishes (not MoveNet's mask-only ones).
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -24,6 +26,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/people/skeleton_detector.h"
@@ -207,6 +210,15 @@ class PeopleRecallTest : public ::testing::Test {
     options.threads = 2;
     options.proposals = proposals;
     options.blazepose_detector.zoom_tiles = zoom_tiles;
+    if (const char* env = std::getenv("HYBRIDMAP_RECALL_DETECTION")) {
+      std::istringstream in(env);
+      for (std::string o; in >> o;) {
+        const Status st = config::ApplyOverride(o, &options);
+        EXPECT_TRUE(st.ok()) << st.ToString();
+      }
+    }
+    // The people the detector publishes: not MoveNet's low-scoring mask-only ones.
+    options.mask_min_person_score = options.movenet.min_person_score;
     if (const char* v = std::getenv("HYBRIDMAP_RECALL_MIN_SCORE")) {
       options.blazepose_detector.min_score = std::atof(v);
     }

@@ -26,10 +26,14 @@ Status MoveNetOptions::Validate() const {
     return InvalidArgumentError("min_person_score must be in [0, 1], got " +
                                 std::to_string(min_person_score));
   }
+  if (!(input_fill >= 0.3 && input_fill <= 1.0)) {
+    return InvalidArgumentError("input_fill must be in [0.3, 1], got " +
+                                std::to_string(input_fill));
+  }
   return Status::Ok();
 }
 
-Letterbox Letterbox::For(int image_width, int image_height, int long_side_px) {
+Letterbox Letterbox::For(int image_width, int image_height, int long_side_px, double fill) {
   Letterbox lb;
   const double scale = static_cast<double>(long_side_px) / std::max(image_width, image_height);
   lb.resized_width =
@@ -38,6 +42,10 @@ Letterbox Letterbox::For(int image_width, int image_height, int long_side_px) {
       std::clamp(static_cast<int>(std::lround(image_height * scale)), 1, long_side_px);
   lb.input_width = RoundUp32(lb.resized_width);
   lb.input_height = RoundUp32(lb.resized_height);
+  if (fill < 1.0) {
+    lb.resized_width = std::max(1, static_cast<int>(std::lround(lb.resized_width * fill)));
+    lb.resized_height = std::max(1, static_cast<int>(std::lround(lb.resized_height * fill)));
+  }
   lb.offset_x = (lb.input_width - lb.resized_width) / 2;
   lb.offset_y = (lb.input_height - lb.resized_height) / 2;
   return lb;
@@ -111,7 +119,8 @@ StatusOr<const OnnxModel*> MoveNetMultiPose::ModelFor(int input_width, int input
 
 StatusOr<std::vector<Skeleton2d>> MoveNetMultiPose::Detect(const ColorImage& image) const {
   if (image.empty()) return InvalidArgumentError("MoveNet: empty image");
-  const Letterbox lb = Letterbox::For(image.width(), image.height(), options_.input_long_side_px);
+  const Letterbox lb = Letterbox::For(image.width(), image.height(), options_.input_long_side_px,
+                                      options_.input_fill);
   HM_ASSIGN_OR_RETURN(const OnnxModel* model, ModelFor(lb.input_width, lb.input_height));
   const std::vector<std::int32_t> input = LetterboxRgbInt32(image, lb);
   const InputView view{TensorType::kInt32, input.data(), {1, lb.input_height, lb.input_width, 3}};

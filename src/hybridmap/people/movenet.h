@@ -23,11 +23,16 @@ struct MoveNetOptions {
   int input_long_side_px = 256;
   /// People below this score are dropped.
   double min_person_score = 0.15;
+  /// The image fills this share of the network input's width and height, centred, the rest
+  /// black (1: all of it): below 1 close people look smaller, as the network saw them in
+  /// training, and far ones smaller still (docs/evaluation.md, "Person proposals").
+  double input_fill = 1.0;
 
   template <typename V>
   void Visit(V& v) {
     v("input_long_side_px", input_long_side_px, "network input long side (px, multiple of 32)");
     v("min_person_score", min_person_score, "people scoring below are dropped (0-1)");
+    v("input_fill", input_fill, "share of the network input the image fills, centred (0.3-1)");
   }
   Status Validate() const;
 };
@@ -39,8 +44,9 @@ struct Letterbox {
   int resized_width = 0, resized_height = 0;
   int offset_x = 0, offset_y = 0;
 
-  /// The letterbox of an image of this size for a network whose long side is long_side_px.
-  static Letterbox For(int image_width, int image_height, int long_side_px);
+  /// The letterbox of an image of this size for a network whose long side is long_side_px, the
+  /// image filling `fill` of the input's width and height (centred).
+  static Letterbox For(int image_width, int image_height, int long_side_px, double fill = 1.0);
   /// Input coordinates (continuous: input pixel i covers [i, i + 1)) to image pixels (OpenCV
   /// convention, pixel centres at integers).
   Eigen::Vector2d ToImage(const Eigen::Vector2d& input, int image_width, int image_height) const {

@@ -111,6 +111,24 @@ TEST(LetterboxTest, LongSideAndMultiplesOf32) {
   EXPECT_NEAR(back.y(), 50.0, 1e-9);
 }
 
+TEST(LetterboxTest, AnImageFillingPartOfTheInput) {
+  // movenet.input_fill = 0.5: the same input, the image half its size in the middle.
+  const Letterbox lb = Letterbox::For(640, 480, 256, 0.5);
+  EXPECT_EQ(lb.input_width, 256);
+  EXPECT_EQ(lb.input_height, 192);
+  EXPECT_EQ(lb.resized_width, 128);
+  EXPECT_EQ(lb.resized_height, 96);
+  EXPECT_EQ(lb.offset_x, 64);
+  EXPECT_EQ(lb.offset_y, 48);
+  const Eigen::Vector2d back =
+      lb.ToImage({64 + (100 + 0.5) * 0.2, 48 + (50 + 0.5) * 0.2}, 640, 480);
+  EXPECT_NEAR(back.x(), 100.0, 1e-9);
+  EXPECT_NEAR(back.y(), 50.0, 1e-9);
+  MoveNetOptions options;
+  options.input_fill = 0.2;
+  EXPECT_NE(options.Validate().message().find("input_fill"), std::string::npos);
+}
+
 TEST(LetterboxTest, CopiesPixelsAndBlackBorders) {
   ColorImage image(64, 32, Rgb8{10, 20, 30});
   const Letterbox lb = Letterbox::For(64, 32, 64);
