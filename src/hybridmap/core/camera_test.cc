@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "hybridmap/core/image.h"
+
 namespace hybridmap {
 namespace {
 
@@ -38,6 +40,17 @@ TEST(PinholeCameraTest, ValidateNamesTheProblem) {
   c = Cam();
   c.width = 0;
   EXPECT_FALSE(c.Validate().ok());
+}
+
+// Resampling between the same view at two sizes (a depth image half the colour image's size).
+TEST(NearestIndexTest, PixelCentresMapToThePixelHoldingThem) {
+  EXPECT_EQ(NearestIndex(0, 640, 320), 0);
+  EXPECT_EQ(NearestIndex(1, 640, 320), 0);
+  EXPECT_EQ(NearestIndex(2, 640, 320), 1);
+  EXPECT_EQ(NearestIndex(639, 640, 320), 319);
+  EXPECT_EQ(NearestIndex(0, 320, 640), 1);    // centre 0.5 of 320 -> 1.0 of 640
+  EXPECT_EQ(NearestIndex(319, 320, 640), 639);
+  EXPECT_EQ(NearestIndex(5, 10, 10), 5);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 /// DepthImage: float metres, 0 = invalid (never NaN). ColorImage: 8-bit RGB (not BGR).
 /// Mask: 8-bit, 0 or 255.
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -52,6 +53,12 @@ using ColorImage = Image<Rgb8>;
 using Mask = Image<std::uint8_t>;
 
 inline constexpr std::uint8_t kMaskOn = 255;
+
+/// Nearest-neighbour resampling between two images of the same view: the index, in an axis of
+/// `to_size` pixels, of the pixel holding the centre of pixel `i` of an axis of `from_size`.
+inline int NearestIndex(int i, int from_size, int to_size) {
+  return std::clamp(static_cast<int>((i + 0.5) * to_size / from_size), 0, to_size - 1);
+}
 
 /// Number of pixels with a valid (non-zero) depth.
 inline size_t CountValid(const DepthImage& depth) {

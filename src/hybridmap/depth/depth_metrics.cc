@@ -18,13 +18,8 @@ DepthMetricsAccumulator::Sums DepthMetricsAccumulator::Accumulate(
         g = ground_truth(x, y);
       } else {
         // Nearest ground-truth pixel to this pixel's centre (pixel centres at integers).
-        const int gx =
-            std::clamp(static_cast<int>(std::floor((x + 0.5) * ground_truth.width() / w)), 0,
-                       ground_truth.width() - 1);
-        const int gy =
-            std::clamp(static_cast<int>(std::floor((y + 0.5) * ground_truth.height() / h)), 0,
-                       ground_truth.height() - 1);
-        g = ground_truth(gx, gy);
+        g = ground_truth(NearestIndex(x, w, ground_truth.width()),
+                         NearestIndex(y, h, ground_truth.height()));
       }
       if (!(g >= options_.min_depth_m && g <= options_.max_depth_m)) continue;
       ++s.gt;

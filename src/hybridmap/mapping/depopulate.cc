@@ -11,15 +11,11 @@ StatusOr<size_t> DepopulateDepth(const Mask& mask, DepthImage* depth) {
   const bool same = mask.width() == depth->width() && mask.height() == depth->height();
   size_t removed = 0;
   for (int y = 0; y < depth->height(); ++y) {
-    const int my = same ? y
-                        : std::min(mask.height() - 1,
-                                   static_cast<int>((y + 0.5) * mask.height() / depth->height()));
+    const int my = same ? y : NearestIndex(y, depth->height(), mask.height());
     float* row = depth->Row(y);
     const std::uint8_t* mrow = mask.Row(my);
     for (int x = 0; x < depth->width(); ++x) {
-      const int mx = same ? x
-                          : std::min(mask.width() - 1,
-                                     static_cast<int>((x + 0.5) * mask.width() / depth->width()));
+      const int mx = same ? x : NearestIndex(x, depth->width(), mask.width());
       if (mrow[mx] != 0 && row[x] > 0.0f) {
         row[x] = 0.0f;
         ++removed;

@@ -629,12 +629,10 @@ StatusOr<Mask> DepthVolumeMasker::MakeMask(const Frame& frame,
   const bool same = inside.width() == mask.width() && inside.height() == mask.height();
   if (same) return DilateMask(inside, options_.volumes.dilation_px);
   for (int y = 0; y < mask.height(); ++y) {
-    const std::uint8_t* in_row = inside.Row(std::min(
-        inside.height() - 1, static_cast<int>((y + 0.5) * inside.height() / mask.height())));
+    const std::uint8_t* in_row = inside.Row(NearestIndex(y, mask.height(), inside.height()));
     std::uint8_t* out = mask.Row(y);
     for (int x = 0; x < mask.width(); ++x) {
-      out[x] = in_row[std::min(inside.width() - 1,
-                               static_cast<int>((x + 0.5) * inside.width() / mask.width()))];
+      out[x] = in_row[NearestIndex(x, mask.width(), inside.width())];
     }
   }
   return DilateMask(mask, options_.volumes.dilation_px);
