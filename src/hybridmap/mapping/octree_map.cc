@@ -79,6 +79,12 @@ int OctreeMap::Occupancy(const Eigen::Vector3d& p) const {
   return tree_->isNodeOccupied(node) ? 1 : 0;
 }
 
+std::optional<float> OctreeMap::LogOdds(const Eigen::Vector3d& p) const {
+  const octomap::OcTreeNode* node = tree_->search(p.x(), p.y(), p.z());
+  if (node == nullptr) return std::nullopt;
+  return node->getLogOdds();
+}
+
 Status OctreeMap::Save(const std::filesystem::path& directory) {
   HM_RETURN_IF_ERROR(WriteOctreeBt((directory / "octree.bt").string(), *tree_));
   return WriteOctreeOt((directory / "octree.ot").string(), *tree_);

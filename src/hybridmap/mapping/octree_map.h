@@ -3,6 +3,7 @@
 /// centre that marks the cells along it free and the end cell occupied.
 
 #include <memory>
+#include <optional>
 
 #include "hybridmap/mapping/static_map.h"
 
@@ -58,6 +59,10 @@ class OctreeMap final : public StaticMap {
   const octomap::OcTree& tree() const { return *tree_; }
   /// Occupancy of the leaf at p_world: +1 occupied, 0 free, -1 unknown.
   int Occupancy(const Eigen::Vector3d& p_world) const;
+  /// The occupancy log-odds of the leaf at p_world (> 0 occupied-leaning, OctoMap's clamping
+  /// keeps it in [-2, 3.5]); nullopt where nothing was seen.
+  std::optional<float> LogOdds(const Eigen::Vector3d& p_world) const;
+  double resolution_m() const { return options_.resolution_m; }
 
  private:
   OctreeOptions options_;

@@ -1,0 +1,189 @@
+#include "hybridmap/mapping/free_space.h"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "hybridmap/mapping/analytic_scene_testing.h"
+
+namespace hybridmap {
+namespace {
+
+const PinholeCamera kCamera{160, 120, 140.0, 140.0, 79.5, 59.5};
+
+/// A 4 x 3 x 2.45 m room (walls in the middle of 5 cm leaves), the static `scene`, fused into an
+/// octree from the middle (8 headings) and from two corners.
+std::unique_ptr<OctreeMap> FuseRoom(const testing::AnalyticScene& scene) {
+  auto map = std::make_unique<OctreeMap>(OctreeOptions{});
+  const std::vector<Eigen::Vector3d> eyes = {
+      {0.0, 0.0, 1.2}, {-1.2, -0.8, 1.0}, {-1.2, 0.8, 1.4}, {0.5, 0.9, 1.1}};
+  for (const Eigen::Vector3d& eye : eyes) {
+    for (int i = 0; i < 8; ++i) {
+      const double yaw = 2 * M_PI * i / 8;
+      const Rigid3d pose =
+          testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), -0.3 * (i % 2)));
+      const DepthImage depth = scene.Render(kCamera, pose);
+      MapInput in;
+      in.depth = &depth;
+      in.depth_camera = kCamera;
+      in.world_from_camera = pose;
+      EXPECT_TRUE(map->Integrate(in).ok());
+    }
+  }
+  return map;
+}
+
+testing::AnalyticScene Room() {
+  testing::AnalyticScene scene;
+  scene.has_room = true;
+  scene.room = {Eigen::Vector3d(-1.975, -1.475, 0.025), Eigen::Vector3d(2.025, 1.525, 2.475)};
+  return scene;
+}
+
+struct Scored {
+  int person = 0, found = 0, wrong = 0;
+  double coverage() const { return person > 0 ? static_cast<double>(found) / person : 0.0; }
+};
+
+/// The mask against the pixels where `populated` is nearer than `empty` (the person's).
+Scored Score(const Mask& mask, const DepthImage& populated, const DepthImage& empty) {
+  Scored s;
+  for (int y = 0; y < mask.height(); ++y) {
+    for (int x = 0; x < mask.width(); ++x) {
+      const int dx = NearestIndex(x, mask.width(), populated.width());
+      const int dy = NearestIndex(y, mask.height(), populated.height());
+      const bool person = populated(dx, dy) + 1e-3f < empty(dx, dy);
+      s.person += person;
+      s.found += person && mask(x, y) != 0;
+      s.wrong += !person && mask(x, y) != 0;
+    }
+  }
+  return s;
+}
+
+TEST(FreeSpaceTest, APersonInSpaceSeenFreeIsFoundTheRoomIsNot) {
+  testing::AnalyticScene scene = Room();
+  const std::unique_ptr<OctreeMap> map = FuseRoom(scene);
+  const Rigid3d pose =
+      testing::LookAt(Eigen::Vector3d(-0.6, -0.2, 1.3), Eigen::Vector3d(1.0, 0.3, 0.9));
+  const DepthImage empty = scene.Render(kCamera, pose);
+  FreeSpaceOptions options;
+  // The room alone, from a new viewpoint: walls, floor (seen obliquely) and ceiling.
+  const Mask none = FreeSpaceMask(*map, empty, kCamera, pose, options, 160, 120);
+  EXPECT_EQ(Score(none, empty, empty).wrong, 0);
+  scene.spheres.push_back({Eigen::Vector3d(1.0, 0.3, 0.9), 0.3});  // someone walked in
+  const DepthImage populated = scene.Render(kCamera, pose);
+  const Scored s =
+      Score(FreeSpaceMask(*map, populated, kCamera, pose, options, 160, 120), populated, empty);
+  ASSERT_GT(s.person, 1000);
+  EXPECT_GE(s.coverage(), 0.95);
+  EXPECT_LE(s.wrong, s.person / 100);
+  // OctoMap clamps at -2: no space is that free.
+  options.max_log_odds = -2.5;
+  EXPECT_EQ(
+      Score(FreeSpaceMask(*map, populated, kCamera, pose, options, 160, 120), populated, empty)
+          .found,
+      0);
+}
+
+TEST(FreeSpaceTest, StaticThingsSeenFromTheStartAreNotFree) {
+  testing::AnalyticScene scene = Room();
+  scene.boxes.push_back({Eigen::Vector3d(0.8, -0.3, 0.025), Eigen::Vector3d(1.3, 0.3, 0.75)});
+  scene.spheres.push_back({Eigen::Vector3d(-0.8, 0.7, 1.6), 0.25});
+  const std::unique_ptr<OctreeMap> map = FuseRoom(scene);
+  for (const Eigen::Vector3d& target :
+       {Eigen::Vector3d(1.0, 0.0, 0.5), Eigen::Vector3d(-0.8, 0.7, 1.6)}) {
+    const Rigid3d pose = testing::LookAt(Eigen::Vector3d(0.1, -0.9, 1.5), target);
+    const DepthImage depth = scene.Render(kCamera, pose);
+    const Mask mask = FreeSpaceMask(*map, depth, kCamera, pose, FreeSpaceOptions{}, 160, 120);
+    EXPECT_EQ(Score(mask, depth, depth).wrong, 0) << target.transpose();
+  }
+}
+
+TEST(FreeSpaceTest, UnseenSpaceIsNotFree) {
+  testing::AnalyticScene scene = Room();
+  const OctreeMap empty_map{OctreeOptions{}};  // nothing fused yet
+  scene.spheres.push_back({Eigen::Vector3d(1.0, 0.3, 0.9), 0.3});
+  const Rigid3d pose =
+      testing::LookAt(Eigen::Vector3d(-0.6, -0.2, 1.3), Eigen::Vector3d(1.0, 0.3, 0.9));
+  const DepthImage depth = scene.Render(kCamera, pose);
+  const Mask mask = FreeSpaceMask(empty_map, depth, kCamera, pose, FreeSpaceOptions{}, 160, 120);
+  EXPECT_EQ(Score(mask, depth, depth).wrong, 0);
+}
+
+TEST(FreeSpaceTest, GrowthReachesThePartsWhereTheMapHasNotLooked) {
+  testing::AnalyticScene scene = Room();
+  // Fused from one view only (looking along +x, 60 degrees wide): the rest is unknown.
+  OctreeMap map{OctreeOptions{}};
+  const Eigen::Vector3d eye(-1.5, 0.0, 1.2);
+  const Rigid3d fused = testing::LookAt(eye, eye + Eigen::Vector3d::UnitX());
+  const DepthImage fused_depth = scene.Render(kCamera, fused);
+  MapInput in;
+  in.depth = &fused_depth;
+  in.depth_camera = kCamera;
+  in.world_from_camera = fused;
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(map.Integrate(in).ok());
+  // Someone on the lower edge of that view (2 m ahead it sees down to z = 0.35), seen from
+  // another place.
+  const Eigen::Vector3d centre(0.5, 0.0, 0.45);
+  const Rigid3d pose = testing::LookAt(Eigen::Vector3d(-0.5, -1.0, 0.9), centre);
+  const DepthImage empty = scene.Render(kCamera, pose);
+  scene.spheres.push_back({centre, 0.3});
+  const DepthImage populated = scene.Render(kCamera, pose);
+  FreeSpaceOptions options;
+  options.grow_m = 0.0;
+  const Scored alone =
+      Score(FreeSpaceMask(map, populated, kCamera, pose, options, 160, 120), populated, empty);
+  options.grow_m = 1.0;
+  const Scored grown =
+      Score(FreeSpaceMask(map, populated, kCamera, pose, options, 160, 120), populated, empty);
+  EXPECT_GT(alone.found, alone.person / 10) << "the part in the space seen free";
+  EXPECT_LT(alone.coverage(), 0.8);
+  EXPECT_GE(grown.coverage(), 0.95);
+  EXPECT_LE(grown.wrong, grown.person / 50) << "the growth stays on the person";
+}
+
+TEST(FreeSpaceTest, TheMaskHasTheColourImageSize) {
+  testing::AnalyticScene scene = Room();
+  const std::unique_ptr<OctreeMap> map = FuseRoom(scene);
+  const Rigid3d pose =
+      testing::LookAt(Eigen::Vector3d(-0.6, -0.2, 1.3), Eigen::Vector3d(1.0, 0.3, 0.9));
+  const DepthImage empty = scene.Render(kCamera, pose);
+  scene.spheres.push_back({Eigen::Vector3d(1.0, 0.3, 0.9), 0.3});
+  const DepthImage populated = scene.Render(kCamera, pose);
+  Mask mask(320, 240, 0);
+  FreeSpaceOptions options;
+  EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask), 0u) << "off";
+  options.enabled = true;
+  EXPECT_EQ(AddFreeSpace(nullptr, populated, kCamera, pose, options, &mask), 0u) << "no map";
+  const size_t added = AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask);
+  const Scored s = Score(mask, populated, empty);
+  EXPECT_EQ(added, static_cast<size_t>(s.found + s.wrong));
+  EXPECT_GE(s.coverage(), 0.95);
+  EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask), 0u) << "already on";
+}
+
+TEST(FreeSpaceTest, InvalidOptionsNameTheKey) {
+  const auto message = [](auto change) {
+    FreeSpaceOptions o;
+    change(o);
+    return o.Validate().message();
+  };
+  EXPECT_TRUE(FreeSpaceOptions{}.Validate().ok());
+  EXPECT_NE(message([](auto& o) { o.max_log_odds = 0.5; }).find("max_log_odds"), std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.cell_neighbours = 8; }).find("cell_neighbours"),
+            std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.stride_px = 0; }).find("stride_px"), std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.min_neighbours = 9; }).find("min_neighbours"),
+            std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.grow_m = -1; }).find("grow_m"), std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.grow_step = 0; }).find("grow_step"), std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.max_incidence_deg = 0; }).find("max_incidence_deg"),
+            std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.max_edge_spread = 0; }).find("max_edge_spread"),
+            std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.behind_m = -0.1; }).find("behind_m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hybridmap
