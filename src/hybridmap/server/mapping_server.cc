@@ -90,6 +90,11 @@ Status ServeConfig::Validate() const {
     return InvalidArgumentError(
         fmt::format("mask_unseen_s = {} must be in [0, 60]", mask_unseen_s));
   }
+  HM_RETURN_IF_ERROR(free_space.Validate());
+  if (free_space.enabled && !maps.use_octree) {
+    return InvalidArgumentError(
+        "free_space.enabled needs the octree's free space (maps.use_octree = true)");
+  }
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
 }
@@ -153,6 +158,7 @@ class Session {
         min_keypoint_score_(config.detection.min_keypoint_score),
         masker_(masker),
         mask_unseen_s_(config.mask_unseen_s),
+        free_space_(config.free_space),
         mask_tracker_(config.tracking),
         tracker_(config.tracking),
         started_(Clock::now()) {
@@ -228,6 +234,7 @@ class Session {
     s.without_depth = without_depth_;
     s.skeleton_frames = skeleton_frames_;
     s.depopulated_pixels = depopulated_;
+    s.free_space_pixels = free_space_pixels_;
     s.skeletons = skeletons_found_;
     s.bodies = bodies_fitted_;
     for (size_t i = 0; i < s.bodies_rejected.size(); ++i)
@@ -332,6 +339,12 @@ class Session {
                               &mask_tracker_, &skeletons);
           StatusOr<Mask> mask = people::MakeMaskWithDepth(*masker_, &*frame, &depth, depth_camera,
                                                           floor_known_, skeletons);
+          if (mask.ok() && free_space_.enabled) {
+            // The octree is the sink's, which other sessions may be fusing into.
+            std::lock_guard<std::mutex> lock(sink_->mutex);
+            free_space_pixels_ += AddFreeSpace(sink_->maps->octree(), *depth, depth_camera,
+                                               frame->world_from_camera, free_space_, &*mask);
+          }
           if (mask.ok()) {
             StatusOr<size_t> removed = DepopulateDepth(*mask, &*depth);
             if (removed.ok()) depopulated_ += *removed;
@@ -465,6 +478,8 @@ class Session {
   const double min_keypoint_score_;
   const people::PeopleMasker* const masker_;  // the server's; set when mask_people_
   const double mask_unseen_s_;
+  const FreeSpaceOptions free_space_;
+  std::atomic<std::uint64_t> free_space_pixels_{0};
   people::SkeletonTracker mask_tracker_;  // mapping worker only
   std::atomic<std::uint64_t> depopulated_{0};
   people::SkeletonTracker tracker_;  // skeleton worker only
@@ -661,6 +676,7 @@ nlohmann::json SessionJson(const SessionStats& s) {
           {"input_fps", s.input_fps},
           {"mapping_hz", s.mapping_hz},
           {"depopulated_pixels", s.depopulated_pixels},
+          {"free_space_pixels", s.free_space_pixels},
           {"skeleton_frames", s.skeleton_frames},
           {"skeletons", s.skeletons},
           {"bodies", s.bodies},

@@ -27,6 +27,7 @@
 
 #include "hybridmap/depth/depth_estimator.h"
 #include "hybridmap/depth/postprocess.h"
+#include "hybridmap/mapping/free_space.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/remote_detector.h"
@@ -97,6 +98,9 @@ struct ServeConfig {
   /// detector lost in the frame, where they are expected, for this long (s; 0 = off), as
   /// `run`'s people.mask_unseen_s.
   double mask_unseen_s = 2.0;
+  /// people_masks = skeletons: also mask the depth points lying in the space the session's
+  /// octree has seen free (as `run`'s people.free_space; needs maps.use_octree).
+  FreeSpaceOptions free_space;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -135,6 +139,7 @@ struct ServeConfig {
     v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
     v("mask_unseen_s", mask_unseen_s,
       "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
+    v("free_space", free_space, "people_masks = skeletons: also mask what lies in free space");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }
@@ -154,6 +159,7 @@ struct SessionStats {
   double input_fps = 0;
   double mapping_hz = 0;
   std::uint64_t depopulated_pixels = 0;  // depth pixels removed by people masks
+  std::uint64_t free_space_pixels = 0;   // mask pixels added by free_space
   std::uint64_t skeleton_frames = 0;     // frames the skeleton worker detected people in
   std::uint64_t skeletons = 0;           // skeletons found, summed over those frames
   std::uint64_t bodies = 0;              // skeletons a body was fitted to (fit_bodies)

@@ -443,7 +443,8 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   config.skeleton_detector = "movenet";
   config.people_masks = "skeletons";
   config.stats_interval_s = 0.1;
-  config.maps.use_octree = false;
+  // The session's octree lends its free space to the masks (people the detector missed).
+  config.free_space.enabled = true;
   auto server = MappingServer::Start(config);
   ASSERT_TRUE(server.ok()) << server.status().ToString();
   auto viewer =
@@ -485,6 +486,8 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   EXPECT_GT(s.skeletons, 0u);
   EXPECT_LE(s.skeleton_frames, s.received) << "never the same frame twice";
   EXPECT_GT(s.depopulated_pixels, 1000u) << "the mapping worker masked the people out";
+  EXPECT_GT(s.free_space_pixels, 0u) << "and the free space more of them";
+  std::printf("free space: %llu mask pixels\n", static_cast<unsigned long long>(s.free_space_pixels));
   std::ifstream file(fs::path(s.output_dir) / "skeletons.jsonl");
   std::string line;
   std::set<int> tracks;
@@ -661,6 +664,13 @@ TEST(MappingServerTest, ConfigIsValidated) {
   c = ServeConfig();
   c.mask_unseen_s = -1;
   EXPECT_NE(c.Validate().message().find("mask_unseen_s"), std::string::npos);
+  c = ServeConfig();
+  c.free_space.enabled = true;
+  c.maps.use_octree = false;
+  EXPECT_NE(c.Validate().message().find("maps.use_octree"), std::string::npos);
+  c.maps.use_octree = true;
+  c.free_space.grow_m = -1;
+  EXPECT_NE(c.Validate().message().find("free_space.grow_m"), std::string::npos);
   // The masker is configured like run's: the same keys.
   c = ServeConfig();
   ASSERT_TRUE(config::ApplyOverride("masker.type=union", &c).ok());

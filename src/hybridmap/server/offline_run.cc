@@ -49,6 +49,7 @@ Status PeopleRunOptions::Validate() const {
         fmt::format("people.mask_unseen_s = {} must be in [0, 60]", mask_unseen_s));
   }
   HM_RETURN_IF_ERROR(bodies.Validate().WithContext("people.bodies"));
+  HM_RETURN_IF_ERROR(free_space.Validate().WithContext("people"));
   return masker.Validate();
 }
 
@@ -72,6 +73,10 @@ Status RunConfig::Validate() const {
         "people_masks = skeletons needs a skeleton detector (people.detector)");
   }
   HM_RETURN_IF_ERROR(people.Validate());
+  if (people.free_space.enabled && !maps.use_octree) {
+    return InvalidArgumentError(
+        "people.free_space.enabled needs the octree's free space (maps.use_octree = true)");
+  }
   if (depth != "sensor" && depth != "mvs" && depth != "auto") {
     return InvalidArgumentError("depth = '" + depth +
                                 "' is not a depth source (sensor, mvs, auto)");
@@ -247,7 +252,13 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
         return people::MakeMaskWithDepth(*masker, &*frame, &depth, depth_camera,
                                          config.people.floor_known, to_mask);
       }();
-      HM_ASSIGN_OR_RETURN(const Mask mask, std::move(made));
+      HM_ASSIGN_OR_RETURN(Mask mask, std::move(made));
+      if (depth.has_value() && config.people.free_space.enabled) {
+        ScopedTimer f(&stats, "free_space");
+        result.free_space_pixels +=
+            AddFreeSpace(maps->octree(), *depth, depth_camera, frame->world_from_camera,
+                         config.people.free_space, &mask);
+      }
       if (config.people.write_masks) {
         std::filesystem::create_directories(output_dir / "masks", ec);
         HM_RETURN_IF_ERROR(WriteMaskPng(
@@ -353,6 +364,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   metrics["people_masks"] = config.people_masks;
   if (masker != nullptr) metrics["people_masker"] = config.people.masker.type;
   metrics["depopulated_pixels"] = result.depopulated_pixels;
+  metrics["free_space_pixels"] = result.free_space_pixels;
   metrics["people_detector"] = config.people.detector;
   metrics["skeletons"] = result.skeletons;
   metrics["tracks"] = result.tracks;

@@ -13,6 +13,7 @@
 #include "hybridmap/depth/depth_estimator.h"
 #include "hybridmap/depth/postprocess.h"
 #include "hybridmap/io/sequence.h"
+#include "hybridmap/mapping/free_space.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/remote_detector.h"
 #include "hybridmap/people/body_plausibility.h"
@@ -56,6 +57,9 @@ struct PeopleRunOptions {
   /// frame's detections). With the detector's mask-only people (detection.
   /// mask_min_person_score) it is what covers people the camera comes close to.
   double mask_unseen_s = 2.0;
+  /// people_masks = skeletons: also mask the depth points lying in the space the octree has
+  /// seen free (mapping/free_space.h: people without a skeleton; needs maps.use_octree).
+  FreeSpaceOptions free_space;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
   bool write_masks = false;
   /// Fit a body (people/body_fitting.h) to every skeleton: its pose parameters go into
@@ -78,6 +82,7 @@ struct PeopleRunOptions {
     v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
     v("mask_unseen_s", mask_unseen_s,
       "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
+    v("free_space", free_space, "people_masks = skeletons: also mask what lies in free space");
     v("write_masks", write_masks, "write the people masks into masks/");
     v("fit_bodies", fit_bodies, "fit bodies to the skeletons (skeletons.jsonl, map.png)");
     v("bodies", bodies, "body fitting options");
@@ -148,6 +153,8 @@ struct RunResult {
   int frames_without_depth = 0;
   /// Valid depth pixels removed by people masks.
   size_t depopulated_pixels = 0;
+  /// Mask pixels added by people.free_space (before depopulation; colour-image pixels).
+  size_t free_space_pixels = 0;
   /// Skeletons detected (summed over frames) and tracks started.
   size_t skeletons = 0;
   int tracks = 0;
