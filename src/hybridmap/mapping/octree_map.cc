@@ -3,6 +3,9 @@
 #include <fmt/format.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "hybridmap/io/octree_io.h"
 
 namespace hybridmap {
@@ -26,6 +29,10 @@ Status OctreeOptions::Validate() const {
   if (!(max_depth_m > 0)) {
     return InvalidArgumentError(
         fmt::format("octree.max_depth_m = {} must be positive", max_depth_m));
+  }
+  if (far_free_stride_px < 0) {
+    return InvalidArgumentError(
+        fmt::format("octree.far_free_stride_px = {} must be >= 0", far_free_stride_px));
   }
   if (pixel_stride < 1) {
     return InvalidArgumentError(fmt::format("octree.pixel_stride = {} must be >= 1", pixel_stride));
@@ -51,7 +58,7 @@ Status OctreeMap::Integrate(const MapInput& in) {
   const PinholeCamera& cam = in.depth_camera;
   const Eigen::Matrix3d r = in.world_from_camera.RotationMatrix();
   const Eigen::Vector3d t = in.world_from_camera.translation();
-  octomap::Pointcloud cloud;
+  octomap::Pointcloud cloud, far;
   cloud.reserve(depth.size() / static_cast<size_t>(options_.pixel_stride * options_.pixel_stride));
   const int s = options_.pixel_stride;
   for (int y = s / 2; y < depth.height(); y += s) {
@@ -64,10 +71,45 @@ Status OctreeMap::Integrate(const MapInput& in) {
                       static_cast<float>(p.z()));
     }
   }
+  // Depth beyond max_depth_m: rays that say the space up to max_depth_m along them is free.
+  if (const int fs = options_.far_free_stride_px; fs > 0) {
+    for (int y = fs / 2; y < depth.height(); y += fs) {
+      const float* row = depth.Row(y);
+      for (int x = fs / 2; x < depth.width(); x += fs) {
+        const double d = row[x];
+        if (!(d > options_.max_depth_m) || !std::isfinite(d)) continue;
+        const Eigen::Vector3d p = r * cam.Unproject(x, y, d) + t;
+        far.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                      static_cast<float>(p.z()));
+      }
+    }
+  }
   const octomap::point3d origin(static_cast<float>(t.x()), static_cast<float>(t.y()),
                                 static_cast<float>(t.z()));
-  tree_->insertPointCloud(cloud, origin, options_.max_range_m, /*lazy_eval=*/false,
-                          options_.discretize);
+  // OctoMap's insertPointCloud, with the far rays' free leaves added (cut at max_depth_m: no
+  // occupied end); a leaf that a point of this frame ends in is not also counted free.
+  octomap::KeySet free_cells, occupied_cells;
+  if (options_.discretize) {
+    tree_->computeDiscreteUpdate(cloud, origin, free_cells, occupied_cells, options_.max_range_m);
+  } else {
+    tree_->computeUpdate(cloud, origin, free_cells, occupied_cells, options_.max_range_m);
+  }
+  if (far.size() > 0) {
+    octomap::KeySet far_free, far_occupied;  // no occupied: every far ray is cut
+    const double cut = options_.max_range_m > 0.0
+                           ? std::min(options_.max_range_m, options_.max_depth_m)
+                           : options_.max_depth_m;
+    if (options_.discretize) {
+      tree_->computeDiscreteUpdate(far, origin, far_free, far_occupied, cut);
+    } else {
+      tree_->computeUpdate(far, origin, far_free, far_occupied, cut);
+    }
+    for (const octomap::OcTreeKey& key : far_free) {
+      if (occupied_cells.find(key) == occupied_cells.end()) free_cells.insert(key);
+    }
+  }
+  for (const octomap::OcTreeKey& key : free_cells) tree_->updateNode(key, false);
+  for (const octomap::OcTreeKey& key : occupied_cells) tree_->updateNode(key, true);
   points_ += cloud.size();
   ++frames_;
   return Status::Ok();

@@ -29,6 +29,11 @@ struct OctreeOptions {
   bool discretize = true;
   /// Use every n-th pixel in x and y.
   int pixel_stride = 1;
+  /// Depth beyond max_depth_m: every n-th pixel's ray marks the leaves along it free up to
+  /// max_depth_m (OctoMap's ray cut at a maximum range: no occupied end); 0 = dropped, as the
+  /// original. The space in front of far walls is then known free (the people masks' free-space
+  /// test, mapping/free_space.h, needs it).
+  int far_free_stride_px = 0;
 
   template <typename V>
   void Visit(V& v) {
@@ -40,6 +45,8 @@ struct OctreeOptions {
     v("max_depth_m", max_depth_m, "depth beyond this is dropped (m)");
     v("discretize", discretize, "one ray per distinct end cell");
     v("pixel_stride", pixel_stride, "use every n-th pixel");
+    v("far_free_stride_px", far_free_stride_px,
+      "depth beyond max_depth_m: every n-th pixel's ray carves free space (0 = dropped)");
   }
   Status Validate() const;
 };

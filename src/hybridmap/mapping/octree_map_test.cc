@@ -48,8 +48,30 @@ TEST(OctreeMapTest, DepthBeyondMaxIsIgnored) {
   in.depth_camera = cam;
   ASSERT_TRUE(map.Integrate(in).ok());
   EXPECT_EQ(map.Stats().at("points_inserted"), 0);
+  EXPECT_EQ(map.Occupancy({0.0, 0.0, 0.5}), -1) << "nothing seen";
   options.pixel_stride = 0;
   EXPECT_NE(options.Validate().message().find("pixel_stride"), std::string::npos);
+  options.pixel_stride = 1;
+  options.far_free_stride_px = -1;
+  EXPECT_NE(options.Validate().message().find("far_free_stride_px"), std::string::npos);
+}
+
+TEST(OctreeMapTest, FarDepthCarvesFreeSpaceUpToMaxDepth) {
+  OctreeOptions options;
+  options.max_depth_m = 1.0;
+  options.far_free_stride_px = 1;
+  OctreeMap map(options);
+  const PinholeCamera cam{4, 4, 4.0, 4.0, 1.5, 1.5};
+  DepthImage depth(4, 4, 2.0f);  // a wall 2 m away, beyond max_depth_m
+  depth(0, 0) = 0.6f;            // and one near point
+  MapInput in;
+  in.depth = &depth;
+  in.depth_camera = cam;
+  ASSERT_TRUE(map.Integrate(in).ok());
+  EXPECT_EQ(map.Occupancy({0.0625, 0.0625, 0.5}), 0) << "in front of the far wall: free";
+  EXPECT_EQ(map.Occupancy({0.1875, 0.1875, 1.5}), -1) << "beyond max_depth_m: unknown";
+  EXPECT_EQ(map.Stats().at("occupied_leaves"), 1) << "only the near point";
+  EXPECT_EQ(map.Stats().at("points_inserted"), 1);
 }
 
 }  // namespace
