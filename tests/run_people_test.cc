@@ -185,6 +185,12 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   EXPECT_GT(free.free_space_pixels, 1000u);
   EXPECT_GT(free_masks.coverage, no_free_masks.coverage + 0.2);
   EXPECT_GT(free_masks.iou, no_free_masks.iou + 0.2);
+  // The veto (on by default): the rendered volumes' pixels on the room seen occupied leave the
+  // mask, those inside the depth volumes stay (coverage 0.61 -> 0.92 at IoU 0.23 -> 0.55).
+  const auto [veto, veto_masks] = run_with(0.0, "volumes-veto", "bounding_volumes", 0.0, true);
+  EXPECT_GT(veto.occupied_veto_pixels, 10000u);
+  EXPECT_GT(veto_masks.iou, frame_only_masks.iou + 0.2);
+  EXPECT_GT(veto_masks.coverage, frame_only_masks.coverage);
   RunConfig no_octree;
   no_octree.people.free_space.enabled = true;
   no_octree.maps.use_octree = false;

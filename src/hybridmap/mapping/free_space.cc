@@ -34,6 +34,10 @@ Status FreeSpaceOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("free_space.max_edge_spread = {} must be in (0, 10]", max_edge_spread));
   }
+  if (!(veto_log_odds >= 0.0 && veto_log_odds <= 10.0)) {
+    return InvalidArgumentError(
+        fmt::format("free_space.veto_log_odds = {} must be in [0, 10] (0 = off)", veto_log_odds));
+  }
   if (!(grow_m >= 0.0 && grow_m <= 10.0)) {
     return InvalidArgumentError(fmt::format("free_space.grow_m = {} must be in [0, 10] m", grow_m));
   }
@@ -219,24 +223,48 @@ Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeC
   return mask;
 }
 
-size_t AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
-                    const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
-                    const FreeSpaceOptions& options, Mask* mask) {
-  if (!options.enabled || map == nullptr || mask == nullptr || mask->empty()) return 0;
+FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
+                             const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
+                             const FreeSpaceOptions& options, Mask* mask, const Mask* keep) {
+  FreeSpaceChange change;
+  if (!options.enabled || map == nullptr || mask == nullptr || mask->empty() || depth.empty())
+    return change;
+  if (keep != nullptr && (keep->width() != mask->width() || keep->height() != mask->height()))
+    keep = nullptr;
+  if (options.veto_log_odds > 0.0) {
+    const Eigen::Matrix3d r = world_from_camera.RotationMatrix();
+    const Eigen::Vector3d t = world_from_camera.translation();
+    const auto veto = static_cast<float>(options.veto_log_odds);
+    for (int y = 0; y < mask->height(); ++y) {
+      std::uint8_t* row = mask->Row(y);
+      const std::uint8_t* spared = keep != nullptr ? keep->Row(y) : nullptr;
+      const int dy = NearestIndex(y, mask->height(), depth.height());
+      for (int x = 0; x < mask->width(); ++x) {
+        if (row[x] == 0 || (spared != nullptr && spared[x] != 0)) continue;
+        const int dx = NearestIndex(x, mask->width(), depth.width());
+        const float d = depth(dx, dy);
+        if (!(d > 0.0f) || !std::isfinite(d)) continue;
+        const std::optional<float> l = map->LogOdds(r * depth_camera.Unproject(dx, dy, d) + t);
+        if (l.has_value() && *l >= veto) {
+          row[x] = 0;
+          ++change.removed;
+        }
+      }
+    }
+  }
   const Mask add = FreeSpaceMask(*map, depth, depth_camera, world_from_camera, options,
                                  mask->width(), mask->height());
-  size_t added = 0;
   for (int y = 0; y < mask->height(); ++y) {
     std::uint8_t* row = mask->Row(y);
     const std::uint8_t* a = add.Row(y);
     for (int x = 0; x < mask->width(); ++x) {
       if (a[x] != 0 && row[x] == 0) {
         row[x] = kMaskOn;
-        ++added;
+        ++change.added;
       }
     }
   }
-  return added;
+  return change;
 }
 
 }  // namespace hybridmap

@@ -49,6 +49,11 @@ struct FreeSpaceOptions {
   /// up to `grow_m` from the pixel it grew from (m; 0 = no growth).
   double grow_m = 1.0;
   double grow_step = 0.03;
+  /// The occupied space's veto: a mask pixel whose point lies in a leaf seen occupied this much
+  /// (log-odds at or above it; one hit is +0.85) is the static room, and leaves the mask,
+  /// unless it is in the `keep` mask given to AddFreeSpace (the depth inside the skeletons'
+  /// volumes: feet on the floor, a hand on a table). 0 = off.
+  double veto_log_odds = 1.5;
 
   template <typename V>
   void Visit(V& v) {
@@ -63,6 +68,8 @@ struct FreeSpaceOptions {
     v("max_incidence_deg", max_incidence_deg, "surfaces seen more obliquely are skipped (deg)");
     v("grow_m", grow_m, "growth from the free-space pixels into unoccupied space (m; 0 = none)");
     v("grow_step", grow_step, "growth: largest depth step between neighbours (share of depth)");
+    v("veto_log_odds", veto_log_odds,
+      "mask pixels in leaves seen occupied this much leave the mask (one hit: 0.85; 0 = off)");
     v("depth_tolerance_m", depth_tolerance_m,
       "pixels this close in depth to a counted one join (m)");
   }
@@ -76,10 +83,16 @@ Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeC
                    const Rigid3d& world_from_camera, const FreeSpaceOptions& options,
                    int mask_width, int mask_height);
 
-/// `*mask` |= FreeSpaceMask(...) when options.enabled and `map` is not null; the number of
-/// pixels it added.
-size_t AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
-                    const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
-                    const FreeSpaceOptions& options, Mask* mask);
+struct FreeSpaceChange {
+  size_t added = 0;    // mask pixels in free space
+  size_t removed = 0;  // mask pixels vetoed (in occupied space)
+};
+
+/// When options.enabled and `map` is not null: the veto (veto_log_odds; `keep`, may be null,
+/// the mask's size, holds the pixels it spares), then `*mask` |= FreeSpaceMask(...).
+FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
+                             const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
+                             const FreeSpaceOptions& options, Mask* mask,
+                             const Mask* keep = nullptr);
 
 }  // namespace hybridmap

@@ -40,6 +40,18 @@ testing::AnalyticScene Room() {
   return scene;
 }
 
+/// The room seen from (-0.6, -0.2, 1.3) without and with someone (a 0.3 m sphere) who walked
+/// into its middle at (1.0, 0.3, 0.9).
+struct PersonView {
+  Rigid3d pose = testing::LookAt(Eigen::Vector3d(-0.6, -0.2, 1.3), Eigen::Vector3d(1.0, 0.3, 0.9));
+  DepthImage empty, populated;
+  explicit PersonView(testing::AnalyticScene scene) {
+    empty = scene.Render(kCamera, pose);
+    scene.spheres.push_back({Eigen::Vector3d(1.0, 0.3, 0.9), 0.3});
+    populated = scene.Render(kCamera, pose);
+  }
+};
+
 struct Scored {
   int person = 0, found = 0, wrong = 0;
   double coverage() const { return person > 0 ? static_cast<double>(found) / person : 0.0; }
@@ -64,15 +76,14 @@ Scored Score(const Mask& mask, const DepthImage& populated, const DepthImage& em
 TEST(FreeSpaceTest, APersonInSpaceSeenFreeIsFoundTheRoomIsNot) {
   testing::AnalyticScene scene = Room();
   const std::unique_ptr<OctreeMap> map = FuseRoom(scene);
-  const Rigid3d pose =
-      testing::LookAt(Eigen::Vector3d(-0.6, -0.2, 1.3), Eigen::Vector3d(1.0, 0.3, 0.9));
-  const DepthImage empty = scene.Render(kCamera, pose);
+  const PersonView view(scene);
+  const Rigid3d& pose = view.pose;
+  const DepthImage &empty = view.empty, &populated = view.populated;
   FreeSpaceOptions options;
   // The room alone, from a new viewpoint: walls, floor (seen obliquely) and ceiling.
   const Mask none = FreeSpaceMask(*map, empty, kCamera, pose, options, 160, 120);
   EXPECT_EQ(Score(none, empty, empty).wrong, 0);
-  scene.spheres.push_back({Eigen::Vector3d(1.0, 0.3, 0.9), 0.3});  // someone walked in
-  const DepthImage populated = scene.Render(kCamera, pose);
+  // Someone walked in.
   const Scored s =
       Score(FreeSpaceMask(*map, populated, kCamera, pose, options, 160, 120), populated, empty);
   ASSERT_GT(s.person, 1000);
@@ -101,14 +112,11 @@ TEST(FreeSpaceTest, StaticThingsSeenFromTheStartAreNotFree) {
 }
 
 TEST(FreeSpaceTest, UnseenSpaceIsNotFree) {
-  testing::AnalyticScene scene = Room();
   const OctreeMap empty_map{OctreeOptions{}};  // nothing fused yet
-  scene.spheres.push_back({Eigen::Vector3d(1.0, 0.3, 0.9), 0.3});
-  const Rigid3d pose =
-      testing::LookAt(Eigen::Vector3d(-0.6, -0.2, 1.3), Eigen::Vector3d(1.0, 0.3, 0.9));
-  const DepthImage depth = scene.Render(kCamera, pose);
-  const Mask mask = FreeSpaceMask(empty_map, depth, kCamera, pose, FreeSpaceOptions{}, 160, 120);
-  EXPECT_EQ(Score(mask, depth, depth).wrong, 0);
+  const PersonView view(Room());
+  const Mask mask =
+      FreeSpaceMask(empty_map, view.populated, kCamera, view.pose, FreeSpaceOptions{}, 160, 120);
+  EXPECT_EQ(Score(mask, view.populated, view.populated).wrong, 0);
 }
 
 TEST(FreeSpaceTest, GrowthReachesThePartsWhereTheMapHasNotLooked) {
@@ -146,21 +154,60 @@ TEST(FreeSpaceTest, GrowthReachesThePartsWhereTheMapHasNotLooked) {
 TEST(FreeSpaceTest, TheMaskHasTheColourImageSize) {
   testing::AnalyticScene scene = Room();
   const std::unique_ptr<OctreeMap> map = FuseRoom(scene);
-  const Rigid3d pose =
-      testing::LookAt(Eigen::Vector3d(-0.6, -0.2, 1.3), Eigen::Vector3d(1.0, 0.3, 0.9));
-  const DepthImage empty = scene.Render(kCamera, pose);
-  scene.spheres.push_back({Eigen::Vector3d(1.0, 0.3, 0.9), 0.3});
-  const DepthImage populated = scene.Render(kCamera, pose);
+  const PersonView view(scene);
+  const Rigid3d& pose = view.pose;
+  const DepthImage &empty = view.empty, &populated = view.populated;
   Mask mask(320, 240, 0);
   FreeSpaceOptions options;
-  EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask), 0u) << "off";
+  EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask).added, 0u) << "off";
   options.enabled = true;
-  EXPECT_EQ(AddFreeSpace(nullptr, populated, kCamera, pose, options, &mask), 0u) << "no map";
-  const size_t added = AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask);
+  EXPECT_EQ(AddFreeSpace(nullptr, populated, kCamera, pose, options, &mask).added, 0u) << "no map";
+  const size_t added = AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask).added;
   const Scored s = Score(mask, populated, empty);
   EXPECT_EQ(added, static_cast<size_t>(s.found + s.wrong));
   EXPECT_GE(s.coverage(), 0.95);
-  EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask), 0u) << "already on";
+  EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask).added, 0u)
+      << "already on";
+}
+
+TEST(FreeSpaceTest, TheVetoTakesTheStaticRoomOffTheMaskButWhatItKeeps) {
+  testing::AnalyticScene scene = Room();
+  const std::unique_ptr<OctreeMap> map = FuseRoom(scene);
+  const PersonView view(scene);
+  const Rigid3d& pose = view.pose;
+  const DepthImage &empty = view.empty, &populated = view.populated;
+  // A loose mask: the sphere's box, grown, over the walls behind it.
+  Mask loose(160, 120, 0), keep(160, 120, 0);
+  int box = 0;
+  for (int y = 10; y < 110; ++y) {
+    for (int x = 20; x < 140; ++x) {
+      loose(x, y) = kMaskOn;
+      ++box;
+    }
+  }
+  for (int y = 10; y < 20; ++y)
+    for (int x = 20; x < 140; ++x) keep(x, y) = kMaskOn;  // a strip the veto must spare
+  FreeSpaceOptions options;
+  options.enabled = true;
+  Mask mask = loose;
+  const FreeSpaceChange change =
+      AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask, &keep);
+  const Scored s = Score(mask, populated, empty);
+  EXPECT_GE(s.coverage(), 0.95) << "the sphere stays";
+  EXPECT_GT(change.removed, static_cast<size_t>(box - s.person) / 2) << "the walls go";
+  int kept = 0;
+  for (int y = 10; y < 20; ++y)
+    for (int x = 20; x < 140; ++x) kept += mask(x, y) != 0;
+  EXPECT_EQ(kept, 10 * 120) << "but not what keep holds";
+  mask = loose;
+  AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask);  // nothing kept
+  kept = 0;
+  for (int y = 10; y < 20; ++y)
+    for (int x = 20; x < 140; ++x) kept += mask(x, y) != 0;
+  EXPECT_LT(kept, 10 * 120 / 2) << "the strip is the room";
+  options.veto_log_odds = 0.0;
+  mask = loose;
+  EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask).removed, 0u);
 }
 
 TEST(FreeSpaceTest, InvalidOptionsNameTheKey) {
@@ -183,6 +230,8 @@ TEST(FreeSpaceTest, InvalidOptionsNameTheKey) {
   EXPECT_NE(message([](auto& o) { o.max_edge_spread = 0; }).find("max_edge_spread"),
             std::string::npos);
   EXPECT_NE(message([](auto& o) { o.behind_m = -0.1; }).find("behind_m"), std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.veto_log_odds = -1; }).find("veto_log_odds"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 hybridmap_module(server
-  SOURCES offline_run.cc map_outputs.cc mapping_server.cc detector_service.cc skeleton_evaluation.cc
+  SOURCES offline_run.cc map_outputs.cc map_people_masks.cc mapping_server.cc detector_service.cc skeleton_evaluation.cc
   DEPS hybridmap::eval hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test

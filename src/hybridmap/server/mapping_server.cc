@@ -17,6 +17,7 @@
 #include "hybridmap/net/wire_frame.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
+#include "hybridmap/server/map_people_masks.h"
 #include "hybridmap/server/skeleton_output.h"
 
 namespace hybridmap {
@@ -139,7 +140,7 @@ class Session {
   Session(std::uint64_t id, std::string client, std::string protocol,
           net::SessionCalibration calibration, const ServeConfig& config, PoolFullStrategy strategy,
           std::shared_ptr<MapSink> sink, const people::SkeletonDetector* detector,
-          const people::PeopleMasker* masker, bool floor_known)
+          const people::PeopleMasker* masker, const MapPeopleMasks* map_masks, bool floor_known)
       : id_(id),
         client_(std::move(client)),
         protocol_(std::move(protocol)),
@@ -158,7 +159,7 @@ class Session {
         min_keypoint_score_(config.detection.min_keypoint_score),
         masker_(masker),
         mask_unseen_s_(config.mask_unseen_s),
-        free_space_(config.free_space),
+        map_masks_(map_masks),
         mask_tracker_(config.tracking),
         tracker_(config.tracking),
         started_(Clock::now()) {
@@ -235,6 +236,7 @@ class Session {
     s.skeleton_frames = skeleton_frames_;
     s.depopulated_pixels = depopulated_;
     s.free_space_pixels = free_space_pixels_;
+    s.occupied_veto_pixels = occupied_veto_pixels_;
     s.skeletons = skeletons_found_;
     s.bodies = bodies_fitted_;
     for (size_t i = 0; i < s.bodies_rejected.size(); ++i)
@@ -339,11 +341,16 @@ class Session {
                               &mask_tracker_, &skeletons);
           StatusOr<Mask> mask = people::MakeMaskWithDepth(*masker_, &*frame, &depth, depth_camera,
                                                           floor_known_, skeletons);
-          if (mask.ok() && free_space_.enabled) {
+          if (mask.ok() && map_masks_ != nullptr && map_masks_->enabled()) {
             // The octree is the sink's, which other sessions may be fusing into.
             std::lock_guard<std::mutex> lock(sink_->mutex);
-            free_space_pixels_ += AddFreeSpace(sink_->maps->octree(), *depth, depth_camera,
-                                               frame->world_from_camera, free_space_, &*mask);
+            StatusOr<FreeSpaceChange> change =
+                map_masks_->Apply(sink_->maps->octree(), &*frame, &depth, depth_camera,
+                                  floor_known_, skeletons, &*mask);
+            if (change.ok()) {
+              free_space_pixels_ += change->added;
+              occupied_veto_pixels_ += change->removed;
+            }
           }
           if (mask.ok()) {
             StatusOr<size_t> removed = DepopulateDepth(*mask, &*depth);
@@ -478,8 +485,8 @@ class Session {
   const double min_keypoint_score_;
   const people::PeopleMasker* const masker_;  // the server's; set when mask_people_
   const double mask_unseen_s_;
-  const FreeSpaceOptions free_space_;
-  std::atomic<std::uint64_t> free_space_pixels_{0};
+  const MapPeopleMasks* const map_masks_;  // the server's; null when not masking
+  std::atomic<std::uint64_t> free_space_pixels_{0}, occupied_veto_pixels_{0};
   people::SkeletonTracker mask_tracker_;  // mapping worker only
   std::atomic<std::uint64_t> depopulated_{0};
   people::SkeletonTracker tracker_;  // skeleton worker only
@@ -534,6 +541,9 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
     }
     if (config.people_masks == "skeletons") {
       HM_ASSIGN_OR_RETURN(server->masker_, people::MakePeopleMasker(config.masker));
+      HM_ASSIGN_OR_RETURN(MapPeopleMasks map_masks,
+                          MapPeopleMasks::Make(config.free_space, config.masker.depth_volumes));
+      server->map_masks_ = std::make_unique<MapPeopleMasks>(std::move(map_masks));
     }
   }
   if (config.native_port >= 0) {
@@ -649,8 +659,9 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
     sink->maps = std::move(*maps);
     sink->fitter = fitter_.get();
   }
-  auto session = std::make_shared<Session>(id, client, protocol, calibration, config_, strategy_,
-                                           sink, detector_.get(), masker_.get(), gravity_aligned);
+  auto session =
+      std::make_shared<Session>(id, client, protocol, calibration, config_, strategy_, sink,
+                                detector_.get(), masker_.get(), map_masks_.get(), gravity_aligned);
   sessions_[id] = session;
   HM_LOG_INFO(
       "session {} opened for {} ({}), colour {}{}", id, client, protocol,
@@ -677,6 +688,7 @@ nlohmann::json SessionJson(const SessionStats& s) {
           {"mapping_hz", s.mapping_hz},
           {"depopulated_pixels", s.depopulated_pixels},
           {"free_space_pixels", s.free_space_pixels},
+          {"occupied_veto_pixels", s.occupied_veto_pixels},
           {"skeleton_frames", s.skeleton_frames},
           {"skeletons", s.skeletons},
           {"bodies", s.bodies},

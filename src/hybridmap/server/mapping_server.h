@@ -158,11 +158,12 @@ struct SessionStats {
   PooledQueueCounters queue;
   double input_fps = 0;
   double mapping_hz = 0;
-  std::uint64_t depopulated_pixels = 0;  // depth pixels removed by people masks
-  std::uint64_t free_space_pixels = 0;   // mask pixels added by free_space
-  std::uint64_t skeleton_frames = 0;     // frames the skeleton worker detected people in
-  std::uint64_t skeletons = 0;           // skeletons found, summed over those frames
-  std::uint64_t bodies = 0;              // skeletons a body was fitted to (fit_bodies)
+  std::uint64_t depopulated_pixels = 0;    // depth pixels removed by people masks
+  std::uint64_t free_space_pixels = 0;     // mask pixels added by free_space
+  std::uint64_t occupied_veto_pixels = 0;  // mask pixels free_space's veto removed
+  std::uint64_t skeleton_frames = 0;       // frames the skeleton worker detected people in
+  std::uint64_t skeletons = 0;             // skeletons found, summed over those frames
+  std::uint64_t bodies = 0;                // skeletons a body was fitted to (fit_bodies)
   // Skeletons that got no body for being implausible (bodies.plausibility), per
   // people::Implausibility (index 0 stays 0).
   std::array<std::uint64_t, people::kImplausibilityCount> bodies_rejected{};
@@ -176,6 +177,7 @@ struct SessionStats {
 
 class Session;
 struct MapSink;
+class MapPeopleMasks;
 
 class MappingServer {
  public:
@@ -223,6 +225,7 @@ class MappingServer {
   std::unique_ptr<people::SkeletonDetector> detector_;  // shared by sessions; thread-safe
   std::unique_ptr<people::BodyFitter> fitter_;          // shared; const and thread-safe
   std::unique_ptr<people::PeopleMasker> masker_;        // shared; thread-safe
+  std::unique_ptr<MapPeopleMasks> map_masks_;           // shared; thread-safe
   std::vector<std::thread> accept_threads_;
   std::thread stats_thread_;
 

@@ -19,6 +19,7 @@
 #include "hybridmap/mapping/depopulate.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
+#include "hybridmap/server/map_people_masks.h"
 #include "hybridmap/server/skeleton_output.h"
 
 namespace hybridmap {
@@ -139,6 +140,9 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (config.people_masks == "skeletons") {
     HM_ASSIGN_OR_RETURN(masker, people::MakePeopleMasker(config.people.masker));
   }
+  HM_ASSIGN_OR_RETURN(
+      const MapPeopleMasks map_masks,
+      MapPeopleMasks::Make(config.people.free_space, config.people.masker.depth_volumes));
   PeopleHistory people_history;  // drawn in map.png
   std::optional<people::BodyFitter> fitter;
   if (detector != nullptr && config.people.fit_bodies) {
@@ -253,11 +257,13 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
                                          config.people.floor_known, to_mask);
       }();
       HM_ASSIGN_OR_RETURN(Mask mask, std::move(made));
-      if (depth.has_value() && config.people.free_space.enabled) {
+      if (map_masks.enabled()) {
         ScopedTimer f(&stats, "free_space");
-        result.free_space_pixels +=
-            AddFreeSpace(maps->octree(), *depth, depth_camera, frame->world_from_camera,
-                         config.people.free_space, &mask);
+        HM_ASSIGN_OR_RETURN(const FreeSpaceChange change,
+                            map_masks.Apply(maps->octree(), &*frame, &depth, depth_camera,
+                                            config.people.floor_known, to_mask, &mask));
+        result.free_space_pixels += change.added;
+        result.occupied_veto_pixels += change.removed;
       }
       if (config.people.write_masks) {
         std::filesystem::create_directories(output_dir / "masks", ec);
@@ -365,6 +371,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   if (masker != nullptr) metrics["people_masker"] = config.people.masker.type;
   metrics["depopulated_pixels"] = result.depopulated_pixels;
   metrics["free_space_pixels"] = result.free_space_pixels;
+  metrics["occupied_veto_pixels"] = result.occupied_veto_pixels;
   metrics["people_detector"] = config.people.detector;
   metrics["skeletons"] = result.skeletons;
   metrics["tracks"] = result.tracks;

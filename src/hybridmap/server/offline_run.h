@@ -155,6 +155,8 @@ struct RunResult {
   size_t depopulated_pixels = 0;
   /// Mask pixels added by people.free_space (before depopulation; colour-image pixels).
   size_t free_space_pixels = 0;
+  /// Mask pixels people.free_space's veto removed (in space seen occupied).
+  size_t occupied_veto_pixels = 0;
   /// Skeletons detected (summed over frames) and tracks started.
   size_t skeletons = 0;
   int tracks = 0;

@@ -1,0 +1,38 @@
+#pragma once
+/// The map's part in the people masks (`people.free_space`, mapping/free_space.h), the same in
+/// `run` and `serve`: after the masker, before depopulation, the mask's pixels in space the
+/// octree has seen occupied leave it (but those inside the skeletons' depth volumes), and the
+/// depth lying in space it has seen free joins it.
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "hybridmap/core/frame.h"
+#include "hybridmap/mapping/free_space.h"
+#include "hybridmap/people/masker_options.h"
+
+namespace hybridmap {
+
+class MapPeopleMasks {
+ public:
+  /// Off (Apply does nothing) unless options.enabled; `volumes` are the depth volumes whose
+  /// pixels the veto spares. Fails with invalid options.
+  static StatusOr<MapPeopleMasks> Make(const FreeSpaceOptions& options,
+                                       const people::DepthVolumeOptions& volumes);
+
+  bool enabled() const { return options_.enabled; }
+  /// Changes `*mask` (the frame's people mask, the colour image's size) against `octree` (may
+  /// be null: nothing). `frame`, `depth` and `depth_camera` as for people::MakeMaskWithDepth;
+  /// `skeletons` the people masked. Thread-safe; the octree must not change meanwhile.
+  StatusOr<FreeSpaceChange> Apply(const OctreeMap* octree, Frame* frame,
+                                  std::optional<DepthImage>* depth,
+                                  const PinholeCamera& depth_camera, bool floor_known,
+                                  const std::vector<people::Skeleton>& skeletons, Mask* mask) const;
+
+ private:
+  FreeSpaceOptions options_;
+  std::shared_ptr<const people::PeopleMasker> keep_;  // the depth volumes; null without veto
+};
+
+}  // namespace hybridmap
