@@ -487,7 +487,10 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   EXPECT_LE(s.skeleton_frames, s.received) << "never the same frame twice";
   EXPECT_GT(s.depopulated_pixels, 1000u) << "the mapping worker masked the people out";
   EXPECT_GT(s.free_space_pixels, 0u) << "and the free space more of them";
-  std::printf("free space: %llu mask pixels\n", static_cast<unsigned long long>(s.free_space_pixels));
+  EXPECT_GT(s.occupied_veto_pixels, 0u) << "and the occupied space took the room off the masks";
+  std::printf("free space: %llu mask pixels added, %llu vetoed\n",
+              static_cast<unsigned long long>(s.free_space_pixels),
+              static_cast<unsigned long long>(s.occupied_veto_pixels));
   std::ifstream file(fs::path(s.output_dir) / "skeletons.jsonl");
   std::string line;
   std::set<int> tracks;
