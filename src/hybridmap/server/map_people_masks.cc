@@ -18,20 +18,22 @@ StatusOr<MapPeopleMasks> MapPeopleMasks::Make(const FreeSpaceOptions& options,
   return m;
 }
 
-StatusOr<FreeSpaceChange> MapPeopleMasks::Apply(const OctreeMap* octree, Frame* frame,
-                                                std::optional<DepthImage>* depth,
-                                                const PinholeCamera& depth_camera, bool floor_known,
-                                                const std::vector<people::Skeleton>& skeletons,
-                                                Mask* mask) const {
-  if (!options_.enabled || octree == nullptr || depth == nullptr || !depth->has_value())
-    return FreeSpaceChange{};
-  std::optional<Mask> keep;
-  if (keep_ != nullptr && !skeletons.empty()) {
-    HM_ASSIGN_OR_RETURN(keep, people::MakeMaskWithDepth(*keep_, frame, depth, depth_camera,
-                                                        floor_known, skeletons));
-  }
-  return AddFreeSpace(octree, **depth, depth_camera, frame->world_from_camera, options_, mask,
-                      keep.has_value() ? &*keep : nullptr);
+StatusOr<std::optional<Mask>> MapPeopleMasks::Spared(
+    Frame* frame, std::optional<DepthImage>* depth, const PinholeCamera& depth_camera,
+    bool floor_known, const std::vector<people::Skeleton>& skeletons) const {
+  if (!options_.enabled || keep_ == nullptr || skeletons.empty() || depth == nullptr ||
+      !depth->has_value())
+    return std::optional<Mask>();
+  HM_ASSIGN_OR_RETURN(Mask spared, people::MakeMaskWithDepth(*keep_, frame, depth, depth_camera,
+                                                             floor_known, skeletons));
+  return std::optional<Mask>(std::move(spared));
+}
+
+FreeSpaceChange MapPeopleMasks::Apply(const OctreeMap* octree, const DepthImage& depth,
+                                      const PinholeCamera& depth_camera,
+                                      const Rigid3d& world_from_camera, const Mask* spared,
+                                      Mask* mask) const {
+  return AddFreeSpace(octree, depth, depth_camera, world_from_camera, options_, mask, spared);
 }
 
 }  // namespace hybridmap

@@ -22,13 +22,17 @@ class MapPeopleMasks {
                                        const people::DepthVolumeOptions& volumes);
 
   bool enabled() const { return options_.enabled; }
-  /// Changes `*mask` (the frame's people mask, the colour image's size) against `octree` (may
-  /// be null: nothing). `frame`, `depth` and `depth_camera` as for people::MakeMaskWithDepth;
-  /// `skeletons` the people masked. Thread-safe; the octree must not change meanwhile.
-  StatusOr<FreeSpaceChange> Apply(const OctreeMap* octree, Frame* frame,
-                                  std::optional<DepthImage>* depth,
-                                  const PinholeCamera& depth_camera, bool floor_known,
-                                  const std::vector<people::Skeleton>& skeletons, Mask* mask) const;
+  /// The pixels the veto spares: the depth inside the volumes of `skeletons` (the people
+  /// masked), the colour image's size; nullopt without the veto, skeletons or depth. `frame`,
+  /// `depth` and `depth_camera` as for people::MakeMaskWithDepth. Thread-safe; needs no map.
+  StatusOr<std::optional<Mask>> Spared(Frame* frame, std::optional<DepthImage>* depth,
+                                       const PinholeCamera& depth_camera, bool floor_known,
+                                       const std::vector<people::Skeleton>& skeletons) const;
+  /// Changes `*mask` (the frame's people mask) against `octree` (may be null: nothing): the
+  /// veto but `spared` (may be null), then the free space. The octree must not change meanwhile.
+  FreeSpaceChange Apply(const OctreeMap* octree, const DepthImage& depth,
+                        const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
+                        const Mask* spared, Mask* mask) const;
 
  private:
   FreeSpaceOptions options_;

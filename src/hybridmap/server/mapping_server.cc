@@ -342,14 +342,16 @@ class Session {
           StatusOr<Mask> mask = people::MakeMaskWithDepth(*masker_, &*frame, &depth, depth_camera,
                                                           floor_known_, skeletons);
           if (mask.ok() && map_masks_ != nullptr && map_masks_->enabled()) {
-            // The octree is the sink's, which other sessions may be fusing into.
-            std::lock_guard<std::mutex> lock(sink_->mutex);
-            StatusOr<FreeSpaceChange> change =
-                map_masks_->Apply(sink_->maps->octree(), &*frame, &depth, depth_camera,
-                                  floor_known_, skeletons, &*mask);
-            if (change.ok()) {
-              free_space_pixels_ += change->added;
-              occupied_veto_pixels_ += change->removed;
+            StatusOr<std::optional<Mask>> spared =
+                map_masks_->Spared(&*frame, &depth, depth_camera, floor_known_, skeletons);
+            if (spared.ok()) {
+              // The octree is the sink's, which other sessions may be fusing into.
+              std::lock_guard<std::mutex> lock(sink_->mutex);
+              const FreeSpaceChange change = map_masks_->Apply(
+                  sink_->maps->octree(), *depth, depth_camera, frame->world_from_camera,
+                  *spared ? &**spared : nullptr, &*mask);
+              free_space_pixels_ += change.added;
+              occupied_veto_pixels_ += change.removed;
             }
           }
           if (mask.ok()) {

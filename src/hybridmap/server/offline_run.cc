@@ -259,9 +259,14 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       HM_ASSIGN_OR_RETURN(Mask mask, std::move(made));
       if (map_masks.enabled()) {
         ScopedTimer f(&stats, "free_space");
-        HM_ASSIGN_OR_RETURN(const FreeSpaceChange change,
-                            map_masks.Apply(maps->octree(), &*frame, &depth, depth_camera,
-                                            config.people.floor_known, to_mask, &mask));
+        HM_ASSIGN_OR_RETURN(
+            const std::optional<Mask> spared,
+            map_masks.Spared(&*frame, &depth, depth_camera, config.people.floor_known, to_mask));
+        const FreeSpaceChange change =
+            depth.has_value()
+                ? map_masks.Apply(maps->octree(), *depth, depth_camera, frame->world_from_camera,
+                                  spared ? &*spared : nullptr, &mask)
+                : FreeSpaceChange{};
         result.free_space_pixels += change.added;
         result.occupied_veto_pixels += change.removed;
       }
