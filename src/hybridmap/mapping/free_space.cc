@@ -38,6 +38,10 @@ Status FreeSpaceOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("free_space.veto_log_odds = {} must be in [0, 10] (0 = off)", veto_log_odds));
   }
+  if (!(veto_piece_share >= 0.0 && veto_piece_share <= 1.0)) {
+    return InvalidArgumentError(fmt::format(
+        "free_space.veto_piece_share = {} must be in [0, 1] (0 = off)", veto_piece_share));
+  }
   if (!(grow_m >= 0.0 && grow_m <= 10.0)) {
     return InvalidArgumentError(fmt::format("free_space.grow_m = {} must be in [0, 10] m", grow_m));
   }
@@ -235,20 +239,62 @@ FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
     const Eigen::Matrix3d r = world_from_camera.RotationMatrix();
     const Eigen::Vector3d t = world_from_camera.translation();
     const auto veto = static_cast<float>(options.veto_log_odds);
-    for (int y = 0; y < mask->height(); ++y) {
-      std::uint8_t* row = mask->Row(y);
+    // Per mask pixel: 2 vetoed (its leaf seen occupied, not spared), 1 other depth, 0 none.
+    const int w = mask->width(), h = mask->height();
+    std::vector<std::uint8_t> state(static_cast<size_t>(w) * h, 0);
+    for (int y = 0; y < h; ++y) {
+      const std::uint8_t* row = mask->Row(y);
       const std::uint8_t* spared = keep != nullptr ? keep->Row(y) : nullptr;
-      const int dy = NearestIndex(y, mask->height(), depth.height());
-      for (int x = 0; x < mask->width(); ++x) {
-        if (row[x] == 0 || (spared != nullptr && spared[x] != 0)) continue;
-        const int dx = NearestIndex(x, mask->width(), depth.width());
+      const int dy = NearestIndex(y, h, depth.height());
+      for (int x = 0; x < w; ++x) {
+        if (row[x] == 0) continue;
+        const int dx = NearestIndex(x, w, depth.width());
         const float d = depth(dx, dy);
         if (!(d > 0.0f) || !std::isfinite(d)) continue;
-        const std::optional<float> l = map->LogOdds(r * depth_camera.Unproject(dx, dy, d) + t);
-        if (l.has_value() && *l >= veto) {
-          row[x] = 0;
-          ++change.removed;
+        if (spared != nullptr && spared[x] != 0) {
+          state[static_cast<size_t>(y) * w + x] = 1;
+          continue;
         }
+        const std::optional<float> l = map->LogOdds(r * depth_camera.Unproject(dx, dy, d) + t);
+        state[static_cast<size_t>(y) * w + x] = l.has_value() && *l >= veto ? 2 : 1;
+      }
+    }
+    if (options.veto_piece_share > 0.0) {
+      // A connected piece of the mask mostly on the room goes whole.
+      std::vector<int> label(state.size(), -1), pixels;
+      std::vector<int> queue;
+      for (int start = 0; start < w * h; ++start) {
+        if (mask->data()[start] == 0 || label[static_cast<size_t>(start)] >= 0) continue;
+        pixels.clear();
+        queue.assign(1, start);
+        label[static_cast<size_t>(start)] = start;
+        size_t with_depth = 0, vetoed = 0;
+        while (!queue.empty()) {
+          const int i = queue.back();
+          queue.pop_back();
+          pixels.push_back(i);
+          with_depth += state[static_cast<size_t>(i)] != 0;
+          vetoed += state[static_cast<size_t>(i)] == 2;
+          const int x = i % w, y = i / w;
+          constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+          for (int k = 0; k < 4; ++k) {
+            const int nx = x + kDx[k], ny = y + kDy[k];
+            if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+            const int j = ny * w + nx;
+            if (mask->data()[j] == 0 || label[static_cast<size_t>(j)] >= 0) continue;
+            label[static_cast<size_t>(j)] = start;
+            queue.push_back(j);
+          }
+        }
+        if (with_depth > 0 && vetoed >= options.veto_piece_share * with_depth) {
+          for (int i : pixels) state[static_cast<size_t>(i)] = 2;
+        }
+      }
+    }
+    for (size_t i = 0; i < state.size(); ++i) {
+      if (state[i] == 2 && mask->data()[i] != 0) {
+        mask->data()[i] = 0;
+        ++change.removed;
       }
     }
   }

@@ -54,6 +54,10 @@ struct FreeSpaceOptions {
   /// unless it is in the `keep` mask given to AddFreeSpace (the depth inside the skeletons'
   /// volumes: feet on the floor, a hand on a table). 0 = off.
   double veto_log_odds = 1.5;
+  /// A connected piece of the mask (4-connected) whose pixels with depth are vetoed at least
+  /// this share leaves the mask whole: a segment on the room whose other pixels lie where the
+  /// octree has not yet seen it occupied (0 = off).
+  double veto_piece_share = 0.8;
 
   template <typename V>
   void Visit(V& v) {
@@ -70,6 +74,8 @@ struct FreeSpaceOptions {
     v("grow_step", grow_step, "growth: largest depth step between neighbours (share of depth)");
     v("veto_log_odds", veto_log_odds,
       "mask pixels in leaves seen occupied this much leave the mask (one hit: 0.85; 0 = off)");
+    v("veto_piece_share", veto_piece_share,
+      "a mask piece vetoed at least this share leaves whole (0-1; 0 = off)");
     v("depth_tolerance_m", depth_tolerance_m,
       "pixels this close in depth to a counted one join (m)");
   }

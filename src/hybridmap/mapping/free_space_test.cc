@@ -210,6 +210,42 @@ TEST(FreeSpaceTest, TheVetoTakesTheStaticRoomOffTheMaskButWhatItKeeps) {
   EXPECT_EQ(AddFreeSpace(map.get(), populated, kCamera, pose, options, &mask).removed, 0u);
 }
 
+TEST(FreeSpaceTest, APieceMostlyOnTheRoomGoesWhole) {
+  testing::AnalyticScene scene = Room();
+  const std::unique_ptr<OctreeMap> map = FuseRoom(scene);
+  const PersonView view(scene);
+  // Two pieces: a blob on the wall left of the person, with a hole in the depth (the pixel veto
+  // cannot tell what lies there), and a box on the person.
+  DepthImage depth = view.populated;
+  Mask mask(160, 120, 0);
+  for (int y = 45; y < 75; ++y) {
+    for (int x = 0; x < 12; ++x) {
+      mask(x, y) = kMaskOn;
+      if (y >= 55 && y < 60) depth(x, y) = 0.0f;
+    }
+  }
+  for (int y = 30; y < 90; ++y)
+    for (int x = 50; x < 110; ++x) mask(x, y) = kMaskOn;
+  const auto blob_left = [](const Mask& m) {
+    int n = 0;
+    for (int y = 45; y < 75; ++y)
+      for (int x = 0; x < 12; ++x) n += m(x, y) != 0;
+    return n;
+  };
+  FreeSpaceOptions options;
+  options.enabled = true;
+  options.veto_piece_share = 0.0;
+  Mask pixels = mask;
+  AddFreeSpace(map.get(), depth, kCamera, view.pose, options, &pixels);
+  EXPECT_EQ(blob_left(pixels), 5 * 12) << "the pixel veto leaves the hole";
+  options.veto_piece_share = 0.8;
+  Mask pieces = mask;
+  AddFreeSpace(map.get(), depth, kCamera, view.pose, options, &pieces);
+  EXPECT_EQ(blob_left(pieces), 0) << "the piece goes whole";
+  const Scored s = Score(pieces, depth, view.empty);
+  EXPECT_GE(s.coverage(), 0.95) << "the person's piece stays";
+}
+
 TEST(FreeSpaceTest, InvalidOptionsNameTheKey) {
   const auto message = [](auto change) {
     FreeSpaceOptions o;
@@ -231,6 +267,8 @@ TEST(FreeSpaceTest, InvalidOptionsNameTheKey) {
             std::string::npos);
   EXPECT_NE(message([](auto& o) { o.behind_m = -0.1; }).find("behind_m"), std::string::npos);
   EXPECT_NE(message([](auto& o) { o.veto_log_odds = -1; }).find("veto_log_odds"),
+            std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.veto_piece_share = 1.5; }).find("veto_piece_share"),
             std::string::npos);
 }
 
