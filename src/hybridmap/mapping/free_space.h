@@ -4,7 +4,9 @@
 /// through a static surface would have ended on it), so it is something that moved there: a
 /// person the people masker missed (no skeleton: out of the detector's reach, cut by the image
 /// border), or a depth outlier. The pixels of such points join the people mask before fusion
-/// (`run`'s and `serve`'s people.free_space).
+/// (`run`'s and `serve`'s people.free_space, server/map_people_masks.h). Conversely a mask
+/// pixel whose point lies where the octree has seen a surface again and again is the static
+/// room, which a loose mask took in: the veto takes it off the mask.
 
 #include "hybridmap/core/camera.h"
 #include "hybridmap/core/image.h"
