@@ -174,47 +174,49 @@ Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeC
     }
   }
   if (options.grow_m > 0.0) {
-    // Breadth-first from every masked pixel; each grown pixel keeps the point it grew from.
-    std::vector<Eigen::Vector3d> origin(at_depth.size());
-    std::deque<int> queue;
+    // Breadth-first from every masked pixel; each grown pixel keeps the pixel it grew from.
     const int w = depth.width();
-    const auto world_point = [&](int x, int y) {
+    const auto world_point = [&](int i) {
+      const int x = i % w, y = i / w;
       return Eigen::Vector3d(r * depth_camera.Unproject(x, y, depth(x, y)) + t);
     };
-    for (int y = 0; y < depth.height(); ++y) {
-      for (int x = 0; x < w; ++x) {
-        if (at_depth(x, y) == 0) continue;
-        origin[static_cast<size_t>(y) * w + x] = world_point(x, y);
-        queue.push_back(y * w + x);
+    // Not into static surfaces: the point's leaf or the next one behind it along its ray seen
+    // occupied (a noisy floor's points spread over two layers of leaves, the upper one carved
+    // free by the rays grazing it).
+    const auto static_surface = [&](const Eigen::Vector3d& p) {
+      for (const Eigen::Vector3d& q : {p, Eigen::Vector3d(p + (p - t).normalized() * step)}) {
+        const std::optional<float> l = map.LogOdds(q);
+        if (l.has_value() && *l > 0.0f) return true;
       }
+      return false;
+    };
+    std::vector<int> origin(at_depth.size(), -1);
+    std::deque<int> queue;
+    for (int i = 0; i < static_cast<int>(at_depth.size()); ++i) {
+      if (at_depth.data()[i] == 0) continue;
+      origin[static_cast<size_t>(i)] = i;
+      queue.push_back(i);
     }
     const double grow2 = options.grow_m * options.grow_m;
-    const auto step = static_cast<float>(options.grow_step);
+    const auto max_step = static_cast<float>(options.grow_step);
     while (!queue.empty()) {
       const int i = queue.front();
       queue.pop_front();
       const int x = i % w, y = i / w;
       const float d = depth(x, y);
+      const Eigen::Vector3d from = world_point(origin[static_cast<size_t>(i)]);
       constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
       for (int k = 0; k < 4; ++k) {
         const int nx = x + kDx[k], ny = y + kDy[k];
         if (nx < 0 || ny < 0 || nx >= w || ny >= depth.height() || at_depth(nx, ny) != 0) continue;
         const float e = depth(nx, ny);
-        if (!(e > 0.0f) || std::abs(e - d) > step * d) continue;
-        const Eigen::Vector3d q = world_point(nx, ny);
-        const size_t j = static_cast<size_t>(ny) * w + nx;
-        if ((q - origin[static_cast<size_t>(i)]).squaredNorm() > grow2) continue;
-        // Not into static surfaces: the point's leaf or the next one behind it along its ray
-        // seen occupied (a noisy floor's points spread over two layers of leaves, the upper
-        // one carved free by the rays grazing it).
-        const auto occupied = [&](const Eigen::Vector3d& p) {
-          const std::optional<float> l = map.LogOdds(p);
-          return l.has_value() && *l > 0.0f;
-        };
-        if (occupied(q) || occupied(q + (q - t).normalized() * step)) continue;
+        if (!(e > 0.0f) || std::abs(e - d) > max_step * d) continue;
+        const int j = ny * w + nx;
+        const Eigen::Vector3d q = world_point(j);
+        if ((q - from).squaredNorm() > grow2 || static_surface(q)) continue;
         at_depth(nx, ny) = kMaskOn;
-        origin[j] = origin[static_cast<size_t>(i)];
-        queue.push_back(static_cast<int>(j));
+        origin[static_cast<size_t>(j)] = origin[static_cast<size_t>(i)];
+        queue.push_back(j);
       }
     }
   }
@@ -261,13 +263,13 @@ FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
     }
     if (options.veto_piece_share > 0.0) {
       // A connected piece of the mask mostly on the room goes whole.
-      std::vector<int> label(state.size(), -1), pixels;
-      std::vector<int> queue;
+      std::vector<std::uint8_t> seen(state.size(), 0);
+      std::vector<int> pixels, queue;
       for (int start = 0; start < w * h; ++start) {
-        if (mask->data()[start] == 0 || label[static_cast<size_t>(start)] >= 0) continue;
+        if (mask->data()[start] == 0 || seen[static_cast<size_t>(start)] != 0) continue;
         pixels.clear();
         queue.assign(1, start);
-        label[static_cast<size_t>(start)] = start;
+        seen[static_cast<size_t>(start)] = 1;
         size_t with_depth = 0, vetoed = 0;
         while (!queue.empty()) {
           const int i = queue.back();
@@ -281,8 +283,8 @@ FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
             const int nx = x + kDx[k], ny = y + kDy[k];
             if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
             const int j = ny * w + nx;
-            if (mask->data()[j] == 0 || label[static_cast<size_t>(j)] >= 0) continue;
-            label[static_cast<size_t>(j)] = start;
+            if (mask->data()[j] == 0 || seen[static_cast<size_t>(j)] != 0) continue;
+            seen[static_cast<size_t>(j)] = 1;
             queue.push_back(j);
           }
         }

@@ -352,6 +352,9 @@ class Session {
                   *spared ? &**spared : nullptr, &*mask);
               free_space_pixels_ += change.added;
               occupied_veto_pixels_ += change.removed;
+            } else if (rejected_log.Allow()) {
+              HM_LOG_WARN("session {}: frame {}: no free-space masks: {}", id_, frame->index,
+                          spared.status().ToString());
             }
           }
           if (mask.ok()) {
