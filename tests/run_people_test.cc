@@ -128,9 +128,13 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
 
   auto run_with = [&](double unseen_s, const std::string& name,
                       const std::string& masker = "bounding_volumes", double growth_mps = 0.0,
-                      bool free_space = false) {
+                      bool free_space = false, bool two_pass = false,
+                      const std::string& free_space_map = "", int own_hits = 0) {
     RunConfig run;
+    run.people.free_space.own_hits = own_hits;
     run.people.free_space.enabled = free_space;
+    run.people.free_space_two_pass = two_pass;
+    run.people.free_space_map = free_space_map;
     run.people.masker.type = masker;
     run.people.masker.depth_volumes.margin_growth_mps = growth_mps;
     run.maps.use_octree = free_space;
@@ -191,10 +195,60 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   EXPECT_GT(veto.occupied_veto_pixels, 10000u);
   EXPECT_GT(veto_masks.iou, frame_only_masks.iou + 0.2);
   EXPECT_GT(veto_masks.coverage, frame_only_masks.coverage);
+  // Two passes: the second reads the octree of the first, which has seen free, later on, the
+  // space where people stood before (coverage 0.92 -> 0.99 at IoU 0.92 -> 0.99).
+  const auto [two, two_masks] =
+      run_with(0.0, "depth-two-pass", "depth_volumes", 0.0, true, /*two_pass=*/true);
+  EXPECT_GT(two_masks.coverage, free_masks.coverage + 0.04);
+  EXPECT_GT(two_masks.iou, free_masks.iou + 0.04);
+  EXPECT_EQ(two.frames, free.frames) << "the second pass's frames";
+  EXPECT_TRUE(fs::exists(root / "depth-two-pass" / "first_pass" / "octree.ot"));
+  EXPECT_FALSE(fs::exists(root / "depth-two-pass" / "first_pass" / "masks"));
+  EXPECT_FALSE(fs::exists(root / "depth-two-pass" / "first_pass" / "mesh.ply")) << "octree only";
+  std::ifstream metrics_file(root / "depth-two-pass" / "metrics.json");
+  const nlohmann::json metrics = nlohmann::json::parse(metrics_file, nullptr, false);
+  ASSERT_TRUE(metrics.contains("first_pass")) << metrics.dump();
+  EXPECT_GT(metrics["first_pass"]["wall_time_s"].get<double>(), 0.0);
+  EXPECT_GE(two.wall_time_s, metrics["first_pass"]["wall_time_s"].get<double>());
+  // The first pass's octree given as a map known beforehand, with its own hits discounted as
+  // the second pass does (people.second_pass_own_hits): the same masks.
+  const std::string first_octree = (root / "depth-two-pass" / "first_pass" / "octree.ot").string();
+  const auto [prior, prior_masks] =
+      run_with(0.0, "depth-prior-map", "depth_volumes", 0.0, true, false, first_octree, 1);
+  EXPECT_EQ(prior.free_space_pixels, two.free_space_pixels);
+  EXPECT_EQ(prior.occupied_veto_pixels, two.occupied_veto_pixels);
+  EXPECT_DOUBLE_EQ(prior_masks.iou, two_masks.iou);
+
   RunConfig no_octree;
   no_octree.people.free_space.enabled = true;
   no_octree.maps.use_octree = false;
   EXPECT_NE(no_octree.Validate().message().find("maps.use_octree"), std::string::npos);
+  RunConfig c;
+  c.people.detector = "ground_truth";
+  c.people_masks = "skeletons";
+  c.people.free_space_two_pass = true;
+  EXPECT_NE(c.Validate().message().find("people.free_space.enabled"), std::string::npos);
+  c.people.free_space.enabled = true;
+  EXPECT_TRUE(c.Validate().ok()) << c.Validate().ToString();
+  c.people.free_space_map = "room.ot";
+  EXPECT_NE(c.Validate().message().find("exclude each other"), std::string::npos);
+  c.people.free_space_two_pass = false;
+  EXPECT_TRUE(c.Validate().ok());
+  c.people.first_pass_far_free_stride_px = -1;
+  EXPECT_NE(c.Validate().message().find("first_pass_far_free_stride_px"), std::string::npos);
+  c.people.first_pass_far_free_stride_px = 4;
+  c.people_masks = "none";
+  c.people.detector = "none";
+  EXPECT_NE(c.Validate().message().find("people_masks = skeletons"), std::string::npos);
+  // A map that is not there: the error names the file, and nothing is run.
+  c.people_masks = "skeletons";
+  c.people.detector = "ground_truth";
+  c.people.detection.ground_truth_file = (root / "seq" / "skeletons.json").string();
+  c.people.free_space_map = (root / "no-such.ot").string();
+  auto missing = RunOffline(**source, c, root / "missing-map");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("no-such.ot"), std::string::npos)
+      << missing.status().ToString();
   fs::remove_all(root);
 }
 

@@ -53,6 +53,10 @@ Status FreeSpaceOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("free_space.max_incidence_deg = {} must be in (0, 90]", max_incidence_deg));
   }
+  if (own_hits < 0 || own_hits > 3) {
+    return InvalidArgumentError(
+        fmt::format("free_space.own_hits = {} must be in [0, 3]", own_hits));
+  }
   if (cell_neighbours != 0 && cell_neighbours != 6 && cell_neighbours != 26) {
     return InvalidArgumentError(
         fmt::format("free_space.cell_neighbours = {} must be 0, 6 or 26", cell_neighbours));
@@ -71,7 +75,9 @@ Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeC
   const Eigen::Vector3d t = world_from_camera.translation();
   const double step = map.resolution_m();
   const int behind_steps = static_cast<int>(std::floor(options.behind_m / step + 1e-9));
-  const auto max_log_odds = static_cast<float>(options.max_log_odds);
+  // The frame's own hits, if the map holds them, do not count against the free space.
+  const auto max_log_odds =
+      static_cast<float>(options.max_log_odds + options.own_hits * map.hit_log_odds());
   const auto max_spread = static_cast<float>(options.max_edge_spread);
   const double min_cos = std::cos(options.max_incidence_deg * M_PI / 180.0);
   std::vector<Eigen::Vector3i> offsets = {Eigen::Vector3i::Zero()};

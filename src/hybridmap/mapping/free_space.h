@@ -60,6 +60,11 @@ struct FreeSpaceOptions {
   /// this share leaves the mask whole: a segment on the room whose other pixels lie where the
   /// octree has not yet seen it occupied (0 = off).
   double veto_piece_share = 0.8;
+  /// The octree already holds this many hits of the frame's own depth (a first pass over the
+  /// same sequence, whose masks missed the pixel): the free test (max_log_odds) allows that
+  /// many hits of the map's sensor model more (OctoMap's default: 0.85 each). The growth's stop
+  /// and the veto are not changed. 0 for the live octree, which has not fused the frame yet.
+  int own_hits = 0;
 
   template <typename V>
   void Visit(V& v) {
@@ -78,6 +83,8 @@ struct FreeSpaceOptions {
       "mask pixels in leaves seen occupied this much leave the mask (one hit: 0.85; 0 = off)");
     v("veto_piece_share", veto_piece_share,
       "a mask piece vetoed at least this share leaves whole (0-1; 0 = off)");
+    v("own_hits", own_hits,
+      "the map holds this many hits of the frame's own depth (a first pass): discounted");
     v("depth_tolerance_m", depth_tolerance_m,
       "pixels this close in depth to a counted one join (m)");
   }

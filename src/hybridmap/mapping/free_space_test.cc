@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 
 #include "hybridmap/mapping/analytic_scene_testing.h"
@@ -109,6 +110,40 @@ TEST(FreeSpaceTest, StaticThingsSeenFromTheStartAreNotFree) {
     const Mask mask = FreeSpaceMask(*map, depth, kCamera, pose, FreeSpaceOptions{}, 160, 120);
     EXPECT_EQ(Score(mask, depth, depth).wrong, 0) << target.transpose();
   }
+}
+
+// A first pass's octree holds the frame's own depth: where its masks missed the person, one
+// hit in the person's leaves. own_hits = 1 discounts it; the room stays out of the mask.
+TEST(FreeSpaceTest, TheFramesOwnHitIsDiscounted) {
+  const PersonView view(Room());
+  // The room seen empty once from here (one miss: -0.41), then the person, unmasked, as a
+  // first pass fused them (one hit: +0.85).
+  auto map = std::make_unique<OctreeMap>(OctreeOptions{});
+  for (const DepthImage* depth : {&view.empty, &view.populated}) {
+    MapInput in;
+    in.depth = depth;
+    in.depth_camera = kCamera;
+    in.world_from_camera = view.pose;
+    ASSERT_TRUE(map->Integrate(in).ok());
+  }
+  FreeSpaceOptions options;
+  const Scored hit =
+      Score(FreeSpaceMask(*map, view.populated, kCamera, view.pose, options, 160, 120),
+            view.populated, view.empty);
+  options.own_hits = 1;
+  const Scored discounted =
+      Score(FreeSpaceMask(*map, view.populated, kCamera, view.pose, options, 160, 120),
+            view.populated, view.empty);
+  std::printf("own hit: coverage %.3f, discounted %.3f (%d wrong of %d)\n", hit.coverage(),
+              discounted.coverage(), discounted.wrong, discounted.person);
+  EXPECT_LT(hit.coverage(), 0.5) << "the person's own hit makes their leaves look occupied";
+  EXPECT_GE(discounted.coverage(), 0.95);
+  EXPECT_LE(discounted.wrong, discounted.person / 100);
+  EXPECT_EQ(Score(FreeSpaceMask(*map, view.empty, kCamera, view.pose, options, 160, 120),
+                  view.empty, view.empty)
+                .wrong,
+            0)
+      << "the room, seen twice, is still not free";
 }
 
 TEST(FreeSpaceTest, UnseenSpaceIsNotFree) {
@@ -270,6 +305,7 @@ TEST(FreeSpaceTest, InvalidOptionsNameTheKey) {
             std::string::npos);
   EXPECT_NE(message([](auto& o) { o.veto_piece_share = 1.5; }).find("veto_piece_share"),
             std::string::npos);
+  EXPECT_NE(message([](auto& o) { o.own_hits = 4; }).find("own_hits"), std::string::npos);
 }
 
 }  // namespace

@@ -48,7 +48,23 @@ OctreeMap::OctreeMap(const OctreeOptions& options)
   tree_->setProbMiss(options.prob_miss);
 }
 
+OctreeMap::OctreeMap(const OctreeOptions& options, std::unique_ptr<octomap::OcTree> tree)
+    : options_(options), tree_(std::move(tree)) {}
+
 OctreeMap::~OctreeMap() = default;
+
+StatusOr<std::unique_ptr<OctreeMap>> OctreeMap::Read(const std::filesystem::path& path,
+                                                     const OctreeOptions& options) {
+  HM_ASSIGN_OR_RETURN(std::unique_ptr<octomap::OcTree> tree, ReadOctree(path));
+  OctreeOptions read = options;
+  read.resolution_m = tree->getResolution();
+  read.occupancy_threshold = tree->getOccupancyThres();
+  read.prob_hit = tree->getProbHit();
+  read.prob_miss = tree->getProbMiss();
+  if (Status valid = read.Validate(); !valid.ok())
+    return valid.WithContext("octree file '" + path.string() + "'");
+  return std::unique_ptr<OctreeMap>(new OctreeMap(read, std::move(tree)));
+}
 
 Status OctreeMap::Integrate(const MapInput& in) {
   if (in.depth == nullptr || in.depth->empty())
@@ -113,6 +129,10 @@ Status OctreeMap::Integrate(const MapInput& in) {
   points_ += cloud.size();
   ++frames_;
   return Status::Ok();
+}
+
+double OctreeMap::hit_log_odds() const {
+  return std::log(options_.prob_hit / (1.0 - options_.prob_hit));
 }
 
 int OctreeMap::Occupancy(const Eigen::Vector3d& p) const {

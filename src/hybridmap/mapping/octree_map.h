@@ -56,6 +56,11 @@ class OctreeMap final : public StaticMap {
  public:
   explicit OctreeMap(const OctreeOptions& options);
   ~OctreeMap() override;
+  /// A map read from an OctoMap file (io/octree_io.h: ".ot" keeps the log-odds, ".bt" only
+  /// occupied or free, read as OctoMap's clamping bounds); its resolution and sensor model are
+  /// the file's, the other options `options`'. Errors name the file.
+  static StatusOr<std::unique_ptr<OctreeMap>> Read(const std::filesystem::path& path,
+                                                   const OctreeOptions& options = {});
 
   std::string name() const override { return "octree"; }
   Status Integrate(const MapInput& input) override;
@@ -70,8 +75,12 @@ class OctreeMap final : public StaticMap {
   /// keeps it in [-2, 3.5]); nullopt where nothing was seen.
   std::optional<float> LogOdds(const Eigen::Vector3d& p_world) const;
   double resolution_m() const { return options_.resolution_m; }
+  /// The log-odds one hit adds (the sensor model's prob_hit: 0.85 by default).
+  double hit_log_odds() const;
 
  private:
+  OctreeMap(const OctreeOptions& options, std::unique_ptr<octomap::OcTree> tree);
+
   OctreeOptions options_;
   std::unique_ptr<octomap::OcTree> tree_;
   size_t frames_ = 0;

@@ -1,6 +1,9 @@
 #include "hybridmap/mapping/octree_map.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
 
 #include "hybridmap/mapping/analytic_scene_testing.h"
 
@@ -72,6 +75,38 @@ TEST(OctreeMapTest, FarDepthCarvesFreeSpaceUpToMaxDepth) {
   EXPECT_EQ(map.Occupancy({0.1875, 0.1875, 1.5}), -1) << "beyond max_depth_m: unknown";
   EXPECT_EQ(map.Stats().at("occupied_leaves"), 1) << "only the near point";
   EXPECT_EQ(map.Stats().at("points_inserted"), 1);
+}
+
+TEST(OctreeMapTest, ReadsBackItsFiles) {
+  OctreeOptions options;
+  options.resolution_m = 0.1;
+  OctreeMap map(options);
+  const PinholeCamera cam{8, 8, 8.0, 8.0, 3.5, 3.5};
+  DepthImage depth(8, 8, 1.0f);
+  MapInput in;
+  in.depth = &depth;
+  in.depth_camera = cam;
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(map.Integrate(in).ok());
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("hybridmap_octree_read_test_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(map.Save(dir).ok());
+  auto ot = OctreeMap::Read(dir / "octree.ot");
+  ASSERT_TRUE(ot.ok()) << ot.status().ToString();
+  EXPECT_DOUBLE_EQ((*ot)->resolution_m(), 0.1) << "the file's resolution";
+  const Eigen::Vector3d wall(0.05, 0.05, 1.0), before(0.05, 0.05, 0.5);
+  ASSERT_TRUE(map.LogOdds(wall).has_value());
+  EXPECT_FLOAT_EQ(*(*ot)->LogOdds(wall), *map.LogOdds(wall)) << ".ot keeps the log-odds";
+  EXPECT_FLOAT_EQ(*(*ot)->LogOdds(before), *map.LogOdds(before));
+  EXPECT_FALSE((*ot)->LogOdds({0.05, 0.05, 3.0}).has_value()) << "unseen stays unseen";
+  auto bt = OctreeMap::Read(dir / "octree.bt");
+  ASSERT_TRUE(bt.ok()) << bt.status().ToString();
+  EXPECT_EQ((*bt)->Occupancy(wall), 1);
+  EXPECT_EQ((*bt)->Occupancy(before), 0);
+  auto missing = OctreeMap::Read(dir / "none.ot");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("none.ot"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

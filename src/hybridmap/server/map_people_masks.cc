@@ -3,10 +3,15 @@
 namespace hybridmap {
 
 StatusOr<MapPeopleMasks> MapPeopleMasks::Make(const FreeSpaceOptions& options,
-                                              const people::DepthVolumeOptions& volumes) {
+                                              const people::DepthVolumeOptions& volumes,
+                                              const std::filesystem::path& map_file) {
   HM_RETURN_IF_ERROR(options.Validate());
   MapPeopleMasks m;
   m.options_ = options;
+  if (options.enabled && !map_file.empty()) {
+    HM_ASSIGN_OR_RETURN(std::unique_ptr<OctreeMap> map, OctreeMap::Read(map_file));
+    m.map_ = std::move(map);
+  }
   if (options.enabled && options.veto_log_odds > 0.0) {
     people::PeopleMaskerOptions keep;
     keep.type = "depth_volumes";
@@ -33,7 +38,8 @@ FreeSpaceChange MapPeopleMasks::Apply(const OctreeMap* octree, const DepthImage&
                                       const PinholeCamera& depth_camera,
                                       const Rigid3d& world_from_camera, const Mask* spared,
                                       Mask* mask) const {
-  return AddFreeSpace(octree, depth, depth_camera, world_from_camera, options_, mask, spared);
+  return AddFreeSpace(map_ != nullptr ? map_.get() : octree, depth, depth_camera, world_from_camera,
+                      options_, mask, spared);
 }
 
 }  // namespace hybridmap

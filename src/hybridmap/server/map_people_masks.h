@@ -4,6 +4,7 @@
 /// octree has seen occupied leave it (but those inside the skeletons' depth volumes), and the
 /// depth lying in space it has seen free joins it.
 
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -17,19 +18,25 @@ namespace hybridmap {
 class MapPeopleMasks {
  public:
   /// Off (Apply does nothing) unless options.enabled; `volumes` are the depth volumes whose
-  /// pixels the veto spares. Fails with invalid options.
+  /// pixels the veto spares; `map_file`: an OctoMap file (.ot) read instead of the live octree
+  /// (a map made before, or a first pass's; empty: none). Fails with invalid options or an
+  /// unreadable map file (the error names it).
   static StatusOr<MapPeopleMasks> Make(const FreeSpaceOptions& options,
-                                       const people::DepthVolumeOptions& volumes);
+                                       const people::DepthVolumeOptions& volumes,
+                                       const std::filesystem::path& map_file = {});
 
   bool enabled() const { return options_.enabled; }
+  /// Reads the map file given to Make, not the live octree (which Apply then ignores).
+  bool has_map() const { return map_ != nullptr; }
   /// The pixels the veto spares: the depth inside the volumes of `skeletons` (the people
   /// masked), the colour image's size; nullopt without the veto, skeletons or depth. `frame`,
   /// `depth` and `depth_camera` as for people::MakeMaskWithDepth. Thread-safe; needs no map.
   StatusOr<std::optional<Mask>> Spared(Frame* frame, std::optional<DepthImage>* depth,
                                        const PinholeCamera& depth_camera, bool floor_known,
                                        const std::vector<people::Skeleton>& skeletons) const;
-  /// Changes `*mask` (the frame's people mask) against `octree` (may be null: nothing): the
-  /// veto but `spared` (may be null), then the free space. The octree must not change meanwhile.
+  /// Changes `*mask` (the frame's people mask) against `octree` (may be null: nothing), or the
+  /// map file's octree when there is one: the veto but `spared` (may be null), then the free
+  /// space. The octree must not change meanwhile (the map file's never does).
   FreeSpaceChange Apply(const OctreeMap* octree, const DepthImage& depth,
                         const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
                         const Mask* spared, Mask* mask) const;
@@ -37,6 +44,7 @@ class MapPeopleMasks {
  private:
   FreeSpaceOptions options_;
   std::shared_ptr<const people::PeopleMasker> keep_;  // the depth volumes; null without veto
+  std::shared_ptr<const OctreeMap> map_;              // the map file's; null without one
 };
 
 }  // namespace hybridmap

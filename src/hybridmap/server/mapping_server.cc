@@ -92,9 +92,14 @@ Status ServeConfig::Validate() const {
         fmt::format("mask_unseen_s = {} must be in [0, 60]", mask_unseen_s));
   }
   HM_RETURN_IF_ERROR(free_space.Validate());
-  if (free_space.enabled && !maps.use_octree) {
+  if (free_space.enabled && !maps.use_octree && free_space_map.empty()) {
     return InvalidArgumentError(
-        "free_space.enabled needs the octree's free space (maps.use_octree = true)");
+        "free_space.enabled needs the octree's free space (maps.use_octree = true, or a "
+        "free_space_map)");
+  }
+  if (!free_space_map.empty() && !free_space.enabled) {
+    return InvalidArgumentError("free_space_map = '" + free_space_map +
+                                "' needs free_space.enabled = true");
   }
   HM_RETURN_IF_ERROR(maps.Validate());
   return picture.Validate();
@@ -345,8 +350,10 @@ class Session {
             StatusOr<std::optional<Mask>> spared =
                 map_masks_->Spared(&*frame, &depth, depth_camera, floor_known_, skeletons);
             if (spared.ok()) {
-              // The octree is the sink's, which other sessions may be fusing into.
-              std::lock_guard<std::mutex> lock(sink_->mutex);
+              // The octree is the sink's, which other sessions may be fusing into (a map
+              // file's is read-only).
+              std::unique_lock<std::mutex> lock(sink_->mutex, std::defer_lock);
+              if (!map_masks_->has_map()) lock.lock();
               const FreeSpaceChange change = map_masks_->Apply(
                   sink_->maps->octree(), *depth, depth_camera, frame->world_from_camera,
                   *spared ? &**spared : nullptr, &*mask);
@@ -547,7 +554,8 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
     if (config.people_masks == "skeletons") {
       HM_ASSIGN_OR_RETURN(server->masker_, people::MakePeopleMasker(config.masker));
       HM_ASSIGN_OR_RETURN(MapPeopleMasks map_masks,
-                          MapPeopleMasks::Make(config.free_space, config.masker.depth_volumes));
+                          MapPeopleMasks::Make(config.free_space, config.masker.depth_volumes,
+                                               config.free_space_map));
       server->map_masks_ = std::make_unique<MapPeopleMasks>(std::move(map_masks));
     }
   }

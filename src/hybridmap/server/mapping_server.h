@@ -101,6 +101,9 @@ struct ServeConfig {
   /// people_masks = skeletons: also mask the depth points lying in the space the session's
   /// octree has seen free (as `run`'s people.free_space; needs maps.use_octree).
   FreeSpaceOptions free_space;
+  /// An OctoMap file (.ot) that free_space reads instead of the sessions' octrees: a map of
+  /// the room made before (`run`'s people.free_space_map). Empty: each session's live octree.
+  std::string free_space_map;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -140,6 +143,8 @@ struct ServeConfig {
     v("mask_unseen_s", mask_unseen_s,
       "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
     v("free_space", free_space, "people_masks = skeletons: also mask what lies in free space");
+    v("free_space_map", free_space_map,
+      "free_space reads this octree file (.ot) instead of the sessions' octrees");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }

@@ -507,6 +507,28 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
               static_cast<unsigned long long>(s.skeleton_frames),
               static_cast<unsigned long long>(s.received),
               static_cast<unsigned long long>(s.skeletons), tracks.size(), s.skeleton_hz);
+  // The saved octree as a map of the room made before (free_space_map): the sessions' masks
+  // read it, not their own octree (here there is none).
+  const fs::path saved = fs::path(s.output_dir) / "octree.ot";
+  ASSERT_TRUE(fs::exists(saved));
+  config.output_dir = (out / "serve-with-map").string();
+  config.free_space_map = saved.string();
+  config.maps.use_octree = false;
+  auto second = MappingServer::Start(config);
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  options.port = (*second)->native_port();
+  ASSERT_TRUE(Replay(**source, options).ok());
+  const SessionStats with_map = (*second)->Sessions().at(0);
+  (*second)->Shutdown();
+  std::printf("free space with the map made before: %llu mask pixels added, %llu vetoed\n",
+              static_cast<unsigned long long>(with_map.free_space_pixels),
+              static_cast<unsigned long long>(with_map.occupied_veto_pixels));
+  EXPECT_GT(with_map.free_space_pixels, 0u);
+  EXPECT_GT(with_map.occupied_veto_pixels, 0u);
+  config.free_space_map = (out / "no-such.ot").string();
+  auto missing = MappingServer::Start(config);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("no-such.ot"), std::string::npos);
   fs::remove_all(out);
 }
 
@@ -671,9 +693,15 @@ TEST(MappingServerTest, ConfigIsValidated) {
   c.free_space.enabled = true;
   c.maps.use_octree = false;
   EXPECT_NE(c.Validate().message().find("maps.use_octree"), std::string::npos);
+  c.free_space_map = "room.ot";
+  EXPECT_TRUE(c.Validate().ok()) << "a map file stands in for the octree";
+  c.free_space_map.clear();
   c.maps.use_octree = true;
   c.free_space.grow_m = -1;
   EXPECT_NE(c.Validate().message().find("free_space.grow_m"), std::string::npos);
+  c = ServeConfig();
+  c.free_space_map = "room.ot";
+  EXPECT_NE(c.Validate().message().find("free_space.enabled"), std::string::npos);
   // The masker is configured like run's: the same keys.
   c = ServeConfig();
   ASSERT_TRUE(config::ApplyOverride("masker.type=union", &c).ok());

@@ -51,6 +51,24 @@ Status PeopleRunOptions::Validate() const {
   }
   HM_RETURN_IF_ERROR(bodies.Validate().WithContext("people.bodies"));
   HM_RETURN_IF_ERROR(free_space.Validate().WithContext("people"));
+  if (first_pass_far_free_stride_px < 0) {
+    return InvalidArgumentError(fmt::format(
+        "people.first_pass_far_free_stride_px = {} must be >= 0", first_pass_far_free_stride_px));
+  }
+  if (second_pass_own_hits < 0 || second_pass_own_hits > 3) {
+    return InvalidArgumentError(
+        fmt::format("people.second_pass_own_hits = {} must be in [0, 3]", second_pass_own_hits));
+  }
+  if (free_space_two_pass && !free_space_map.empty()) {
+    return InvalidArgumentError(
+        "people.free_space_two_pass and people.free_space_map = '" + free_space_map +
+        "' exclude each other (the second pass reads the first pass's octree)");
+  }
+  if ((free_space_two_pass || !free_space_map.empty()) && !free_space.enabled) {
+    return InvalidArgumentError(fmt::format(
+        "people.{} needs people.free_space.enabled = true",
+        free_space_two_pass ? "free_space_two_pass" : "free_space_map = '" + free_space_map + "'"));
+  }
   return masker.Validate();
 }
 
@@ -74,9 +92,17 @@ Status RunConfig::Validate() const {
         "people_masks = skeletons needs a skeleton detector (people.detector)");
   }
   HM_RETURN_IF_ERROR(people.Validate());
-  if (people.free_space.enabled && !maps.use_octree) {
+  if (people.free_space.enabled && !maps.use_octree && people.free_space_map.empty() &&
+      !people.free_space_two_pass) {
     return InvalidArgumentError(
-        "people.free_space.enabled needs the octree's free space (maps.use_octree = true)");
+        "people.free_space.enabled needs the octree's free space (maps.use_octree = true, or "
+        "people.free_space_map or people.free_space_two_pass)");
+  }
+  if (people.free_space.enabled && people_masks != "skeletons") {
+    return InvalidArgumentError(
+        "people.free_space.enabled changes the masks of people_masks = "
+        "skeletons, not of people_masks = " +
+        people_masks);
   }
   if (depth != "sensor" && depth != "mvs" && depth != "auto") {
     return InvalidArgumentError("depth = '" + depth +
@@ -100,12 +126,15 @@ nlohmann::json TimingsJson(const StageStats& stats) {
   return out;
 }
 
-}  // namespace
-
-StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& config,
-                               const std::filesystem::path& output_dir,
-                               const std::function<void(const RunProgress&)>& progress) {
-  HM_RETURN_IF_ERROR(config.Validate());
+// One pass over the sequence. `free_space_map`: the octree file people.free_space reads
+// (empty: config's people.free_space_map, or the live octree); `first`: the first pass of a
+// two-pass run (null otherwise), summed into the result and metrics.json; `given`: the
+// configuration written into config.yaml (null: `config`).
+StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
+                            const std::filesystem::path& output_dir,
+                            const std::function<void(const RunProgress&)>& progress,
+                            const std::filesystem::path& free_space_map, const RunResult* first,
+                            const RunConfig* given) {
   const bool use_mvs = config.depth == "mvs" || (config.depth == "auto" && !source.has_depth());
   if (!use_mvs && !source.has_depth()) {
     return FailedPreconditionError("sequence '" + source.name() +
@@ -115,7 +144,8 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   std::filesystem::create_directories(output_dir, ec);
   if (ec)
     return IoError("cannot create output directory '" + output_dir.string() + "': " + ec.message());
-  HM_RETURN_IF_ERROR(config::WriteFile((output_dir / "config.yaml").string(), config));
+  HM_RETURN_IF_ERROR(
+      config::WriteFile((output_dir / "config.yaml").string(), given != nullptr ? *given : config));
 
   ThreadPool pool(config.threads);
   HM_ASSIGN_OR_RETURN(std::unique_ptr<MapSet> maps, MapSet::Make(config.maps, &pool));
@@ -142,7 +172,10 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   }
   HM_ASSIGN_OR_RETURN(
       const MapPeopleMasks map_masks,
-      MapPeopleMasks::Make(config.people.free_space, config.people.masker.depth_volumes));
+      MapPeopleMasks::Make(config.people.free_space, config.people.masker.depth_volumes,
+                           free_space_map.empty()
+                               ? std::filesystem::path(config.people.free_space_map)
+                               : free_space_map));
   PeopleHistory people_history;  // drawn in map.png
   std::optional<people::BodyFitter> fitter;
   if (detector != nullptr && config.people.fit_bodies) {
@@ -362,7 +395,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
     HM_RETURN_IF_ERROR(WriteMapPicture(maps->tsdf()->ExtractMesh(), poses, config.picture,
                                        output_dir / "map.png", &overlay));
   }
-  result.wall_time_s = wall.ElapsedS();
+  result.wall_time_s = wall.ElapsedS() + (first != nullptr ? first->wall_time_s : 0.0);
   result.depth_source = use_mvs ? "mvs" : "sensor";
   if (config.write_depth) result.outputs.emplace_back("depth/");
   if (detector != nullptr) result.outputs.emplace_back("skeletons.jsonl");
@@ -397,6 +430,13 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
                                 {"fused", nlohmann::json::parse(ToJson(fused_metrics.Total()))},
                                 {"frames_estimated", raw_metrics.frames()}};
   }
+  if (first != nullptr) {
+    metrics["first_pass"] = {{"output", "first_pass"},
+                             {"wall_time_s", first->wall_time_s},
+                             {"free_space_pixels", first->free_space_pixels},
+                             {"occupied_veto_pixels", first->occupied_veto_pixels},
+                             {"free_space_map", free_space_map.string()}};
+  }
   metrics["timings_ms"] = TimingsJson(stats);
   nlohmann::json maps_json = nlohmann::json::object();
   for (const auto& map : maps->maps()) maps_json[map->name()] = map->Stats();
@@ -405,6 +445,41 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
   HM_RETURN_IF_ERROR(WriteJsonFile(result.metrics_path.string(), metrics));
   result.outputs.insert(result.outputs.end(), {"config.yaml", "metrics.json"});
   return result;
+}
+
+}  // namespace
+
+StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& config,
+                               const std::filesystem::path& output_dir,
+                               const std::function<void(const RunProgress&)>& progress) {
+  HM_RETURN_IF_ERROR(config.Validate());
+  if (!config.people.free_space_two_pass)
+    return RunPass(source, config, output_dir, progress, {}, nullptr, nullptr);
+  // The first pass: the same detection, masks and octree, nothing else kept but its octree.
+  RunConfig first_config = config;
+  first_config.people.free_space_two_pass = false;
+  first_config.people.write_masks = false;
+  first_config.people.fit_bodies = false;
+  first_config.write_depth = false;
+  first_config.maps.use_tsdf = false;
+  first_config.maps.use_octree = true;
+  first_config.people.free_space.own_hits = 0;  // the live octree
+  if (config.people.first_pass_far_free_stride_px > 0) {
+    first_config.maps.octree.far_free_stride_px = config.people.first_pass_far_free_stride_px;
+  }
+  const std::filesystem::path first_dir = output_dir / "first_pass";
+  const auto twice = [&progress](int offset, double elapsed_s) {
+    return [&progress, offset, elapsed_s](const RunProgress& p) {
+      if (progress) progress({offset + p.done, 2 * p.total, elapsed_s + p.elapsed_s});
+    };
+  };
+  StatusOr<RunResult> first =
+      RunPass(source, first_config, first_dir, twice(0, 0.0), {}, nullptr, nullptr);
+  if (!first.ok()) return first.status().WithContext("the first of two passes");
+  RunConfig second_config = config;
+  second_config.people.free_space.own_hits = config.people.second_pass_own_hits;
+  return RunPass(source, second_config, output_dir, twice(first->frames, first->wall_time_s),
+                 first_dir / "octree.ot", &*first, &config);
 }
 
 }  // namespace hybridmap

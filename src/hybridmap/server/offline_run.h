@@ -60,6 +60,22 @@ struct PeopleRunOptions {
   /// people_masks = skeletons: also mask the depth points lying in the space the octree has
   /// seen free (mapping/free_space.h: people without a skeleton; needs maps.use_octree).
   FreeSpaceOptions free_space;
+  /// An OctoMap file (".ot", with log-odds) that the free space and its veto read instead of
+  /// the octree being fused: a map of the room made before, or the octree of a first pass over
+  /// the same sequence (space seen free later on). Empty: the live octree.
+  std::string free_space_map;
+  /// Offline, twice the time: a first pass over the sequence (into first_pass/ of the output:
+  /// octree only, no masks or bodies written) fuses the octree that the second pass's free
+  /// space reads instead of the live one: the space seen free anywhere in the sequence, also
+  /// after the frame. Needs free_space.enabled; not with free_space_map.
+  bool free_space_two_pass = false;
+  /// The first pass's octree also carves the free space in front of depth beyond
+  /// maps.octree.max_depth_m, every n-th pixel (its maps.octree.far_free_stride_px; 0 = as
+  /// the second pass's).
+  int first_pass_far_free_stride_px = 4;
+  /// free_space_two_pass: the second pass's free_space.own_hits (the first pass's octree holds
+  /// the frame's own depth where its masks missed people); the first pass's is 0.
+  int second_pass_own_hits = 1;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
   bool write_masks = false;
   /// Fit a body (people/body_fitting.h) to every skeleton: its pose parameters go into
@@ -83,6 +99,14 @@ struct PeopleRunOptions {
     v("mask_unseen_s", mask_unseen_s,
       "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
     v("free_space", free_space, "people_masks = skeletons: also mask what lies in free space");
+    v("free_space_map", free_space_map,
+      "people.free_space reads this octree file (.ot) instead of the live octree");
+    v("free_space_two_pass", free_space_two_pass,
+      "offline: people.free_space reads the octree of a first pass over the sequence");
+    v("first_pass_far_free_stride_px", first_pass_far_free_stride_px,
+      "free_space_two_pass: the first pass's maps.octree.far_free_stride_px (0 = the same)");
+    v("second_pass_own_hits", second_pass_own_hits,
+      "free_space_two_pass: the second pass's free_space.own_hits");
     v("write_masks", write_masks, "write the people masks into masks/");
     v("fit_bodies", fit_bodies, "fit bodies to the skeletons (skeletons.jsonl, map.png)");
     v("bodies", bodies, "body fitting options");
