@@ -9,8 +9,9 @@ StatusOr<MapPeopleMasks> MapPeopleMasks::Make(const FreeSpaceOptions& options,
   MapPeopleMasks m;
   m.options_ = options;
   if (options.enabled && !map_file.empty()) {
-    HM_ASSIGN_OR_RETURN(std::unique_ptr<OctreeMap> map, OctreeMap::Read(map_file));
-    m.map_ = std::move(map);
+    StatusOr<std::unique_ptr<OctreeMap>> map = OctreeMap::Read(map_file);
+    if (!map.ok()) return map.status().WithContext("the free space's map file");
+    m.map_ = std::move(*map);
   }
   if (options.enabled && options.veto_log_odds > 0.0) {
     people::PeopleMaskerOptions keep;

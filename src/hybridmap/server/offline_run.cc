@@ -399,6 +399,7 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
   result.depth_source = use_mvs ? "mvs" : "sensor";
   if (config.write_depth) result.outputs.emplace_back("depth/");
   if (detector != nullptr) result.outputs.emplace_back("skeletons.jsonl");
+  if (first != nullptr) result.outputs.emplace_back("first_pass/");
 
   nlohmann::json metrics;
   metrics["input"] = source.name();
