@@ -135,6 +135,7 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
     run.people.free_space.enabled = free_space;
     run.people.free_space_two_pass = two_pass;
     run.people.free_space_map = free_space_map;
+    run.people.free_space_map_with_live = false;  // (a first pass's octree, below)
     run.people.masker.type = masker;
     run.people.masker.depth_volumes.margin_growth_mps = growth_mps;
     run.maps.use_octree = free_space;
@@ -210,7 +211,7 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   ASSERT_TRUE(metrics.contains("first_pass")) << metrics.dump();
   EXPECT_GT(metrics["first_pass"]["wall_time_s"].get<double>(), 0.0);
   EXPECT_GE(two.wall_time_s, metrics["first_pass"]["wall_time_s"].get<double>());
-  // The first pass's octree given as a map known beforehand, with its own hits discounted as
+  // The first pass's octree given as a map file, alone and with its own hits discounted as
   // the second pass does (people.second_pass_own_hits): the same masks.
   const std::string first_octree = (root / "depth-two-pass" / "first_pass" / "octree.ot").string();
   const auto [prior, prior_masks] =
@@ -218,6 +219,53 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   EXPECT_EQ(prior.free_space_pixels, two.free_space_pixels);
   EXPECT_EQ(prior.occupied_veto_pixels, two.occupied_veto_pixels);
   EXPECT_DOUBLE_EQ(prior_masks.iou, two_masks.iou);
+
+  // A map of the room made before, with nobody in it (the same room flown empty along the same
+  // orbit), beside the live octree: the space is known free from the first frame on (coverage
+  // 0.92 -> 0.995 at IoU 0.92 -> 0.994; the map alone 0.996 at 0.981). (Flown on the drone
+  // trajectory, whose 16 frames see less of the room, it gives 0.93 with the live octree.)
+  sim::SimOptions empty = sim;
+  empty.people = 0;
+  empty.trajectory = "orbit";
+  ASSERT_TRUE(sim::WriteSimSequence(empty, root / "empty").ok());
+  auto empty_source = OpenSequence(root / "empty");
+  ASSERT_TRUE(empty_source.ok());
+  RunConfig mapping;
+  mapping.maps.use_tsdf = false;
+  mapping.maps.octree.far_free_stride_px = 4;
+  ASSERT_TRUE(RunOffline(**empty_source, mapping, root / "empty-map").ok());
+  const std::string room_octree = (root / "empty-map" / "octree.ot").string();
+  EXPECT_TRUE(RunConfig().people.free_space_map_with_live) << "the default: both maps";
+  const auto run_before = [&](bool with_live) {
+    RunConfig run;
+    run.people.free_space.enabled = true;
+    run.people.free_space_map = room_octree;
+    run.people.free_space_map_with_live = with_live;
+    run.people.masker.type = "depth_volumes";
+    run.picture.width_px = 160;
+    run.picture.height_px = 120;
+    run.people.detector = "ground_truth";
+    run.people.detection.ground_truth_file = (root / "seq" / "skeletons.json").string();
+    run.people.detection.ground_truth_min_visible = 12;
+    run.people.floor_known = true;
+    run.people.fit_bodies = false;
+    run.people.write_masks = true;
+    run.people.mask_unseen_s = 0.0;
+    run.people_masks = "skeletons";
+    const std::string name = with_live ? "room-and-live" : "room-alone";
+    auto result = RunOffline(**source, run, root / name);
+    EXPECT_TRUE(result.ok()) << result.status().ToString();
+    auto masks = EvaluateMaskFolders((root / "seq").string(), (root / name / "masks").string());
+    EXPECT_TRUE(masks.ok()) << masks.status().ToString();
+    std::printf("%s: coverage %.3f, IoU %.3f\n", name.c_str(), masks->mean.coverage,
+                masks->mean.iou);
+    return masks->mean;
+  };
+  const MaskMetrics room_and_live = run_before(true);
+  EXPECT_GT(room_and_live.coverage, free_masks.coverage + 0.04);
+  EXPECT_GT(room_and_live.iou, free_masks.iou + 0.04);
+  const MaskMetrics room_alone = run_before(false);
+  EXPECT_GT(room_alone.coverage, free_masks.coverage);
 
   RunConfig no_octree;
   no_octree.people.free_space.enabled = true;

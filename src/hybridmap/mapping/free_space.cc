@@ -64,9 +64,26 @@ Status FreeSpaceOptions::Validate() const {
   return Status::Ok();
 }
 
+namespace {
+
+// The leaf's log-odds in `map` plus those in `also` (may be null); nullopt where neither has it.
+std::optional<float> SummedLogOdds(const OctreeMap& map, const OctreeMap* also,
+                                   const Eigen::Vector3d& q) {
+  const std::optional<float> a = map.LogOdds(q);
+  if (also == nullptr) return a;
+  const std::optional<float> b = also->LogOdds(q);
+  if (!a.has_value()) return b;
+  return b.has_value() ? *a + *b : *a;
+}
+
+}  // namespace
+
 Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeCamera& depth_camera,
                    const Rigid3d& world_from_camera, const FreeSpaceOptions& options,
-                   int mask_width, int mask_height) {
+                   int mask_width, int mask_height, const OctreeMap* also) {
+  const auto log_odds = [&map, also](const Eigen::Vector3d& q) {
+    return SummedLogOdds(map, also, q);
+  };
   Mask mask(mask_width, mask_height, 0);
   if (depth.empty() || mask.empty()) return mask;
   const int s = options.stride_px;
@@ -124,7 +141,7 @@ Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeC
       const Eigen::Vector3d p = r * pc + t;
       const Eigen::Vector3d dir = (p - t).normalized();
       const auto is_free = [&](const Eigen::Vector3d& q) {
-        const std::optional<float> l = map.LogOdds(q);
+        const std::optional<float> l = log_odds(q);
         return l.has_value() && *l <= max_log_odds;
       };
       bool all_free = true;
@@ -191,7 +208,7 @@ Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeC
     // free by the rays grazing it).
     const auto static_surface = [&](const Eigen::Vector3d& p) {
       for (const Eigen::Vector3d& q : {p, Eigen::Vector3d(p + (p - t).normalized() * step)}) {
-        const std::optional<float> l = map.LogOdds(q);
+        const std::optional<float> l = log_odds(q);
         if (l.has_value() && *l > 0.0f) return true;
       }
       return false;
@@ -237,7 +254,8 @@ Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeC
 
 FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
                              const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
-                             const FreeSpaceOptions& options, Mask* mask, const Mask* keep) {
+                             const FreeSpaceOptions& options, Mask* mask, const Mask* keep,
+                             const OctreeMap* also) {
   FreeSpaceChange change;
   if (!options.enabled || map == nullptr || mask == nullptr || mask->empty() || depth.empty())
     return change;
@@ -263,7 +281,8 @@ FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
           state[static_cast<size_t>(y) * w + x] = 1;
           continue;
         }
-        const std::optional<float> l = map->LogOdds(r * depth_camera.Unproject(dx, dy, d) + t);
+        const std::optional<float> l =
+            SummedLogOdds(*map, also, r * depth_camera.Unproject(dx, dy, d) + t);
         state[static_cast<size_t>(y) * w + x] = l.has_value() && *l >= veto ? 2 : 1;
       }
     }
@@ -307,7 +326,7 @@ FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
     }
   }
   const Mask add = FreeSpaceMask(*map, depth, depth_camera, world_from_camera, options,
-                                 mask->width(), mask->height());
+                                 mask->width(), mask->height(), also);
   for (int y = 0; y < mask->height(); ++y) {
     std::uint8_t* row = mask->Row(y);
     const std::uint8_t* a = add.Row(y);

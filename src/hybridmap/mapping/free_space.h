@@ -93,10 +93,12 @@ struct FreeSpaceOptions {
 
 /// The free-space pixels of `depth` (seen by `depth_camera` at `world_from_camera`) against
 /// `map`, as a mask of `mask_width` x `mask_height` (the colour image's size; the depth camera is
-/// the same camera, scaled, as DepopulateDepth assumes). Options must be valid.
+/// the same camera, scaled, as DepopulateDepth assumes). Options must be valid. `also` (may be
+/// null): a second octree of independent evidence (a map made before beside the live one) whose
+/// log-odds add to `map`'s, leaf by leaf (a leaf unseen in one has the other's).
 Mask FreeSpaceMask(const OctreeMap& map, const DepthImage& depth, const PinholeCamera& depth_camera,
                    const Rigid3d& world_from_camera, const FreeSpaceOptions& options,
-                   int mask_width, int mask_height);
+                   int mask_width, int mask_height, const OctreeMap* also = nullptr);
 
 struct FreeSpaceChange {
   size_t added = 0;    // mask pixels in free space
@@ -104,10 +106,11 @@ struct FreeSpaceChange {
 };
 
 /// When options.enabled and `map` is not null: the veto (veto_log_odds; `keep`, may be null,
-/// the mask's size, holds the pixels it spares), then `*mask` |= FreeSpaceMask(...).
+/// the mask's size, holds the pixels it spares), then `*mask` |= FreeSpaceMask(...), both
+/// against `map` and `also` (as FreeSpaceMask's).
 FreeSpaceChange AddFreeSpace(const OctreeMap* map, const DepthImage& depth,
                              const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
                              const FreeSpaceOptions& options, Mask* mask,
-                             const Mask* keep = nullptr);
+                             const Mask* keep = nullptr, const OctreeMap* also = nullptr);
 
 }  // namespace hybridmap

@@ -146,6 +146,40 @@ TEST(FreeSpaceTest, TheFramesOwnHitIsDiscounted) {
       << "the room, seen twice, is still not free";
 }
 
+// A map made before and the live octree are independent evidence: their log-odds add.
+TEST(FreeSpaceTest, ASecondMapsEvidenceAdds) {
+  const PersonView view(Room());
+  const auto seen_once = [&view] {  // the empty room seen once from here: one miss, -0.41
+    auto map = std::make_unique<OctreeMap>(OctreeOptions{});
+    MapInput in;
+    in.depth = &view.empty;
+    in.depth_camera = kCamera;
+    in.world_from_camera = view.pose;
+    EXPECT_TRUE(map->Integrate(in).ok());
+    return map;
+  };
+  const std::unique_ptr<OctreeMap> before = seen_once(), live = seen_once();
+  FreeSpaceOptions options;
+  options.max_log_odds = -0.6;  // more than one miss
+  const auto coverage = [&](const OctreeMap& map, const OctreeMap* also) {
+    return Score(FreeSpaceMask(map, view.populated, kCamera, view.pose, options, 160, 120, also),
+                 view.populated, view.empty);
+  };
+  EXPECT_EQ(coverage(*live, nullptr).found, 0) << "one map: seen free once";
+  const Scored both = coverage(*live, before.get());
+  EXPECT_GE(both.coverage(), 0.95) << "two maps: twice";
+  EXPECT_LE(both.wrong, both.person / 100);
+  const OctreeMap unseen{OctreeOptions{}};
+  EXPECT_EQ(coverage(unseen, before.get()).found, 0) << "a leaf unseen in one has the other's";
+  FreeSpaceOptions once;
+  EXPECT_GE(
+      Score(FreeSpaceMask(unseen, view.populated, kCamera, view.pose, once, 160, 120, before.get()),
+            view.populated, view.empty)
+          .coverage(),
+      0.95)
+      << "the map made before alone, where the live one has seen nothing";
+}
+
 TEST(FreeSpaceTest, UnseenSpaceIsNotFree) {
   const OctreeMap empty_map{OctreeOptions{}};  // nothing fused yet
   const PersonView view(Room());

@@ -4,10 +4,12 @@ namespace hybridmap {
 
 StatusOr<MapPeopleMasks> MapPeopleMasks::Make(const FreeSpaceOptions& options,
                                               const people::DepthVolumeOptions& volumes,
-                                              const std::filesystem::path& map_file) {
+                                              const std::filesystem::path& map_file,
+                                              bool with_live) {
   HM_RETURN_IF_ERROR(options.Validate());
   MapPeopleMasks m;
   m.options_ = options;
+  m.with_live_ = with_live;
   if (options.enabled && !map_file.empty()) {
     StatusOr<std::unique_ptr<OctreeMap>> map = OctreeMap::Read(map_file);
     if (!map.ok()) return map.status().WithContext("the free space's map file");
@@ -39,8 +41,14 @@ FreeSpaceChange MapPeopleMasks::Apply(const OctreeMap* octree, const DepthImage&
                                       const PinholeCamera& depth_camera,
                                       const Rigid3d& world_from_camera, const Mask* spared,
                                       Mask* mask) const {
-  return AddFreeSpace(map_ != nullptr ? map_.get() : octree, depth, depth_camera, world_from_camera,
-                      options_, mask, spared);
+  if (map_ == nullptr) {
+    return AddFreeSpace(octree, depth, depth_camera, world_from_camera, options_, mask, spared);
+  }
+  if (!with_live_ || octree == nullptr) {
+    return AddFreeSpace(map_.get(), depth, depth_camera, world_from_camera, options_, mask, spared);
+  }
+  return AddFreeSpace(octree, depth, depth_camera, world_from_camera, options_, mask, spared,
+                      map_.get());
 }
 
 }  // namespace hybridmap

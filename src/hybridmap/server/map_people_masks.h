@@ -18,25 +18,27 @@ namespace hybridmap {
 class MapPeopleMasks {
  public:
   /// Off (Apply does nothing) unless options.enabled; `volumes` are the depth volumes whose
-  /// pixels the veto spares; `map_file`: an OctoMap file (.ot) read instead of the live octree
-  /// (a map made before, or a first pass's; empty: none). Fails with invalid options or an
-  /// unreadable map file (the error names it).
+  /// pixels the veto spares; `map_file`: an OctoMap file (.ot; empty: none) whose log-odds add
+  /// to the live octree's (`with_live`: a map made before, independent evidence) or stand in
+  /// for them (a first pass's over the same sequence, which holds the frames before). Fails
+  /// with invalid options or an unreadable map file (the error names it).
   static StatusOr<MapPeopleMasks> Make(const FreeSpaceOptions& options,
                                        const people::DepthVolumeOptions& volumes,
-                                       const std::filesystem::path& map_file = {});
+                                       const std::filesystem::path& map_file = {},
+                                       bool with_live = true);
 
   bool enabled() const { return options_.enabled; }
-  /// Reads the map file given to Make, not the live octree (which Apply then ignores).
-  bool has_map() const { return map_ != nullptr; }
+  /// Apply reads the map file given to Make alone, not the live octree (which may be null).
+  bool map_alone() const { return map_ != nullptr && !with_live_; }
   /// The pixels the veto spares: the depth inside the volumes of `skeletons` (the people
   /// masked), the colour image's size; nullopt without the veto, skeletons or depth. `frame`,
   /// `depth` and `depth_camera` as for people::MakeMaskWithDepth. Thread-safe; needs no map.
   StatusOr<std::optional<Mask>> Spared(Frame* frame, std::optional<DepthImage>* depth,
                                        const PinholeCamera& depth_camera, bool floor_known,
                                        const std::vector<people::Skeleton>& skeletons) const;
-  /// Changes `*mask` (the frame's people mask) against `octree` (may be null: nothing), or the
-  /// map file's octree when there is one: the veto but `spared` (may be null), then the free
-  /// space. The octree must not change meanwhile (the map file's never does).
+  /// Changes `*mask` (the frame's people mask) against `octree` (may be null: nothing) and the
+  /// map file's octree, as Make says: the veto but `spared` (may be null), then the free space.
+  /// The octree must not change meanwhile (the map file's never does).
   FreeSpaceChange Apply(const OctreeMap* octree, const DepthImage& depth,
                         const PinholeCamera& depth_camera, const Rigid3d& world_from_camera,
                         const Mask* spared, Mask* mask) const;
@@ -45,6 +47,7 @@ class MapPeopleMasks {
   FreeSpaceOptions options_;
   std::shared_ptr<const people::PeopleMasker> keep_;  // the depth volumes; null without veto
   std::shared_ptr<const OctreeMap> map_;              // the map file's; null without one
+  bool with_live_ = true;
 };
 
 }  // namespace hybridmap

@@ -353,7 +353,7 @@ class Session {
               // The octree is the sink's, which other sessions may be fusing into (a map
               // file's is read-only).
               std::unique_lock<std::mutex> lock(sink_->mutex, std::defer_lock);
-              if (!map_masks_->has_map()) lock.lock();
+              if (!map_masks_->map_alone() && sink_->maps->octree() != nullptr) lock.lock();
               const FreeSpaceChange change = map_masks_->Apply(
                   sink_->maps->octree(), *depth, depth_camera, frame->world_from_camera,
                   *spared ? &**spared : nullptr, &*mask);
@@ -553,9 +553,10 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
     }
     if (config.people_masks == "skeletons") {
       HM_ASSIGN_OR_RETURN(server->masker_, people::MakePeopleMasker(config.masker));
-      HM_ASSIGN_OR_RETURN(MapPeopleMasks map_masks,
-                          MapPeopleMasks::Make(config.free_space, config.masker.depth_volumes,
-                                               config.free_space_map));
+      HM_ASSIGN_OR_RETURN(
+          MapPeopleMasks map_masks,
+          MapPeopleMasks::Make(config.free_space, config.masker.depth_volumes,
+                               config.free_space_map, config.free_space_map_with_live));
       server->map_masks_ = std::make_unique<MapPeopleMasks>(std::move(map_masks));
     }
   }

@@ -101,9 +101,12 @@ struct ServeConfig {
   /// people_masks = skeletons: also mask the depth points lying in the space the session's
   /// octree has seen free (as `run`'s people.free_space; needs maps.use_octree).
   FreeSpaceOptions free_space;
-  /// An OctoMap file (.ot) that free_space reads instead of the sessions' octrees: a map of
-  /// the room made before (`run`'s people.free_space_map). Empty: each session's live octree.
+  /// An OctoMap file (.ot) that free_space reads beside the sessions' octrees: a map of the
+  /// room made before (`run`'s people.free_space_map). Empty: each session's live octree.
   std::string free_space_map;
+  /// The map file's log-odds add to the session's octree's (independent evidence); false: the
+  /// map file alone.
+  bool free_space_map_with_live = true;
   MapSetOptions maps;
   PictureOptions picture;
 
@@ -144,7 +147,9 @@ struct ServeConfig {
       "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
     v("free_space", free_space, "people_masks = skeletons: also mask what lies in free space");
     v("free_space_map", free_space_map,
-      "free_space reads this octree file (.ot) instead of the sessions' octrees");
+      "free_space also reads this octree file (.ot): a map of the room made before");
+    v("free_space_map_with_live", free_space_map_with_live,
+      "free_space_map's log-odds add to the session's octree's (false: the file alone)");
     v("maps", maps, "static maps");
     v("picture", picture, "map.png");
   }

@@ -175,7 +175,9 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
       MapPeopleMasks::Make(config.people.free_space, config.people.masker.depth_volumes,
                            free_space_map.empty()
                                ? std::filesystem::path(config.people.free_space_map)
-                               : free_space_map));
+                               : free_space_map,
+                           // A first pass's octree holds the frames before: alone.
+                           free_space_map.empty() && config.people.free_space_map_with_live));
   PeopleHistory people_history;  // drawn in map.png
   std::optional<people::BodyFitter> fitter;
   if (detector != nullptr && config.people.fit_bodies) {

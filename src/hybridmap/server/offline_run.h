@@ -60,10 +60,12 @@ struct PeopleRunOptions {
   /// people_masks = skeletons: also mask the depth points lying in the space the octree has
   /// seen free (mapping/free_space.h: people without a skeleton; needs maps.use_octree).
   FreeSpaceOptions free_space;
-  /// An OctoMap file (".ot", with log-odds) that the free space and its veto read instead of
-  /// the octree being fused: a map of the room made before, or the octree of a first pass over
-  /// the same sequence (space seen free later on). Empty: the live octree.
+  /// An OctoMap file (".ot", with log-odds) that the free space and its veto read: a map of the
+  /// room made before, whose log-odds add to the live octree's (free_space_map_with_live), or
+  /// the octree of a first pass over the same sequence, read alone (space seen free later on;
+  /// then free_space_map_with_live = false and free_space.own_hits = 1). Empty: the live octree.
   std::string free_space_map;
+  bool free_space_map_with_live = true;
   /// Offline, twice the time: a first pass over the sequence (into first_pass/ of the output:
   /// octree only, no masks or bodies written) fuses the octree that the second pass's free
   /// space reads instead of the live one: the space seen free anywhere in the sequence, also
@@ -100,7 +102,9 @@ struct PeopleRunOptions {
       "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
     v("free_space", free_space, "people_masks = skeletons: also mask what lies in free space");
     v("free_space_map", free_space_map,
-      "people.free_space reads this octree file (.ot) instead of the live octree");
+      "people.free_space also reads this octree file (.ot): a map of the room made before");
+    v("free_space_map_with_live", free_space_map_with_live,
+      "free_space_map's log-odds add to the live octree's (false: the file alone)");
     v("free_space_two_pass", free_space_two_pass,
       "offline: people.free_space reads the octree of a first pass over the sequence");
     v("first_pass_far_free_stride_px", first_pass_far_free_stride_px,
