@@ -126,41 +126,41 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   auto source = OpenSequence(root / "seq");
   ASSERT_TRUE(source.ok());
 
-  auto run_with = [&](double unseen_s, const std::string& name,
-                      const std::string& masker = "bounding_volumes", double growth_mps = 0.0,
-                      bool free_space = false, bool two_pass = false,
-                      const std::string& free_space_map = "", int own_hits = 0) {
-    RunConfig run;
-    run.people.free_space.own_hits = own_hits;
-    run.people.free_space.enabled = free_space;
-    run.people.free_space_two_pass = two_pass;
-    run.people.free_space_map = free_space_map;
-    run.people.free_space_map_with_live = false;  // (a first pass's octree, below)
-    run.people.masker.type = masker;
-    run.people.masker.depth_volumes.margin_growth_mps = growth_mps;
-    run.maps.use_octree = free_space;
-    run.picture.width_px = 160;
-    run.picture.height_px = 120;
-    run.people.detector = "ground_truth";
-    run.people.detection.ground_truth_file = (root / "seq" / "skeletons.json").string();
-    run.people.detection.ground_truth_min_visible = 12;
-    run.people.floor_known = true;
-    run.people.fit_bodies = false;
-    run.people.write_masks = true;
-    run.people.mask_unseen_s = unseen_s;
-    run.people_masks = "skeletons";
-    auto result = RunOffline(**source, run, root / name);
-    EXPECT_TRUE(result.ok()) << result.status().ToString();
-    auto masks = EvaluateMaskFolders((root / "seq").string(), (root / name / "masks").string());
-    EXPECT_TRUE(masks.ok()) << masks.status().ToString();
-    std::printf(
-        "%s, mask_unseen_s %.1f: %zu skeletons published, %zu depth pixels removed, "
-        "coverage %.3f, IoU %.3f\n",
-        name.c_str(), unseen_s, result.ok() ? result->skeletons : 0,
-        result.ok() ? result->depopulated_pixels : 0, masks.ok() ? masks->mean.coverage : 0.0,
-        masks.ok() ? masks->mean.iou : 0.0);
-    return std::make_pair(*result, masks->mean);
-  };
+  auto run_with =
+      [&](double unseen_s, const std::string& name, const std::string& masker = "bounding_volumes",
+          double growth_mps = 0.0, bool free_space = false, bool two_pass = false,
+          const std::string& free_space_map = "", int own_hits = 0, bool map_with_live = false) {
+        RunConfig run;
+        run.people.free_space.own_hits = own_hits;
+        run.people.free_space.enabled = free_space;
+        run.people.free_space_two_pass = two_pass;
+        run.people.free_space_map = free_space_map;
+        run.people.free_space_map_with_live = map_with_live;
+        run.people.masker.type = masker;
+        run.people.masker.depth_volumes.margin_growth_mps = growth_mps;
+        run.maps.use_octree = free_space;
+        run.picture.width_px = 160;
+        run.picture.height_px = 120;
+        run.people.detector = "ground_truth";
+        run.people.detection.ground_truth_file = (root / "seq" / "skeletons.json").string();
+        run.people.detection.ground_truth_min_visible = 12;
+        run.people.floor_known = true;
+        run.people.fit_bodies = false;
+        run.people.write_masks = true;
+        run.people.mask_unseen_s = unseen_s;
+        run.people_masks = "skeletons";
+        auto result = RunOffline(**source, run, root / name);
+        EXPECT_TRUE(result.ok()) << result.status().ToString();
+        auto masks = EvaluateMaskFolders((root / "seq").string(), (root / name / "masks").string());
+        EXPECT_TRUE(masks.ok()) << masks.status().ToString();
+        std::printf(
+            "%s, mask_unseen_s %.1f: %zu skeletons published, %zu depth pixels removed, "
+            "coverage %.3f, IoU %.3f\n",
+            name.c_str(), unseen_s, result.ok() ? result->skeletons : 0,
+            result.ok() ? result->depopulated_pixels : 0, masks.ok() ? masks->mean.coverage : 0.0,
+            masks.ok() ? masks->mean.iou : 0.0);
+        return std::make_pair(*result, masks->mean);
+      };
   RunConfig bad;
   bad.people.mask_unseen_s = -1;
   EXPECT_NE(bad.Validate().message().find("people.mask_unseen_s"), std::string::npos);
@@ -236,35 +236,13 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   ASSERT_TRUE(RunOffline(**empty_source, mapping, root / "empty-map").ok());
   const std::string room_octree = (root / "empty-map" / "octree.ot").string();
   EXPECT_TRUE(RunConfig().people.free_space_map_with_live) << "the default: both maps";
-  const auto run_before = [&](bool with_live) {
-    RunConfig run;
-    run.people.free_space.enabled = true;
-    run.people.free_space_map = room_octree;
-    run.people.free_space_map_with_live = with_live;
-    run.people.masker.type = "depth_volumes";
-    run.picture.width_px = 160;
-    run.picture.height_px = 120;
-    run.people.detector = "ground_truth";
-    run.people.detection.ground_truth_file = (root / "seq" / "skeletons.json").string();
-    run.people.detection.ground_truth_min_visible = 12;
-    run.people.floor_known = true;
-    run.people.fit_bodies = false;
-    run.people.write_masks = true;
-    run.people.mask_unseen_s = 0.0;
-    run.people_masks = "skeletons";
-    const std::string name = with_live ? "room-and-live" : "room-alone";
-    auto result = RunOffline(**source, run, root / name);
-    EXPECT_TRUE(result.ok()) << result.status().ToString();
-    auto masks = EvaluateMaskFolders((root / "seq").string(), (root / name / "masks").string());
-    EXPECT_TRUE(masks.ok()) << masks.status().ToString();
-    std::printf("%s: coverage %.3f, IoU %.3f\n", name.c_str(), masks->mean.coverage,
-                masks->mean.iou);
-    return masks->mean;
-  };
-  const MaskMetrics room_and_live = run_before(true);
+  const MaskMetrics room_and_live =
+      run_with(0.0, "room-and-live", "depth_volumes", 0.0, true, false, room_octree, 0, true)
+          .second;
   EXPECT_GT(room_and_live.coverage, free_masks.coverage + 0.04);
   EXPECT_GT(room_and_live.iou, free_masks.iou + 0.04);
-  const MaskMetrics room_alone = run_before(false);
+  const MaskMetrics room_alone =
+      run_with(0.0, "room-alone", "depth_volumes", 0.0, true, false, room_octree).second;
   EXPECT_GT(room_alone.coverage, free_masks.coverage);
 
   RunConfig no_octree;
