@@ -1,6 +1,6 @@
 // The free-space test of a 640x480 depth image against an octree of the room it was fused from,
 // with a person-sized sphere in the room's free space; beside it, the octree's insertion of the
-// same image (the work the test adds to, per frame).
+// same image (the work the test adds to, per frame), and the test against two octrees.
 
 #include <benchmark/benchmark.h>
 
@@ -53,6 +53,24 @@ void BM_FreeSpaceMask(benchmark::State& state) {
   state.SetLabel(options.grow_m > 0 ? "640x480, stride 4, growth 1 m" : "640x480, stride 4");
 }
 BENCHMARK(BM_FreeSpaceMask)->ArgName("grow_dm")->Arg(10)->Arg(0)->Unit(benchmark::kMillisecond);
+
+// The same against two octrees whose log-odds add (a map made before beside the live one):
+// every leaf looked up in both.
+void BM_FreeSpaceMaskTwoMaps(benchmark::State& state) {
+  const FreeSpaceScene s, before;
+  const FreeSpaceOptions options;
+  size_t on = 0;
+  for (auto _ : state) {
+    const Mask mask =
+        FreeSpaceMask(*s.map, s.depth, s.camera, s.pose, options, 640, 480, before.map.get());
+    on = 0;
+    for (size_t i = 0; i < mask.size(); ++i) on += mask.data()[i] != 0;
+    benchmark::DoNotOptimize(on);
+  }
+  state.counters["mask_px"] = static_cast<double>(on);
+  state.SetLabel("640x480, stride 4, growth 1 m, two maps");
+}
+BENCHMARK(BM_FreeSpaceMaskTwoMaps)->Unit(benchmark::kMillisecond);
 
 void BM_FreeSpaceOctreeInsert(benchmark::State& state) {
   FreeSpaceScene s;
