@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/eval/mask_files.h"
@@ -129,7 +130,8 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   auto run_with =
       [&](double unseen_s, const std::string& name, const std::string& masker = "bounding_volumes",
           double growth_mps = 0.0, bool free_space = false, bool two_pass = false,
-          const std::string& free_space_map = "", int own_hits = 0, bool map_with_live = false) {
+          const std::string& free_space_map = "", int own_hits = 0, bool map_with_live = false,
+          const std::function<void(RunConfig*)>& tweak = nullptr) {
         RunConfig run;
         run.people.free_space.own_hits = own_hits;
         run.people.free_space.enabled = free_space;
@@ -149,6 +151,7 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
         run.people.write_masks = true;
         run.people.mask_unseen_s = unseen_s;
         run.people_masks = "skeletons";
+        if (tweak) tweak(&run);
         auto result = RunOffline(**source, run, root / name);
         EXPECT_TRUE(result.ok()) << result.status().ToString();
         auto masks = EvaluateMaskFolders((root / "seq").string(), (root / name / "masks").string());
@@ -211,14 +214,28 @@ TEST(RunPeopleTest, LostTracksAreMaskedWhereExpected) {
   ASSERT_TRUE(metrics.contains("first_pass")) << metrics.dump();
   EXPECT_GT(metrics["first_pass"]["wall_time_s"].get<double>(), 0.0);
   EXPECT_GE(two.wall_time_s, metrics["first_pass"]["wall_time_s"].get<double>());
+  // The people the first pass found later, masked where a tracker running backwards expects
+  // them before (people.second_pass_mask_ahead_s): the people entering the view, whom the
+  // ground-truth detector here drops until 12 keypoints are in view.
+  const auto [no_ahead, no_ahead_masks] =
+      run_with(0.0, "depth-two-pass-no-ahead", "depth_volumes", 0.0, true, true, "", 0, false,
+               [](RunConfig* c) { c->people.second_pass_mask_ahead_s = 0.0; });
+  const auto [ahead, ahead_masks] =
+      run_with(0.0, "depth-two-pass-ahead-1s", "depth_volumes", 0.0, true, true, "", 0, false,
+               [](RunConfig* c) { c->people.second_pass_mask_ahead_s = 1.0; });
+  EXPECT_EQ(ahead.skeletons, no_ahead.skeletons) << "masked, not published";
+  EXPECT_GT(ahead.depopulated_pixels, no_ahead.depopulated_pixels);
+  EXPECT_GT(ahead_masks.coverage, no_ahead_masks.coverage);
+  EXPECT_GT(ahead_masks.iou, no_ahead_masks.iou - 0.01) << "the veto cleans the predictions";
   // The first pass's octree given as a map file, alone and with its own hits discounted as
-  // the second pass does (people.second_pass_own_hits): the same masks.
+  // the second pass does (people.second_pass_own_hits): the masks of two passes without the
+  // people predicted from later frames.
   const std::string first_octree = (root / "depth-two-pass" / "first_pass" / "octree.ot").string();
   const auto [prior, prior_masks] =
       run_with(0.0, "depth-prior-map", "depth_volumes", 0.0, true, false, first_octree, 1);
-  EXPECT_EQ(prior.free_space_pixels, two.free_space_pixels);
-  EXPECT_EQ(prior.occupied_veto_pixels, two.occupied_veto_pixels);
-  EXPECT_DOUBLE_EQ(prior_masks.iou, two_masks.iou);
+  EXPECT_EQ(prior.free_space_pixels, no_ahead.free_space_pixels);
+  EXPECT_EQ(prior.occupied_veto_pixels, no_ahead.occupied_veto_pixels);
+  EXPECT_DOUBLE_EQ(prior_masks.iou, no_ahead_masks.iou);
 
   // A map of the room made before, with nobody in it (the same room flown empty along the same
   // orbit), beside the live octree: the space is known free from the first frame on (coverage

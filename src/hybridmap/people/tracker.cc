@@ -368,4 +368,22 @@ std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double time
   return tracked;
 }
 
+std::vector<std::vector<Skeleton>> PeopleFoundLater(const std::vector<DetectedFrame>& frames,
+                                                    const SkeletonTrackerOptions& tracking,
+                                                    double ahead_s) {
+  std::vector<std::vector<Skeleton>> later(frames.size());
+  if (!(ahead_s > 0.0)) return later;
+  SkeletonTracker backwards(tracking);
+  for (size_t k = frames.size(); k-- > 0;) {
+    std::vector<Skeleton> to_mask;
+    // Time reversed: the constant-velocity prediction runs backwards.
+    TrackPeople(frames[k].people, -frames[k].timestamp_s, frames[k].camera_centre, ahead_s,
+                &backwards, &to_mask);
+    for (Skeleton& s : to_mask) {
+      if (s.unseen_s > 0.0) later[k].push_back(std::move(s));
+    }
+  }
+  return later;
+}
+
 }  // namespace hybridmap::people

@@ -175,4 +175,20 @@ std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double time
                                   const Eigen::Vector3d& camera_centre, double mask_unseen_s,
                                   SkeletonTracker* tracker, std::vector<Skeleton>* to_mask);
 
+/// One frame's detections, for PeopleFoundLater.
+struct DetectedFrame {
+  double timestamp_s = 0.0;
+  Eigen::Vector3d camera_centre = Eigen::Vector3d::Zero();
+  std::vector<DetectedPerson> people;
+};
+
+/// Offline, over a sequence's detections in time order: per frame, the people of later frames
+/// whom a tracker running backwards in time (TrackPeople with the time reversed) expects there
+/// and does not see, for at most `ahead_s` before they were found (0: none); those expected
+/// within the gate of a person of the frame are left out, as TrackPeople does. What the
+/// detector finds only once well in view: people entering the view, before they are.
+std::vector<std::vector<Skeleton>> PeopleFoundLater(const std::vector<DetectedFrame>& frames,
+                                                    const SkeletonTrackerOptions& tracking,
+                                                    double ahead_s);
+
 }  // namespace hybridmap::people

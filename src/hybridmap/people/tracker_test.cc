@@ -225,6 +225,30 @@ TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
   EXPECT_EQ(published.size(), 1u);
 }
 
+// Walking at 1 m/s along +x, detected from t = 0.5 s on (4 Hz frames): before, the people found
+// later are where the backward prediction puts them, for ahead_s.
+TEST(SkeletonTrackerTest, PeopleFoundLaterAreExpectedBeforeThey) {
+  std::vector<DetectedFrame> frames;
+  for (int i = 0; i < 6; ++i) {
+    DetectedFrame f;
+    f.timestamp_s = 0.25 * i;
+    f.camera_centre = Eigen::Vector3d(0, -3, 1.5);
+    if (i >= 2) f.people.push_back(Found({0.25 * i, 0, 0.9}, false));
+    if (i == 0) f.people.push_back(Found({-2, 1, 0.9}, false));  // someone else, then gone
+    frames.push_back(std::move(f));
+  }
+  const std::vector<std::vector<Skeleton>> later = PeopleFoundLater(frames, {}, 0.25);
+  ASSERT_EQ(later.size(), frames.size());
+  ASSERT_EQ(later[1].size(), 1u) << "0.25 s before the first detection";
+  EXPECT_NEAR(SkeletonRoot(later[1][0])->x(), 0.25, 0.05) << "moved back along the walk";
+  EXPECT_NEAR(later[1][0].unseen_s, 0.25, 1e-9);
+  EXPECT_TRUE(later[0].empty()) << "farther ahead than ahead_s; the other person is seen there";
+  for (int i = 2; i < 6; ++i) EXPECT_TRUE(later[i].empty()) << "seen in frame " << i;
+  const auto longer = PeopleFoundLater(frames, {}, 1.0);
+  ASSERT_EQ(longer[0].size(), 1u) << "within 1 s";
+  EXPECT_TRUE(PeopleFoundLater(frames, {}, 0.0)[1].empty());
+}
+
 TEST(SkeletonTrackerTest, ALostTrackFoundAgainNearbyIsMaskedOnce) {
   SkeletonTracker tracker;
   std::vector<Skeleton> to_mask;

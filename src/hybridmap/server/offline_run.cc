@@ -59,6 +59,10 @@ Status PeopleRunOptions::Validate() const {
     return InvalidArgumentError(
         fmt::format("people.second_pass_own_hits = {} must be in [0, 3]", second_pass_own_hits));
   }
+  if (!(second_pass_mask_ahead_s >= 0.0 && second_pass_mask_ahead_s <= 60.0)) {
+    return InvalidArgumentError(fmt::format(
+        "people.second_pass_mask_ahead_s = {} must be in [0, 60]", second_pass_mask_ahead_s));
+  }
   if (free_space_two_pass && !free_space_map.empty()) {
     return InvalidArgumentError(
         "people.free_space_two_pass and people.free_space_map = '" + free_space_map +
@@ -126,15 +130,45 @@ nlohmann::json TimingsJson(const StageStats& stats) {
   return out;
 }
 
-// One pass over the sequence. `free_space_map`: the octree file people.free_space reads
-// (empty: config's people.free_space_map, or the live octree); `first`: the first pass of a
-// two-pass run (null otherwise), summed into the result and metrics.json; `given`: the
-// configuration written into config.yaml (null: `config`).
+// How a pass of a two-pass run is linked to the other (all empty or null for a single pass).
+struct PassLinks {
+  // The octree file people.free_space reads alone (empty: config's people.free_space_map, or
+  // the live octree).
+  std::filesystem::path free_space_map;
+  const RunResult* first = nullptr;  // summed into the result and metrics.json
+  const RunConfig* given = nullptr;  // written into config.yaml (null: the pass's config)
+  std::vector<people::DetectedFrame>* record = nullptr;  // the first pass's detections
+  // Per frame used: the people to mask as well, found in later frames (PeopleFoundLater).
+  const std::vector<std::vector<people::Skeleton>>* ahead = nullptr;
+};
+
+// Adds to `to_mask` the people of `ahead` whom none of its own stands for (within the
+// tracker's gate): a person found again is masked once.
+void AddAhead(const std::vector<people::Skeleton>& ahead,
+              const people::SkeletonTrackerOptions& tracking,
+              std::vector<people::Skeleton>* to_mask) {
+  std::vector<Eigen::Vector3d> roots;
+  for (const people::Skeleton& s : *to_mask) {
+    if (std::optional<Eigen::Vector3d> root = people::SkeletonRoot(s)) roots.push_back(*root);
+  }
+  for (const people::Skeleton& s : ahead) {
+    const std::optional<Eigen::Vector3d> root = people::SkeletonRoot(s);
+    const bool there =
+        root.has_value() && std::any_of(roots.begin(), roots.end(), [&](const Eigen::Vector3d& r) {
+          return (r - *root).norm() < tracking.max_match_distance_m;
+        });
+    if (!there) to_mask->push_back(s);
+  }
+}
+
+// One pass over the sequence.
 StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
                             const std::filesystem::path& output_dir,
                             const std::function<void(const RunProgress&)>& progress,
-                            const std::filesystem::path& free_space_map, const RunResult* first,
-                            const RunConfig* given) {
+                            const PassLinks& links) {
+  const std::filesystem::path& free_space_map = links.free_space_map;
+  const RunResult* const first = links.first;
+  const RunConfig* const given = links.given;
   const bool use_mvs = config.depth == "mvs" || (config.depth == "auto" && !source.has_depth());
   if (!use_mvs && !source.has_depth()) {
     return FailedPreconditionError("sequence '" + source.name() +
@@ -238,6 +272,7 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
     }
     std::vector<people::Skeleton> skeletons;  // tracked, published
     std::vector<people::Skeleton> to_mask;    // and the people to mask
+    size_t spared_people = 0;                 // the first of them the veto spares
     if (detector != nullptr) {
       ScopedTimer t(&stats, "skeletons");
       people::DetectorFrame in;
@@ -251,11 +286,21 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
         in.depth = &*depth;
       }
       HM_ASSIGN_OR_RETURN(std::vector<people::DetectedPerson> found, detector->Detect(in));
+      if (links.record != nullptr) {
+        links.record->push_back(
+            {frame->timestamp_s, frame->world_from_camera.translation(), found});
+      }
       // The people to mask only when masking (no copies and no predictions otherwise).
       skeletons =
           people::TrackPeople(std::move(found), frame->timestamp_s,
                               frame->world_from_camera.translation(), config.people.mask_unseen_s,
                               &*tracker, config.people_masks == "skeletons" ? &to_mask : nullptr);
+      if (links.ahead != nullptr && config.people_masks == "skeletons") {
+        const size_t k = static_cast<size_t>(result.frames - 1);
+        // The veto spares the people of this pass, not those predicted from later frames.
+        spared_people = to_mask.size();
+        if (k < links.ahead->size()) AddAhead((*links.ahead)[k], tracker->options(), &to_mask);
+      }
       std::vector<std::optional<people::BodyPose>> bodies;
       if (fitter) {
         ScopedTimer b(&stats, "body_fitting");
@@ -296,7 +341,12 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
         ScopedTimer f(&stats, "free_space");
         HM_ASSIGN_OR_RETURN(
             const std::optional<Mask> spared,
-            map_masks.Spared(&*frame, &depth, depth_camera, config.people.floor_known, to_mask));
+            map_masks.Spared(&*frame, &depth, depth_camera, config.people.floor_known,
+                             links.ahead != nullptr
+                                 ? std::vector<people::Skeleton>(
+                                       to_mask.begin(),
+                                       to_mask.begin() + static_cast<std::ptrdiff_t>(spared_people))
+                                 : to_mask));
         const FreeSpaceChange change =
             depth.has_value()
                 ? map_masks.Apply(maps->octree(), *depth, depth_camera, frame->world_from_camera,
@@ -456,8 +506,7 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
                                const std::filesystem::path& output_dir,
                                const std::function<void(const RunProgress&)>& progress) {
   HM_RETURN_IF_ERROR(config.Validate());
-  if (!config.people.free_space_two_pass)
-    return RunPass(source, config, output_dir, progress, {}, nullptr, nullptr);
+  if (!config.people.free_space_two_pass) return RunPass(source, config, output_dir, progress, {});
   // The first pass: the same detection, masks and octree, nothing else kept but its octree.
   RunConfig first_config = config;
   first_config.people.free_space_two_pass = false;
@@ -476,13 +525,22 @@ StatusOr<RunResult> RunOffline(const FrameSource& source, const RunConfig& confi
       if (progress) progress({offset + p.done, 2 * p.total, elapsed_s + p.elapsed_s});
     };
   };
-  StatusOr<RunResult> first =
-      RunPass(source, first_config, first_dir, twice(0, 0.0), {}, nullptr, nullptr);
+  std::vector<people::DetectedFrame> record;
+  PassLinks first_links;
+  first_links.record = &record;
+  StatusOr<RunResult> first = RunPass(source, first_config, first_dir, twice(0, 0.0), first_links);
   if (!first.ok()) return first.status().WithContext("the first of two passes");
   RunConfig second_config = config;
   second_config.people.free_space.own_hits = config.people.second_pass_own_hits;
+  const std::vector<std::vector<people::Skeleton>> ahead = people::PeopleFoundLater(
+      record, config.people.tracking, config.people.second_pass_mask_ahead_s);
+  PassLinks second_links;
+  second_links.free_space_map = first_dir / "octree.ot";
+  second_links.first = &*first;
+  second_links.given = &config;
+  second_links.ahead = &ahead;
   return RunPass(source, second_config, output_dir, twice(first->frames, first->wall_time_s),
-                 first_dir / "octree.ot", &*first, &config);
+                 second_links);
 }
 
 }  // namespace hybridmap

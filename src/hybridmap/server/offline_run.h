@@ -78,6 +78,11 @@ struct PeopleRunOptions {
   /// free_space_two_pass: the second pass's free_space.own_hits (the first pass's octree holds
   /// the frame's own depth where its masks missed people); the first pass's is 0.
   int second_pass_own_hits = 1;
+  /// free_space_two_pass: the second pass also masks the people the first pass found in later
+  /// frames, where they are expected up to this long before they came into view (a tracker run
+  /// backwards in time over the first pass's detections; people entering the view, whom the
+  /// detector finds only once they are well in; s, 0 = off).
+  double second_pass_mask_ahead_s = 0.25;
   /// Write the people masks used as masks/frame-NNNNNN.mask.png (for `hybridmap eval-masks`).
   bool write_masks = false;
   /// Fit a body (people/body_fitting.h) to every skeleton: its pose parameters go into
@@ -111,6 +116,8 @@ struct PeopleRunOptions {
       "free_space_two_pass: the first pass's maps.octree.far_free_stride_px (0 = the same)");
     v("second_pass_own_hits", second_pass_own_hits,
       "free_space_two_pass: the second pass's free_space.own_hits");
+    v("second_pass_mask_ahead_s", second_pass_mask_ahead_s,
+      "free_space_two_pass: also mask people found later, this long before (s; 0 = off)");
     v("write_masks", write_masks, "write the people masks into masks/");
     v("fit_bodies", fit_bodies, "fit bodies to the skeletons (skeletons.jsonl, map.png)");
     v("bodies", bodies, "body fitting options");
