@@ -12,6 +12,15 @@ namespace {
 
 const PinholeCamera kCamera{160, 120, 140.0, 140.0, 79.5, 59.5};
 
+/// Fuses `depth`, seen by kCamera at `pose`, into `map`.
+bool Fuse(const DepthImage& depth, const Rigid3d& pose, OctreeMap* map) {
+  MapInput in;
+  in.depth = &depth;
+  in.depth_camera = kCamera;
+  in.world_from_camera = pose;
+  return map->Integrate(in).ok();
+}
+
 /// A 4 x 3 x 2.45 m room (walls in the middle of 5 cm leaves), the static `scene`, fused into an
 /// octree from the middle (8 headings) and from two corners.
 std::unique_ptr<OctreeMap> FuseRoom(const testing::AnalyticScene& scene) {
@@ -23,12 +32,7 @@ std::unique_ptr<OctreeMap> FuseRoom(const testing::AnalyticScene& scene) {
       const double yaw = 2 * M_PI * i / 8;
       const Rigid3d pose =
           testing::LookAt(eye, eye + Eigen::Vector3d(std::cos(yaw), std::sin(yaw), -0.3 * (i % 2)));
-      const DepthImage depth = scene.Render(kCamera, pose);
-      MapInput in;
-      in.depth = &depth;
-      in.depth_camera = kCamera;
-      in.world_from_camera = pose;
-      EXPECT_TRUE(map->Integrate(in).ok());
+      EXPECT_TRUE(Fuse(scene.Render(kCamera, pose), pose, map.get()));
     }
   }
   return map;
@@ -120,11 +124,7 @@ TEST(FreeSpaceTest, TheFramesOwnHitIsDiscounted) {
   // first pass fused them (one hit: +0.85).
   auto map = std::make_unique<OctreeMap>(OctreeOptions{});
   for (const DepthImage* depth : {&view.empty, &view.populated}) {
-    MapInput in;
-    in.depth = depth;
-    in.depth_camera = kCamera;
-    in.world_from_camera = view.pose;
-    ASSERT_TRUE(map->Integrate(in).ok());
+    ASSERT_TRUE(Fuse(*depth, view.pose, map.get()));
   }
   FreeSpaceOptions options;
   const Scored hit =
@@ -151,11 +151,7 @@ TEST(FreeSpaceTest, ASecondMapsEvidenceAdds) {
   const PersonView view(Room());
   const auto seen_once = [&view] {  // the empty room seen once from here: one miss, -0.41
     auto map = std::make_unique<OctreeMap>(OctreeOptions{});
-    MapInput in;
-    in.depth = &view.empty;
-    in.depth_camera = kCamera;
-    in.world_from_camera = view.pose;
-    EXPECT_TRUE(map->Integrate(in).ok());
+    EXPECT_TRUE(Fuse(view.empty, view.pose, map.get()));
     return map;
   };
   const std::unique_ptr<OctreeMap> before = seen_once(), live = seen_once();

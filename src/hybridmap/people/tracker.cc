@@ -336,6 +336,21 @@ std::vector<Skeleton> SkeletonTracker::Unseen(double timestamp_s, double max_uns
   return out;
 }
 
+void AddPeopleNotNear(std::vector<Skeleton> more, double gate_m, std::vector<Skeleton>* to_mask) {
+  std::vector<Eigen::Vector3d> roots;
+  for (const Skeleton& s : *to_mask) {
+    if (std::optional<Eigen::Vector3d> root = SkeletonRoot(s)) roots.push_back(*root);
+  }
+  for (Skeleton& s : more) {
+    const std::optional<Eigen::Vector3d> root = SkeletonRoot(s);
+    const bool near =
+        root.has_value() && std::any_of(roots.begin(), roots.end(), [&](const Eigen::Vector3d& r) {
+          return (r - *root).norm() < gate_m;
+        });
+    if (!near) to_mask->push_back(std::move(s));
+  }
+}
+
 std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double timestamp_s,
                                   const Eigen::Vector3d& camera_centre, double mask_unseen_s,
                                   SkeletonTracker* tracker, std::vector<Skeleton>* to_mask) {
@@ -350,19 +365,8 @@ std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double time
     to_mask->insert(to_mask->end(), tracked.begin(), tracked.end());
     for (Skeleton& s : mask_only) to_mask->push_back(std::move(s));
     if (mask_unseen_s > 0.0) {
-      std::vector<Eigen::Vector3d> frame_roots;
-      for (const Skeleton& s : *to_mask) {
-        if (std::optional<Eigen::Vector3d> root = SkeletonRoot(s)) frame_roots.push_back(*root);
-      }
-      const double gate = tracker->options().max_match_distance_m;
-      for (Skeleton& s : tracker->Unseen(timestamp_s, mask_unseen_s)) {
-        const std::optional<Eigen::Vector3d> root = SkeletonRoot(s);
-        const bool found_again =
-            root.has_value() &&
-            std::any_of(frame_roots.begin(), frame_roots.end(),
-                        [&](const Eigen::Vector3d& r) { return (r - *root).norm() < gate; });
-        if (!found_again) to_mask->push_back(std::move(s));
-      }
+      AddPeopleNotNear(tracker->Unseen(timestamp_s, mask_unseen_s),
+                       tracker->options().max_match_distance_m, to_mask);
     }
   }
   return tracked;

@@ -175,6 +175,11 @@ std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double time
                                   const Eigen::Vector3d& camera_centre, double mask_unseen_s,
                                   SkeletonTracker* tracker, std::vector<Skeleton>* to_mask);
 
+/// Appends to `to_mask` the people of `more` (expected, not seen: lost tracks, people found
+/// later) except those within `gate_m` of a person already in it: that person is most likely the
+/// expected one, and masking both would mask them twice.
+void AddPeopleNotNear(std::vector<Skeleton> more, double gate_m, std::vector<Skeleton>* to_mask);
+
 /// One frame's detections, for PeopleFoundLater.
 struct DetectedFrame {
   double timestamp_s = 0.0;

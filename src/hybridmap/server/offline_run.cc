@@ -142,25 +142,6 @@ struct PassLinks {
   const std::vector<std::vector<people::Skeleton>>* ahead = nullptr;
 };
 
-// Adds to `to_mask` the people of `ahead` whom none of its own stands for (within the
-// tracker's gate): a person found again is masked once.
-void AddAhead(const std::vector<people::Skeleton>& ahead,
-              const people::SkeletonTrackerOptions& tracking,
-              std::vector<people::Skeleton>* to_mask) {
-  std::vector<Eigen::Vector3d> roots;
-  for (const people::Skeleton& s : *to_mask) {
-    if (std::optional<Eigen::Vector3d> root = people::SkeletonRoot(s)) roots.push_back(*root);
-  }
-  for (const people::Skeleton& s : ahead) {
-    const std::optional<Eigen::Vector3d> root = people::SkeletonRoot(s);
-    const bool there =
-        root.has_value() && std::any_of(roots.begin(), roots.end(), [&](const Eigen::Vector3d& r) {
-          return (r - *root).norm() < tracking.max_match_distance_m;
-        });
-    if (!there) to_mask->push_back(s);
-  }
-}
-
 // One pass over the sequence.
 StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
                             const std::filesystem::path& output_dir,
@@ -299,7 +280,10 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
         const size_t k = static_cast<size_t>(result.frames - 1);
         // The veto spares the people of this pass, not those predicted from later frames.
         spared_people = to_mask.size();
-        if (k < links.ahead->size()) AddAhead((*links.ahead)[k], tracker->options(), &to_mask);
+        if (k < links.ahead->size()) {
+          people::AddPeopleNotNear((*links.ahead)[k], tracker->options().max_match_distance_m,
+                                   &to_mask);
+        }
       }
       std::vector<std::optional<people::BodyPose>> bodies;
       if (fitter) {
