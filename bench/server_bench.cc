@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
     config.legacy_port = -1;
     config.output_dir = out.string();
     config.pool_full_strategy = strategy;
-    if (skeletons) config.skeleton_detector = "movenet";
+    if (skeletons) config.people.detector = "movenet";
     auto server = hm::MappingServer::Start(config);
     if (!server.ok()) {
       std::fprintf(stderr, "%s\n", server.status().ToString().c_str());

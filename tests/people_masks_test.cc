@@ -248,7 +248,7 @@ class PeopleMasksTest : public ::testing::Test {
       detector = std::move(*made);
     }
     std::vector<std::vector<std::vector<people::Skeleton>>> out;
-    double unseen_s = PeopleRunOptions{}.mask_unseen_s;
+    double unseen_s = PeopleOptions{}.mask_unseen_s;
     if (const char* env = std::getenv("HYBRIDMAP_MASK_UNSEEN_S")) unseen_s = std::atof(env);
     for (const Sequence& s : sequences_) {
       out.emplace_back();

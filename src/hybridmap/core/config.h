@@ -25,7 +25,33 @@
 
 namespace hybridmap::config {
 
+/// A key an options struct had before and its name now: a struct that lists them in a static
+/// `RenamedKeys()` gets, for a config or override that still uses one, an error naming the new
+/// key (instead of "unknown key").
+struct RenamedKey {
+  const char* old_key;
+  const char* new_key;
+};
+
 namespace internal {
+
+template <typename T>
+concept HasRenamedKeys = requires { T::RenamedKeys(); };
+
+/// The error for `key` (a full dotted key) when it, or a section above it, was renamed.
+template <typename T>
+Status CheckRenamed(const std::string& key) {
+  if constexpr (HasRenamedKeys<T>) {
+    for (const RenamedKey& r : T::RenamedKeys()) {
+      const std::string old_key = r.old_key;
+      if (key == old_key || key.starts_with(old_key + ".")) {
+        return InvalidArgumentError("config key '" + key + "' is now '" + r.new_key +
+                                    key.substr(old_key.size()) + "'");
+      }
+    }
+  }
+  return Status::Ok();
+}
 
 template <typename T>
 constexpr bool kIsSection = !std::is_arithmetic_v<T> && !std::is_same_v<T, std::string>;
@@ -158,6 +184,9 @@ template <typename T>
 Status FromYaml(const YAML::Node& node, T* options, std::string_view where) {
   if (!node || node.IsNull()) return Status::Ok();
   if (!node.IsMap()) return InvalidArgumentError(std::string(where) + ": config must be a map");
+  for (const auto& kv : node) {
+    HM_RETURN_IF_ERROR(internal::CheckRenamed<T>(kv.first.as<std::string>()).WithContext(where));
+  }
   internal::YamlReader reader(node, "");
   options->Visit(reader);
   return reader.Finish().WithContext(where);
@@ -187,6 +216,7 @@ Status ApplyOverride(std::string_view assignment, T* options) {
   }
   const std::string key(assignment.substr(0, eq));
   const std::string value(assignment.substr(eq + 1));
+  HM_RETURN_IF_ERROR(internal::CheckRenamed<T>(key));
   YAML::Node root = ToYaml(*options);
   YAML::Node node = root;
   std::string part;

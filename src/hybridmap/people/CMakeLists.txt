@@ -10,7 +10,7 @@ hybridmap_module(people
           skeleton_detector.cc tracker.cc
           people_masker.cc segmentation_masker.cc body_fitting.cc body_plausibility.cc
           body_silhouette_masker.cc
-          ground_truth_detector.cc
+          ground_truth_detector.cc remote_detector_options.cc
   DEPS hybridmap::io hybridmap::core
   PRIVATE_DEPS ${_people_private_deps})
 target_compile_definitions(hybridmap_people PRIVATE

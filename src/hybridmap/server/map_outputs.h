@@ -11,9 +11,24 @@
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/skeleton.h"
-#include "hybridmap/server/offline_run.h"
+#include "hybridmap/core/status.h"
 
 namespace hybridmap {
+
+/// map.png: the overview picture of the map.
+struct PictureOptions {
+  int width_px = 1280;
+  int height_px = 960;
+  double fov_deg = 60.0;
+
+  template <typename V>
+  void Visit(V& v) {
+    v("width_px", width_px, "map.png width (pixels)");
+    v("height_px", height_px, "map.png height (pixels)");
+    v("fov_deg", fov_deg, "horizontal field of view of the overview camera (degrees)");
+  }
+  Status Validate() const;
+};
 
 /// The people drawn over the static map in map.png: every track's path (the mid-hip, or the
 /// keypoints' mean, over time) in the track's colour, the latest skeleton (its bones) of the

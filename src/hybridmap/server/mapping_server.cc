@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <fstream>
-#include <future>
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/core/config.h"
@@ -12,12 +11,11 @@
 #include "hybridmap/core/timing.h"
 #include "hybridmap/io/gltf.h"
 #include "hybridmap/io/json_io.h"
-#include "hybridmap/mapping/depopulate.h"
 #include "hybridmap/net/legacy_protocol.h"
 #include "hybridmap/net/wire_frame.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
-#include "hybridmap/server/map_people_masks.h"
+#include "hybridmap/net/remote_detector.h"
 #include "hybridmap/server/skeleton_output.h"
 
 namespace hybridmap {
@@ -53,10 +51,6 @@ Status ServeConfig::Validate() const {
   if (!(stats_interval_s > 0))
     return InvalidArgumentError(
         fmt::format("stats_interval_s = {} must be positive", stats_interval_s));
-  if (mapping_threads < 1 || mapping_threads > 64) {
-    return InvalidArgumentError(
-        fmt::format("mapping_threads = {} must be in 1..64", mapping_threads));
-  }
   if (max_clients < 1)
     return InvalidArgumentError(fmt::format("max_clients = {} must be >= 1", max_clients));
   if (max_message_mb < 1 || max_message_mb > 1024) {
@@ -64,463 +58,28 @@ Status ServeConfig::Validate() const {
         fmt::format("max_message_mb = {} must be in 1..1024", max_message_mb));
   }
   if (output_dir.empty()) return InvalidArgumentError("output_dir is empty");
-  if (depth != "auto" && depth != "sensor") {
-    return InvalidArgumentError("depth = '" + depth + "' is not one of auto, sensor");
-  }
-  HM_RETURN_IF_ERROR(mvs.Validate());
-  HM_RETURN_IF_ERROR(postprocess.Validate());
-  if (skeleton_detector != "none" && skeleton_detector != "movenet" &&
-      skeleton_detector != "movenet_blazepose" && skeleton_detector != "remote") {
-    return InvalidArgumentError("skeleton_detector = '" + skeleton_detector +
-                                "' is not one of none, movenet, movenet_blazepose, remote");
-  }
-  HM_RETURN_IF_ERROR(detection.Validate());
-  if (skeleton_detector == "remote")
-    HM_RETURN_IF_ERROR(remote_detector.Validate().WithContext("remote_detector"));
-  HM_RETURN_IF_ERROR(tracking.Validate());
-  HM_RETURN_IF_ERROR(bodies.Validate().WithContext("bodies"));
-  if (people_masks != "none" && people_masks != "skeletons") {
-    return InvalidArgumentError("people_masks = '" + people_masks +
-                                "' is not one of none, skeletons");
-  }
-  if (people_masks == "skeletons" && skeleton_detector == "none") {
-    return InvalidArgumentError("people_masks = skeletons needs a skeleton_detector");
-  }
-  HM_RETURN_IF_ERROR(masker.Validate().WithContext("masker"));
-  if (!(mask_unseen_s >= 0.0 && mask_unseen_s <= 60.0)) {
-    return InvalidArgumentError(
-        fmt::format("mask_unseen_s = {} must be in [0, 60]", mask_unseen_s));
-  }
-  HM_RETURN_IF_ERROR(free_space.Validate());
-  if (free_space.enabled && !maps.use_octree && free_space_map.empty()) {
-    return InvalidArgumentError(
-        "free_space.enabled needs the octree's free space (maps.use_octree = true, or a "
-        "free_space_map)");
-  }
-  if (!free_space_map.empty() && !free_space.enabled) {
-    return InvalidArgumentError("free_space_map = '" + free_space_map +
-                                "' needs free_space.enabled = true");
-  }
-  HM_RETURN_IF_ERROR(maps.Validate());
+  HM_RETURN_IF_ERROR(PipelineOptions::Validate(PipelineSide::kLive));
   return picture.Validate();
 }
 
-/// The maps one or more sessions fuse into.
-struct MapSink {
-  std::filesystem::path directory;
-  std::unique_ptr<ThreadPool> pool;
-  std::mutex mutex;
-  std::unique_ptr<MapSet> maps;  // guarded by mutex
-  std::vector<Rigid3d> poses;    // guarded by mutex: of the fused frames
-  StageStats stats;
-  std::uint64_t fused = 0;  // guarded by mutex
-  std::mutex people_mutex;  // apart from `mutex`: the skeleton workers must not wait on fusion
-  PeopleHistory people;     // guarded by people_mutex: drawn in map.png
-  const people::BodyFitter* fitter = nullptr;  // the server's; null: no bodies
-};
-
-namespace {
-
-struct QueuedFrame {
-  WireFrame wire;
-  Clock::time_point received;
-};
-
-/// Copies `wire` into a pooled element, reusing its buffers.
-void CopyInto(const WireFrame& wire, WireFrame* element) {
-  element->index = wire.index;
-  element->timestamp_s = wire.timestamp_s;
-  element->world_from_camera = wire.world_from_camera;
-  element->color_encoding = wire.color_encoding;
-  element->color_bytes.assign(wire.color_bytes.begin(), wire.color_bytes.end());
-  element->depth_encoding = wire.depth_encoding;
-  element->depth_bytes.assign(wire.depth_bytes.begin(), wire.depth_bytes.end());
+const std::vector<config::RenamedKey>& ServeConfig::RenamedKeys() {
+  static const std::vector<config::RenamedKey> keys = {
+      {"mapping_threads", "threads"},
+      {"skeleton_detector", "people.detector"},
+      {"detection", "people.detection"},
+      {"remote_detector", "people.remote"},
+      {"tracking", "people.tracking"},
+      {"fit_bodies", "people.fit_bodies"},
+      {"bodies", "people.bodies"},
+      {"bounding_volumes", "people.bounding_volumes"},
+      {"masker", "people.masker"},
+      {"mask_unseen_s", "people.mask_unseen_s"},
+      {"free_space_map_with_live", "people.free_space_map_with_live"},
+      {"free_space_map", "people.free_space_map"},
+      {"free_space", "people.free_space"},
+  };
+  return keys;
 }
-
-}  // namespace
-
-/// One client's session: its queue and its static mapping worker.
-class Session {
- public:
-  Session(std::uint64_t id, std::string client, std::string protocol,
-          net::SessionCalibration calibration, const ServeConfig& config, PoolFullStrategy strategy,
-          std::shared_ptr<MapSink> sink, const people::SkeletonDetector* detector,
-          const people::PeopleMasker* masker, const MapPeopleMasks* map_masks, bool floor_known)
-      : id_(id),
-        client_(std::move(client)),
-        protocol_(std::move(protocol)),
-        calibration_(std::move(calibration)),
-        sink_(std::move(sink)),
-        queue_(static_cast<size_t>(config.queue_capacity), strategy,
-               static_cast<std::uint64_t>(config.seed)),
-        use_mvs_(config.depth == "auto"),
-        mvs_options_(config.mvs),
-        mvs_threads_(config.mapping_threads),
-        postprocessor_(config.postprocess),
-        detector_(detector),
-        floor_known_(floor_known),
-        mask_people_(detector != nullptr && masker != nullptr &&
-                     config.people_masks == "skeletons"),
-        min_keypoint_score_(config.detection.min_keypoint_score),
-        masker_(masker),
-        mask_unseen_s_(config.mask_unseen_s),
-        map_masks_(map_masks),
-        mask_tracker_(config.tracking),
-        tracker_(config.tracking),
-        started_(Clock::now()) {
-    worker_ = std::thread([this] { WorkerLoop(); });
-    if (detector_ != nullptr) {
-      const std::filesystem::path path =
-          sink_->directory /
-          (config.shared_map ? fmt::format("skeletons-session-{}.jsonl", id) : "skeletons.jsonl");
-      std::error_code ec;
-      std::filesystem::create_directories(sink_->directory, ec);
-      skeletons_file_.open(path);
-      if (!skeletons_file_) HM_LOG_ERROR("session {}: cannot write {}", id, path.string());
-      skeleton_worker_ = std::thread([this] { SkeletonLoop(); });
-    }
-  }
-  ~Session() { Finish(); }
-
-  std::uint64_t id() const { return id_; }
-  const std::shared_ptr<MapSink>& sink() const { return sink_; }
-
-  native::FrameResult Submit(const WireFrame& wire) {
-    received_++;
-    auto handle = queue_.BeginPush();
-    if (!handle) return native::FrameResult::kDropped;
-    CopyInto(wire, &handle.element()->wire);
-    handle.element()->received = Clock::now();
-    if (detector_ != nullptr) {
-      // The live slot keeps only the newest frame; the skeleton worker never sees one twice.
-      {
-        std::lock_guard<std::mutex> lock(latest_mutex_);
-        CopyInto(wire, &latest_);
-        ++latest_sequence_;
-      }
-      latest_cv_.notify_one();
-    }
-    return native::FrameResult::kQueued;
-  }
-
-  /// The newest skeleton result as JSON (empty before the first).
-  std::string LatestSkeletonsJson() const {
-    std::lock_guard<std::mutex> lock(latest_mutex_);
-    return latest_skeletons_json_;
-  }
-
-  void MarkSaved() { saved_ = true; }
-
-  /// Refuses further frames (a producer waiting for room is woken and drops its frame).
-  void StopIntake() { queue_.Shutdown(); }
-
-  /// No more frames: the worker fuses what is queued, then stops. Idempotent.
-  void Finish() {
-    queue_.Shutdown();
-    {
-      std::lock_guard<std::mutex> lock(latest_mutex_);
-      stop_skeletons_ = true;
-    }
-    latest_cv_.notify_all();
-    std::lock_guard<std::mutex> lock(finish_mutex_);
-    if (worker_.joinable()) worker_.join();
-    if (skeleton_worker_.joinable()) skeleton_worker_.join();
-    if (!finished_) finished_at_ = Clock::now();
-    finished_ = true;
-  }
-
-  SessionStats Stats() const {
-    SessionStats s;
-    s.id = id_;
-    s.client = client_;
-    s.protocol = protocol_;
-    s.received = received_;
-    s.rejected = rejected_;
-    s.fused = fused_;
-    s.without_depth = without_depth_;
-    s.skeleton_frames = skeleton_frames_;
-    s.depopulated_pixels = depopulated_;
-    s.free_space_pixels = free_space_pixels_;
-    s.occupied_veto_pixels = occupied_veto_pixels_;
-    s.skeletons = skeletons_found_;
-    s.bodies = bodies_fitted_;
-    for (size_t i = 0; i < s.bodies_rejected.size(); ++i)
-      s.bodies_rejected[i] = bodies_rejected_[i];
-    s.queue = queue_.counters();
-    Clock::time_point end = Clock::now();
-    {
-      std::lock_guard<std::mutex> lock(finish_mutex_);
-      if (finished_) end = finished_at_;
-    }
-    const double elapsed = std::chrono::duration<double>(end - started_).count();
-    s.input_fps = s.received / std::max(elapsed, 1e-9);
-    s.mapping_hz = s.fused / std::max(elapsed, 1e-9);
-    s.skeleton_hz = s.skeleton_frames / std::max(elapsed, 1e-9);
-    const auto summaries = latency_.Summaries();
-    if (const auto it = summaries.find("latency"); it != summaries.end()) {
-      s.mean_latency_ms = it->second.mean_ms;
-      s.p95_latency_ms = it->second.p95_ms;
-    }
-    s.output_dir = sink_->directory.string();
-    s.saved = saved_;
-    {
-      std::lock_guard<std::mutex> lock(finish_mutex_);
-      s.finished = finished_;
-    }
-    return s;
-  }
-
- private:
-  void WorkerLoop() {
-    RateLimiter rejected_log(std::chrono::seconds(2));
-    while (auto item = queue_.Pop()) {
-      StatusOr<Frame> frame = DecodeWireFrame(item->wire, calibration_);
-      if (!frame.ok()) {
-        rejected_++;
-        if (rejected_log.Allow())
-          HM_LOG_WARN("session {}: frame {} rejected: {}", id_, item->wire.index,
-                      frame.status().ToString());
-        continue;
-      }
-      std::optional<DepthImage> depth;
-      PinholeCamera depth_camera;
-      const bool sensor_depth = frame->depth.has_value();
-      if (sensor_depth) {
-        depth = std::move(frame->depth);
-        depth_camera = frame->depth_camera;
-      }
-      // The people of this very frame (the live worker's result may belong to a newer frame)
-      // are detected while its depth is estimated; the future joins before `frame` goes.
-      std::future<StatusOr<std::vector<people::DetectedPerson>>> found_future;
-      if (mask_people_) {
-        const DepthImage* known_depth = depth && depth->width() == frame->color.width() &&
-                                                depth->height() == frame->color.height()
-                                            ? &*depth
-                                            : nullptr;
-        found_future = std::async(std::launch::async, [this, &frame, known_depth] {
-          people::DetectorFrame in;
-          in.color = &frame->color;
-          in.camera = frame->color_camera;
-          in.world_from_camera = frame->world_from_camera;
-          in.floor_known = floor_known_;
-          in.frame_index = frame->index, in.timestamp_s = frame->timestamp_s;
-          in.depth = known_depth;
-          return detector_->Detect(in);
-        });
-      }
-      if (!sensor_depth && use_mvs_) {
-        StatusOr<std::optional<DepthImage>> estimated = EstimateDepth(*frame, &depth_camera);
-        if (!estimated.ok()) {
-          rejected_++;
-          if (rejected_log.Allow()) {
-            HM_LOG_WARN("session {}: no depth for frame {}: {}", id_, frame->index,
-                        estimated.status().ToString());
-          }
-          continue;
-        }
-        depth = std::move(*estimated);
-      }
-      if (!depth) {
-        without_depth_++;
-        continue;
-      }
-      if (found_future.valid()) {
-        StatusOr<std::vector<people::DetectedPerson>> found = found_future.get();
-        if (found.ok()) {
-          const bool estimated_depth = !sensor_depth && depth->width() == frame->color.width() &&
-                                       depth->height() == frame->color.height();
-          for (people::DetectedPerson& p : *found) {
-            // Detected before the estimated depth existed: placed again with it.
-            if (estimated_depth && p.image.keypoint_set == people::KeypointSetId::kCoco17) {
-              std::optional<people::Skeleton> placed =
-                  people::PlaceCoco17(p.image, frame->color_camera, frame->world_from_camera,
-                                      &*depth, floor_known_, min_keypoint_score_);
-              if (placed) p.world = std::move(placed);
-            }
-          }
-          // Tracked apart from the skeleton worker (which sees other frames), for the people
-          // the detector loses in this frame (mask_unseen_s).
-          std::vector<people::Skeleton> skeletons;
-          people::TrackPeople(std::move(*found), frame->timestamp_s,
-                              frame->world_from_camera.translation(), mask_unseen_s_,
-                              &mask_tracker_, &skeletons);
-          StatusOr<Mask> mask = people::MakeMaskWithDepth(*masker_, &*frame, &depth, depth_camera,
-                                                          floor_known_, skeletons);
-          if (mask.ok() && map_masks_ != nullptr && map_masks_->enabled()) {
-            StatusOr<std::optional<Mask>> spared =
-                map_masks_->Spared(&*frame, &depth, depth_camera, floor_known_, skeletons);
-            if (spared.ok()) {
-              // The octree is the sink's, which other sessions may be fusing into (a map
-              // file's is read-only).
-              std::unique_lock<std::mutex> lock(sink_->mutex, std::defer_lock);
-              if (!map_masks_->map_alone() && sink_->maps->octree() != nullptr) lock.lock();
-              const FreeSpaceChange change = map_masks_->Apply(
-                  sink_->maps->octree(), *depth, depth_camera, frame->world_from_camera,
-                  *spared ? &**spared : nullptr, &*mask);
-              free_space_pixels_ += change.added;
-              occupied_veto_pixels_ += change.removed;
-            } else if (rejected_log.Allow()) {
-              HM_LOG_WARN("session {}: frame {}: no free-space masks: {}", id_, frame->index,
-                          spared.status().ToString());
-            }
-          }
-          if (mask.ok()) {
-            StatusOr<size_t> removed = DepopulateDepth(*mask, &*depth);
-            if (removed.ok()) depopulated_ += *removed;
-          }
-        } else if (rejected_log.Allow()) {
-          HM_LOG_WARN("session {}: people detection failed: {}", id_, found.status().ToString());
-        }
-      }
-      {
-        MapInput in;
-        in.depth = &*depth;
-        in.depth_camera = depth_camera;
-        in.color = &frame->color;
-        in.color_camera = frame->color_camera;
-        in.world_from_camera = frame->world_from_camera;
-        std::lock_guard<std::mutex> lock(sink_->mutex);
-        if (Status s = sink_->maps->Integrate(in, &sink_->stats); !s.ok()) {
-          rejected_++;
-          HM_LOG_WARN("session {}: frame {} not fused: {}", id_, frame->index, s.ToString());
-          continue;
-        }
-        sink_->poses.push_back(frame->world_from_camera);
-        sink_->fused++;
-      }
-      fused_++;
-      latency_.Add("latency", std::chrono::duration<double>(Clock::now() - item->received).count());
-    }
-  }
-
-  void SkeletonLoop() {
-    std::uint64_t seen = 0;
-    WireFrame wire;
-    RateLimiter error_log(std::chrono::seconds(2));
-    for (;;) {
-      {
-        std::unique_lock<std::mutex> lock(latest_mutex_);
-        latest_cv_.wait(lock, [&] { return stop_skeletons_ || latest_sequence_ != seen; });
-        if (stop_skeletons_) return;
-        seen = latest_sequence_;
-        std::swap(wire, latest_);
-      }
-      StatusOr<Frame> frame = DecodeWireFrame(wire, calibration_);
-      if (!frame.ok()) continue;
-      people::DetectorFrame in;
-      in.color = &frame->color;
-      in.camera = frame->color_camera;
-      in.world_from_camera = frame->world_from_camera;
-      in.floor_known = floor_known_;
-      in.frame_index = frame->index, in.timestamp_s = frame->timestamp_s;
-      if (frame->depth && frame->depth->width() == frame->color.width() &&
-          frame->depth->height() == frame->color.height()) {
-        in.depth = &*frame->depth;
-      }
-      StatusOr<std::vector<people::DetectedPerson>> found = detector_->Detect(in);
-      if (!found.ok()) {
-        if (error_log.Allow())
-          HM_LOG_WARN("session {}: skeleton detection failed: {}", id_, found.status().ToString());
-        continue;
-      }
-      // Mask-only people (too unsure to publish) are dropped here.
-      std::vector<people::Skeleton> skeletons =
-          people::TrackPeople(std::move(*found), frame->timestamp_s,
-                              frame->world_from_camera.translation(), 0.0, &tracker_, nullptr);
-      std::vector<std::optional<people::BodyPose>> bodies;
-      if (sink_->fitter != nullptr) {
-        const std::optional<Eigen::Vector3d> up =
-            floor_known_ ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ()) : std::nullopt;
-        for (const people::Skeleton& s : skeletons) {
-          // An implausible skeleton (body_plausibility.h) gets no body; it is still published.
-          const people::PlausibilityResult plausible = sink_->fitter->CheckPlausibility(s, up);
-          if (!plausible.plausible()) {
-            HM_LOG_DEBUG("session {}: frame {}: track {} gets no body: {} ({})", id_, frame->index,
-                         s.track_id, people::ImplausibilityName(plausible.reason),
-                         plausible.detail);
-            bodies_rejected_[static_cast<size_t>(plausible.reason)]++;
-            bodies.push_back(std::nullopt);
-            continue;
-          }
-          StatusOr<people::FittedBody> body = sink_->fitter->Fit(s);
-          bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
-          bodies_fitted_ += body.ok();
-        }
-      }
-      {
-        std::lock_guard<std::mutex> lock(sink_->people_mutex);
-        sink_->people.Add(frame->timestamp_s, skeletons, static_cast<int>(id_), bodies);
-      }
-      const nlohmann::json line = {{"session", id_},
-                                   {"frame", frame->index},
-                                   {"timestamp_s", frame->timestamp_s},
-                                   {"people", SkeletonsJson(skeletons, bodies)}};
-      const std::string text = line.dump();
-      if (skeletons_file_) skeletons_file_ << text << "\n" << std::flush;
-      skeleton_frames_++;
-      skeletons_found_ += skeletons.size();
-      std::lock_guard<std::mutex> lock(latest_mutex_);
-      latest_skeletons_json_ = text;
-    }
-  }
-
-  /// Multi-view stereo against this session's keyframes, then the paper's post-processing;
-  /// empty while there is no suitable keyframe yet.
-  StatusOr<std::optional<DepthImage>> EstimateDepth(const Frame& frame, PinholeCamera* camera) {
-    if (estimator_ == nullptr) {
-      mvs_pool_ = std::make_unique<ThreadPool>(mvs_threads_);
-      HM_ASSIGN_OR_RETURN(estimator_, MakeDepthEstimator(mvs_options_, mvs_pool_.get()));
-    }
-    HM_ASSIGN_OR_RETURN(std::optional<DepthEstimate> estimate, estimator_->Estimate(frame));
-    if (!estimate) return std::optional<DepthImage>();
-    *camera = estimate->camera;
-    HM_ASSIGN_OR_RETURN(const bool kept,
-                        postprocessor_.Process(frame.world_from_camera, *camera, &estimate->depth));
-    if (!kept) return std::optional<DepthImage>();
-    return std::optional<DepthImage>(std::move(estimate->depth));
-  }
-
-  const std::uint64_t id_;
-  const std::string client_, protocol_;
-  const net::SessionCalibration calibration_;
-  const std::shared_ptr<MapSink> sink_;
-  PooledQueue<QueuedFrame> queue_;
-  const bool use_mvs_;
-  const DepthEstimatorOptions mvs_options_;
-  const int mvs_threads_;
-  std::unique_ptr<ThreadPool> mvs_pool_;            // worker thread only
-  std::unique_ptr<DepthEstimator> estimator_;       // worker thread only
-  DepthPostProcessor postprocessor_;                // worker thread only
-  const people::SkeletonDetector* const detector_;  // null: no live skeletons
-  const bool floor_known_;
-  const bool mask_people_;
-  const double min_keypoint_score_;
-  const people::PeopleMasker* const masker_;  // the server's; set when mask_people_
-  const double mask_unseen_s_;
-  const MapPeopleMasks* const map_masks_;  // the server's; null when not masking
-  std::atomic<std::uint64_t> free_space_pixels_{0}, occupied_veto_pixels_{0};
-  people::SkeletonTracker mask_tracker_;  // mapping worker only
-  std::atomic<std::uint64_t> depopulated_{0};
-  people::SkeletonTracker tracker_;  // skeleton worker only
-  std::ofstream skeletons_file_;     // skeleton worker only (after construction)
-  mutable std::mutex latest_mutex_;
-  std::condition_variable latest_cv_;
-  WireFrame latest_;                   // guarded by latest_mutex_
-  std::uint64_t latest_sequence_ = 0;  // guarded by latest_mutex_
-  bool stop_skeletons_ = false;        // guarded by latest_mutex_
-  std::string latest_skeletons_json_;  // guarded by latest_mutex_
-  std::atomic<std::uint64_t> skeleton_frames_{0}, skeletons_found_{0}, bodies_fitted_{0};
-  std::array<std::atomic<std::uint64_t>, people::kImplausibilityCount> bodies_rejected_{};
-  std::thread skeleton_worker_;
-  const Clock::time_point started_;
-  std::atomic<std::uint64_t> received_{0}, rejected_{0}, fused_{0}, without_depth_{0};
-  std::atomic<bool> saved_{false};
-  StageStats latency_;
-  mutable std::mutex finish_mutex_;
-  bool finished_ = false;            // guarded by finish_mutex_
-  Clock::time_point finished_at_{};  // guarded by finish_mutex_
-  std::thread worker_;
-};
 
 struct MappingServer::Connection {
   std::unique_ptr<net::TcpConnection> tcp;
@@ -542,24 +101,13 @@ StatusOr<std::unique_ptr<MappingServer>> MappingServer::Start(const ServeConfig&
   HM_RETURN_IF_ERROR(config::WriteFile(
       (std::filesystem::path(config.output_dir) / "config.yaml").string(), config));
   auto server = std::unique_ptr<MappingServer>(new MappingServer(config));
-  if (config.skeleton_detector != "none") {
-    people::SkeletonDetectorOptions detection = config.detection;
-    detection.type = config.skeleton_detector;
-    HM_ASSIGN_OR_RETURN(server->detector_,
-                        net::MakeSkeletonDetector(detection, config.remote_detector));
-    if (config.fit_bodies) {
-      HM_ASSIGN_OR_RETURN(people::BodyFitter fitter, people::BodyFitter::Create(config.bodies));
-      server->fitter_ = std::make_unique<people::BodyFitter>(std::move(fitter));
-    }
-    if (config.people_masks == "skeletons") {
-      HM_ASSIGN_OR_RETURN(server->masker_, people::MakePeopleMasker(config.masker));
-      HM_ASSIGN_OR_RETURN(
-          MapPeopleMasks map_masks,
-          MapPeopleMasks::Make(config.free_space, config.masker.depth_volumes,
-                               config.free_space_map, config.free_space_map_with_live));
-      server->map_masks_ = std::make_unique<MapPeopleMasks>(std::move(map_masks));
-    }
+  std::shared_ptr<const people::SkeletonDetector> detector;
+  if (config.people.detector != "none") {
+    people::SkeletonDetectorOptions detection = config.people.detection;
+    detection.type = config.people.detector;
+    HM_ASSIGN_OR_RETURN(detector, net::MakeSkeletonDetector(detection, config.people.remote));
   }
+  HM_ASSIGN_OR_RETURN(server->parts_, MakePipelineParts(config, std::move(detector)));
   if (config.native_port >= 0) {
     HM_ASSIGN_OR_RETURN(server->native_listener_,
                         net::TcpListener::Listen(config.listen_address, config.native_port));
@@ -667,15 +215,29 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
   if (sink == nullptr) {
     sink = std::make_shared<MapSink>();
     sink->directory = std::filesystem::path(config_.output_dir) / sink_name;
-    sink->pool = std::make_unique<ThreadPool>(config_.mapping_threads);
+    sink->pool = std::make_unique<ThreadPool>(config_.threads);
     auto maps = MapSet::Make(config_.maps, sink->pool.get());
     HM_CHECK(maps.ok()) << maps.status().ToString();  // options were validated at start
     sink->maps = std::move(*maps);
-    sink->fitter = fitter_.get();
+    sink->fitter = parts_.fitter.get();
   }
-  auto session =
-      std::make_shared<Session>(id, client, protocol, calibration, config_, strategy_, sink,
-                                detector_.get(), masker_.get(), map_masks_.get(), gravity_aligned);
+  SessionSetup setup;
+  setup.id = id;
+  setup.client = client;
+  setup.protocol = protocol;
+  setup.calibration = calibration;
+  setup.pipeline = config_;
+  setup.pipeline.people.floor_known = config_.people.floor_known || gravity_aligned;
+  setup.parts = parts_;
+  setup.queue_capacity = static_cast<size_t>(config_.queue_capacity);
+  setup.strategy = strategy_;
+  setup.seed = static_cast<std::uint64_t>(config_.seed);
+  if (parts_.detector != nullptr) {
+    setup.skeletons_path =
+        sink->directory /
+        (config_.shared_map ? fmt::format("skeletons-session-{}.jsonl", id) : "skeletons.jsonl");
+  }
+  auto session = std::make_shared<Session>(std::move(setup), sink);
   sessions_[id] = session;
   HM_LOG_INFO(
       "session {} opened for {} ({}), colour {}{}", id, client, protocol,
@@ -694,6 +256,7 @@ nlohmann::json SessionJson(const SessionStats& s) {
           {"received", s.received},
           {"fused", s.fused},
           {"without_depth", s.without_depth},
+          {"not_fused", NotFusedJson(s.not_fused)},
           {"rejected", s.rejected},
           {"dropped_new", s.queue.discarded},
           {"dropped_queued", s.queue.replaced},
@@ -708,6 +271,7 @@ nlohmann::json SessionJson(const SessionStats& s) {
           {"bodies", s.bodies},
           {"bodies_rejected", BodiesRejectedJson(s.bodies_rejected)},
           {"skeleton_hz", s.skeleton_hz},
+          {"detections_shared", s.detections_shared},
           {"mean_latency_ms", s.mean_latency_ms},
           {"p95_latency_ms", s.p95_latency_ms},
           {"finished", s.finished},
@@ -780,6 +344,7 @@ void MappingServer::ServeNative(Connection* c) {
   const milliseconds read_timeout(config_.read_timeout_ms), write_timeout(config_.write_timeout_ms);
   const milliseconds idle_timeout(config_.idle_timeout_ms);
   native::MessageFramer framer(limits_);
+  RateLimiter rejected_log(std::chrono::seconds(2));
   std::shared_ptr<Session> session;
   std::uint32_t channels = 0;
   std::map<std::string, std::uint64_t> published;  // map name -> frames fused when last sent
@@ -886,7 +451,12 @@ void MappingServer::ServeNative(Connection* c) {
             open = false;
             break;
           }
-          const native::FrameResult result = session->Submit(frame->frame);
+          std::string why;
+          const native::FrameResult result = session->Submit(frame->frame, &why);
+          if (result == native::FrameResult::kRejected && rejected_log.Allow()) {
+            HM_LOG_WARN("session {}: frame {} rejected: {}", session->id(), frame->frame.index,
+                        why);
+          }
           status = send(native::MessageType::kFrameAck,
                         native::EncodeFrameAck({frame->sequence, result}));
           break;
@@ -929,8 +499,8 @@ void MappingServer::ServeNative(Connection* c) {
             open = false;
             break;
           }
-          if ((*ch & native::kChannelSkeletons) && detector_ == nullptr) {
-            HM_LOG_WARN("{} subscribed to skeletons, but skeleton_detector is none", tcp.peer());
+          if ((*ch & native::kChannelSkeletons) && parts_.detector == nullptr) {
+            HM_LOG_WARN("{} subscribed to skeletons, but people.detector is none", tcp.peer());
           }
           channels = *ch;
           next_stats = Clock::now();
@@ -1030,6 +600,7 @@ void MappingServer::ServeLegacy(Connection* c) {
   Status status = tcp.WriteAll(ack, write_timeout);
   std::array<std::uint8_t, legacy::kFrameHeaderBytes> header_bytes;
   std::vector<std::uint8_t> frame_bytes;
+  RateLimiter rejected_log(std::chrono::seconds(2));
   while (status.ok()) {
     // The original protocol has no end of stream: a close between frames ends the session.
     StatusOr<size_t> first = tcp.ReadSome(std::span(header_bytes).first(1), read_timeout);
@@ -1053,7 +624,9 @@ void MappingServer::ServeLegacy(Connection* c) {
       status = wire.status();
       break;
     }
-    session->Submit(*wire);
+    std::string why;
+    if (session->Submit(*wire, &why) == native::FrameResult::kRejected && rejected_log.Allow())
+      HM_LOG_WARN("session {}: frame {} rejected: {}", session->id(), wire->index, why);
     status = tcp.WriteAll(ack, write_timeout);
   }
   if (!status.ok()) {

@@ -2,6 +2,7 @@
 // misbehaving clients, several clients at once, and saving at shutdown.
 
 #include "hybridmap/server/mapping_server.h"
+#include "hybridmap/server/offline_run.h"
 
 #include <gtest/gtest.h>
 
@@ -304,7 +305,7 @@ TEST(MappingServerTest, SoakSeveralClientsLoseNothingInWaitModeAndCountEveryDrop
     config.pool_full_strategy = strategy;
     config.queue_capacity = strategy == "wait" ? 2 : 1;
     config.maps.use_octree = false;
-    config.mapping_threads = 1;
+    config.threads = 1;
     auto server = MappingServer::Start(config);
     ASSERT_TRUE(server.ok());
     std::vector<std::thread> clients;
@@ -440,11 +441,11 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   auto source = OpenSequence(out / "seq");
   ASSERT_TRUE(source.ok());
   ServeConfig config = TestConfig(out / "serve");
-  config.skeleton_detector = "movenet";
+  config.people.detector = "movenet";
   config.people_masks = "skeletons";
   config.stats_interval_s = 0.1;
   // The session's octree lends its free space to the masks (people the detector missed).
-  config.free_space.enabled = true;
+  config.people.free_space.enabled = true;
   auto server = MappingServer::Start(config);
   ASSERT_TRUE(server.ok()) << server.status().ToString();
   auto viewer =
@@ -500,7 +501,8 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
     for (const auto& p : j["people"]) tracks.insert(p["track_id"].get<int>());
     ++lines;
   }
-  EXPECT_EQ(lines, s.skeleton_frames);
+  // skeletons.jsonl holds the mapping pipeline's skeletons: a line for every frame (wait mode).
+  EXPECT_EQ(lines, s.received);
   EXPECT_GE(tracks.size(), 1u);
   EXPECT_FALSE(tracks.count(-1));
   std::printf("live skeletons: %llu of %llu frames detected, %llu skeletons, %zu tracks, %.1f Hz\n",
@@ -512,7 +514,7 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   const fs::path saved = fs::path(s.output_dir) / "octree.ot";
   ASSERT_TRUE(fs::exists(saved));
   config.output_dir = (out / "serve-with-map").string();
-  config.free_space_map = saved.string();
+  config.people.free_space_map = saved.string();
   config.maps.use_octree = false;
   auto second = MappingServer::Start(config);
   ASSERT_TRUE(second.ok()) << second.status().ToString();
@@ -525,7 +527,7 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
               static_cast<unsigned long long>(with_map.occupied_veto_pixels));
   EXPECT_GT(with_map.free_space_pixels, 0u);
   EXPECT_GT(with_map.occupied_veto_pixels, 0u);
-  config.free_space_map = (out / "no-such.ot").string();
+  config.people.free_space_map = (out / "no-such.ot").string();
   auto missing = MappingServer::Start(config);
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.status().message().find("no-such.ot"), std::string::npos);
@@ -613,10 +615,10 @@ TEST(MappingServerTest, PopulatedSequenceServedMatchesTheOfflineRunWithATrackPer
   ASSERT_TRUE(offline.ok()) << offline.status().ToString();
 
   ServeConfig config = TestConfig(out / "serve");
-  config.skeleton_detector = "movenet";
+  config.people.detector = "movenet";
   config.people_masks = "skeletons";
-  config.masker.type = "union";
-  config.masker.union_of = "segmentation,depth_volumes";
+  config.people.masker.type = "union";
+  config.people.masker.union_of = "segmentation,depth_volumes";
   config.maps.use_octree = false;
   auto server = MappingServer::Start(config);
   ASSERT_TRUE(server.ok()) << server.status().ToString();
@@ -684,31 +686,56 @@ TEST(MappingServerTest, ConfigIsValidated) {
   c.queue_capacity = 0;
   EXPECT_FALSE(c.Validate().ok());
   c = ServeConfig();
-  c.masker.type = "mask_rcnn";
+  c.people.masker.type = "mask_rcnn";
   EXPECT_NE(c.Validate().message().find("masker"), std::string::npos) << c.Validate().ToString();
   c = ServeConfig();
-  c.mask_unseen_s = -1;
+  c.people.mask_unseen_s = -1;
   EXPECT_NE(c.Validate().message().find("mask_unseen_s"), std::string::npos);
   c = ServeConfig();
-  c.free_space.enabled = true;
+  c.people.detector = "movenet";
+  c.people_masks = "skeletons";
+  c.people.free_space.enabled = true;
   c.maps.use_octree = false;
   EXPECT_NE(c.Validate().message().find("maps.use_octree"), std::string::npos);
-  c.free_space_map = "room.ot";
+  c.people.free_space_map = "room.ot";
   EXPECT_TRUE(c.Validate().ok()) << "a map file stands in for the octree";
-  c.free_space_map.clear();
+  c.people.free_space_map.clear();
   c.maps.use_octree = true;
-  c.free_space.grow_m = -1;
+  c.people.free_space.grow_m = -1;
   EXPECT_NE(c.Validate().message().find("free_space.grow_m"), std::string::npos);
   c = ServeConfig();
-  c.free_space_map = "room.ot";
+  c.people.free_space_map = "room.ot";
   EXPECT_NE(c.Validate().message().find("free_space.enabled"), std::string::npos);
   // The masker is configured like run's: the same keys.
   c = ServeConfig();
-  ASSERT_TRUE(config::ApplyOverride("masker.type=union", &c).ok());
-  ASSERT_TRUE(config::ApplyOverride("bounding_volumes.torso_radius_m=0.3", &c).ok());
-  EXPECT_EQ(c.masker.type, "union");
-  EXPECT_DOUBLE_EQ(c.masker.bounding_volumes.torso_radius_m, 0.3);
+  ASSERT_TRUE(config::ApplyOverride("people.masker.type=union", &c).ok());
+  ASSERT_TRUE(config::ApplyOverride("people.bounding_volumes.torso_radius_m=0.3", &c).ok());
+  EXPECT_EQ(c.people.masker.type, "union");
+  EXPECT_DOUBLE_EQ(c.people.masker.bounding_volumes.torso_radius_m, 0.3);
   EXPECT_TRUE(c.Validate().ok()) << c.Validate().ToString();
+  // serve's keys from before it shared run's: the error names the new key.
+  Status renamed = config::ApplyOverride("skeleton_detector=movenet", &c);
+  EXPECT_NE(renamed.message().find("is now 'people.detector'"), std::string::npos)
+      << renamed.ToString();
+  renamed = config::ApplyOverride("masker.type=union", &c);
+  EXPECT_NE(renamed.message().find("is now 'people.masker.type'"), std::string::npos)
+      << renamed.ToString();
+  renamed = config::FromYaml(YAML::Load("mapping_threads: 1\nfree_space: {enabled: true}"), &c,
+                             "serve.yaml");
+  EXPECT_NE(renamed.message().find("serve.yaml"), std::string::npos) << renamed.ToString();
+  EXPECT_NE(renamed.message().find("is now 'threads'"), std::string::npos) << renamed.ToString();
+  // What needs the whole sequence is refused by name.
+  c = ServeConfig();
+  c.people_masks = "sequence";
+  EXPECT_NE(c.Validate().message().find("people_masks = sequence is for `hybridmap run` only"),
+            std::string::npos)
+      << c.Validate().ToString();
+  c = ServeConfig();
+  c.people.detector = "ground_truth";
+  EXPECT_NE(c.Validate().message().find("run` only"), std::string::npos);
+  c = ServeConfig();
+  c.people.write_masks = true;
+  EXPECT_NE(c.Validate().message().find("people.write_masks"), std::string::npos);
 }
 
 }  // namespace

@@ -13,11 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "hybridmap/core/frame.h"
 #include "hybridmap/io/body_model.h"
 #include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/body_plausibility.h"
 #include "hybridmap/people/keypoint_set.h"
 #include "hybridmap/people/skeleton.h"
+#include "hybridmap/pipeline/frame_pipeline.h"
 
 namespace hybridmap {
 
@@ -56,6 +58,14 @@ nlohmann::json BodiesRejectedJson(const std::array<Count, people::kImplausibilit
   return j;
 }
 
+/// Counts of frames not fused, per reason (indexed by NotFused): {"no_sensor_depth": n, ...}.
+template <typename Count>
+nlohmann::json NotFusedJson(const std::array<Count, kNotFusedCount>& counts) {
+  nlohmann::json j = nlohmann::json::object();
+  for (size_t r = 1; r < counts.size(); ++r) j[NotFusedName(static_cast<NotFused>(r))] = counts[r];
+  return j;
+}
+
 /// `bodies` is empty or parallel to `skeletons`.
 inline nlohmann::json SkeletonsJson(
     const std::vector<people::Skeleton>& skeletons,
@@ -78,6 +88,16 @@ inline nlohmann::json SkeletonsJson(
     list.push_back(std::move(person));
   }
   return list;
+}
+
+/// One skeletons.jsonl line: {"frame", "timestamp_s", "people": SkeletonsJson} (`serve` adds
+/// "session").
+inline nlohmann::json SkeletonsLine(const Frame& frame,
+                                    const std::vector<people::Skeleton>& skeletons,
+                                    const std::vector<std::optional<people::BodyPose>>& bodies) {
+  return {{"frame", frame.index},
+          {"timestamp_s", frame.timestamp_s},
+          {"people", SkeletonsJson(skeletons, bodies)}};
 }
 
 }  // namespace hybridmap

@@ -1,4 +1,4 @@
-#include "hybridmap/server/map_people_masks.h"
+#include "hybridmap/pipeline/map_people_masks.h"
 
 namespace hybridmap {
 

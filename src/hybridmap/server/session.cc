@@ -1,0 +1,258 @@
+#include "hybridmap/server/session.h"
+
+#include <fmt/format.h>
+
+#include "hybridmap/core/log.h"
+#include "hybridmap/server/skeleton_output.h"
+
+namespace hybridmap {
+
+namespace {
+
+constexpr size_t kSharedDetections = 32;  // frames whose detections are kept for the other worker
+
+}  // namespace
+
+Session::Session(SessionSetup setup, std::shared_ptr<MapSink> sink)
+    : setup_(std::move(setup)),
+      sink_(std::move(sink)),
+      queue_(setup_.queue_capacity, setup_.strategy, setup_.seed),
+      pipeline_(setup_.pipeline, setup_.parts, {sink_->maps.get(), &sink_->mutex},
+                setup_.pipeline.people.floor_known, nullptr, &sink_->stats),
+      live_tracker_(setup_.pipeline.people.tracking),
+      started_(Clock::now()) {
+  if (setup_.parts.detector != nullptr && !setup_.skeletons_path.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(setup_.skeletons_path.parent_path(), ec);
+    skeletons_file_.open(setup_.skeletons_path);
+    if (!skeletons_file_)
+      HM_LOG_ERROR("session {}: cannot write {}", id(), setup_.skeletons_path.string());
+  }
+  worker_ = std::thread([this] { WorkerLoop(); });
+  if (setup_.parts.detector != nullptr)
+    skeleton_worker_ = std::thread([this] { SkeletonLoop(); });
+}
+
+Session::~Session() { Finish(); }
+
+net::native::FrameResult Session::Submit(const net::WireFrame& wire, std::string* why) {
+  // Counted once the frame is queued, dropped or rejected: a frame counted received is in the
+  // queue (or counted as dropped), never still on its way.
+  StatusOr<Frame> frame = net::DecodeWireFrame(wire, setup_.calibration);
+  if (!frame.ok()) {
+    rejected_++;
+    received_++;
+    if (why != nullptr) *why = frame.status().message();
+    return net::native::FrameResult::kRejected;
+  }
+  const std::uint64_t sequence = next_sequence_++;
+  if (setup_.parts.detector != nullptr) {
+    // The live slot keeps only the newest frame (its own copy: the pipeline changes its frame
+    // in place); the skeleton worker never sees one twice.
+    auto latest = std::make_shared<const Frame>(*frame);
+    {
+      std::lock_guard<std::mutex> lock(latest_mutex_);
+      latest_ = std::move(latest);
+      latest_sequence_ = sequence + 1;
+    }
+    latest_cv_.notify_one();
+  }
+  net::native::FrameResult result = net::native::FrameResult::kDropped;
+  {
+    auto handle = queue_.BeginPush();
+    if (handle) {
+      QueuedFrame* element = handle.element();
+      element->frame = std::move(*frame);
+      element->received = Clock::now();
+      element->sequence = sequence;
+      result = net::native::FrameResult::kQueued;
+    }
+  }  // committed
+  received_++;
+  return result;
+}
+
+std::string Session::LatestSkeletonsJson() const {
+  std::lock_guard<std::mutex> lock(latest_mutex_);
+  return latest_skeletons_json_;
+}
+
+void Session::Finish() {
+  queue_.Shutdown();
+  {
+    std::lock_guard<std::mutex> lock(latest_mutex_);
+    stop_skeletons_ = true;
+  }
+  latest_cv_.notify_all();
+  std::lock_guard<std::mutex> lock(finish_mutex_);
+  if (worker_.joinable()) worker_.join();
+  if (skeleton_worker_.joinable()) skeleton_worker_.join();
+  if (!finished_) finished_at_ = Clock::now();
+  finished_ = true;
+}
+
+Session::Detections Session::FindDetections(std::uint64_t sequence) const {
+  std::lock_guard<std::mutex> lock(shared_mutex_);
+  for (const auto& [s, d] : shared_) {
+    if (s == sequence) return d;
+  }
+  return nullptr;
+}
+
+void Session::ShareDetections(std::uint64_t sequence, Detections detections) {
+  std::lock_guard<std::mutex> lock(shared_mutex_);
+  shared_.emplace_back(sequence, std::move(detections));
+  while (shared_.size() > kSharedDetections) shared_.pop_front();
+}
+
+void Session::WorkerLoop() {
+  RateLimiter error_log(std::chrono::seconds(2));
+  while (auto item = queue_.Pop()) {
+    QueuedFrame& queued = *item;
+    const Detections found = setup_.parts.detector != nullptr
+                                 ? FindDetections(queued.sequence)
+                                 : Detections();
+    if (found != nullptr) detections_shared_++;
+    StatusOr<FrameOutcome> out = pipeline_.Process(queued.frame, found.get());
+    {
+      std::lock_guard<std::mutex> lock(stats_mutex_);
+      pipeline_stats_ = pipeline_.stats();
+    }
+    if (!out.ok()) {
+      rejected_++;
+      if (error_log.Allow()) {
+        HM_LOG_WARN("session {}: frame {} failed: {}", id(), queued.frame.index,
+                    out.status().ToString());
+      }
+      continue;
+    }
+    if (out->detected) {
+      if (found == nullptr) {
+        ShareDetections(queued.sequence, std::make_shared<const std::vector<people::DetectedPerson>>(
+                                             out->detections));
+      }
+      {
+        std::lock_guard<std::mutex> lock(sink_->people_mutex);
+        sink_->people.Add(queued.frame.timestamp_s, out->skeletons, static_cast<int>(id()),
+                          out->bodies);
+      }
+      nlohmann::json line = SkeletonsLine(queued.frame, out->skeletons, out->bodies);
+      line["session"] = id();
+      if (skeletons_file_) skeletons_file_ << line.dump() << "\n" << std::flush;
+    }
+    if (out->fused()) {
+      {
+        std::lock_guard<std::mutex> lock(sink_->mutex);
+        sink_->poses.push_back(queued.frame.world_from_camera);
+        sink_->fused++;
+      }
+      latency_.Add("latency",
+                   std::chrono::duration<double>(Clock::now() - queued.received).count());
+    }
+  }
+}
+
+void Session::SkeletonLoop() {
+  std::uint64_t seen = 0;
+  RateLimiter error_log(std::chrono::seconds(2));
+  for (;;) {
+    std::shared_ptr<const Frame> frame;
+    {
+      std::unique_lock<std::mutex> lock(latest_mutex_);
+      latest_cv_.wait(lock, [&] { return stop_skeletons_ || latest_sequence_ != seen; });
+      if (stop_skeletons_) return;
+      seen = latest_sequence_;
+      frame = std::move(latest_);
+    }
+    if (frame == nullptr) continue;
+    const std::uint64_t sequence = seen - 1;
+    Detections found = FindDetections(sequence);
+    if (found != nullptr) {
+      detections_shared_++;
+    } else {
+      StatusOr<std::vector<people::DetectedPerson>> detected = pipeline_.Detect(*frame);
+      if (!detected.ok()) {
+        if (error_log.Allow()) {
+          HM_LOG_WARN("session {}: skeleton detection failed: {}", id(),
+                      detected.status().ToString());
+        }
+        continue;
+      }
+      found = std::make_shared<const std::vector<people::DetectedPerson>>(std::move(*detected));
+      ShareDetections(sequence, found);
+    }
+    // Mask-only people (too unsure to publish) are dropped here.
+    std::vector<people::Skeleton> skeletons =
+        people::TrackPeople(*found, frame->timestamp_s, frame->world_from_camera.translation(),
+                            0.0, &live_tracker_, nullptr);
+    std::vector<std::optional<people::BodyPose>> bodies;
+    if (setup_.parts.fitter != nullptr) {
+      const std::optional<Eigen::Vector3d> up =
+          setup_.pipeline.people.floor_known
+              ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ())
+              : std::nullopt;
+      for (const people::Skeleton& s : skeletons) {
+        // An implausible skeleton (body_plausibility.h) gets no body; it is still published.
+        if (!setup_.parts.fitter->CheckPlausibility(s, up).plausible()) {
+          bodies.push_back(std::nullopt);
+          continue;
+        }
+        StatusOr<people::FittedBody> body = setup_.parts.fitter->Fit(s);
+        bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
+      }
+    }
+    nlohmann::json line = SkeletonsLine(*frame, skeletons, bodies);
+    line["session"] = id();
+    skeleton_frames_++;
+    std::lock_guard<std::mutex> lock(latest_mutex_);
+    latest_skeletons_json_ = line.dump();
+  }
+}
+
+SessionStats Session::Stats() const {
+  SessionStats s;
+  s.id = id();
+  s.client = setup_.client;
+  s.protocol = setup_.protocol;
+  s.received = received_;
+  PipelineStats p;
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    p = pipeline_stats_;
+  }
+  s.rejected = rejected_;
+  s.fused = p.fused;
+  s.without_depth = p.without_depth();
+  for (size_t i = 0; i < kNotFusedCount; ++i) s.not_fused[i] = p.not_fused[i];
+  // A frame the maps refused was decoded but not fused: counted with the rejected.
+  s.rejected += p.not_fused[static_cast<size_t>(NotFused::kIntegrateFailed)];
+  s.depopulated_pixels = p.depopulated_pixels;
+  s.free_space_pixels = p.free_space_pixels;
+  s.occupied_veto_pixels = p.occupied_veto_pixels;
+  s.skeleton_frames = skeleton_frames_;
+  s.skeletons = p.skeletons;
+  s.bodies = p.bodies;
+  for (size_t i = 0; i < s.bodies_rejected.size(); ++i) s.bodies_rejected[i] = p.bodies_rejected[i];
+  s.detections_shared = detections_shared_;
+  s.queue = queue_.counters();
+  Clock::time_point end = Clock::now();
+  {
+    std::lock_guard<std::mutex> lock(finish_mutex_);
+    if (finished_) end = finished_at_;
+    s.finished = finished_;
+  }
+  const double elapsed = std::chrono::duration<double>(end - started_).count();
+  s.input_fps = s.received / std::max(elapsed, 1e-9);
+  s.mapping_hz = s.fused / std::max(elapsed, 1e-9);
+  s.skeleton_hz = s.skeleton_frames / std::max(elapsed, 1e-9);
+  const auto summaries = latency_.Summaries();
+  if (const auto it = summaries.find("latency"); it != summaries.end()) {
+    s.mean_latency_ms = it->second.mean_ms;
+    s.p95_latency_ms = it->second.p95_ms;
+  }
+  s.output_dir = sink_->directory.string();
+  s.saved = saved_;
+  return s;
+}
+
+}  // namespace hybridmap
