@@ -12,6 +12,7 @@
 #include "hybridmap/core/log.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/server/offline_run.h"
+#include "hybridmap/server/presets.h"
 
 #ifndef HYBRIDMAP_DEFAULT_INPUT
 #define HYBRIDMAP_DEFAULT_INPUT ""
@@ -51,6 +52,7 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     std::string input = HYBRIDMAP_DEFAULT_INPUT;
     std::string output = "out/run";
     std::string format = "auto";
+    std::string preset;
     std::string config_file;
     std::vector<std::string> overrides;
     int frames = -1;
@@ -65,9 +67,12 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--output,-o", args->output, "output folder")->capture_default_str();
   cmd->add_option("--format", args->format, "sequence layout: auto, hybridmap, tum, scannet, dvmvs")
       ->capture_default_str();
-  cmd->add_option("--config,-c", args->config_file, "YAML config file (keys listed below)");
+  cmd->add_option("--preset", args->preset, "a preset (listed below), applied first");
+  cmd->add_option("--config,-c", args->config_file,
+                  "YAML config file (keys listed below), applied after the preset");
   cmd->add_option("--set", args->overrides,
-                  "override a config key: --set maps.tsdf.voxel_size_m=0.01 (repeatable)");
+                  "override a config key: --set maps.tsdf.voxel_size_m=0.01 (repeatable), after "
+                  "the config file; the flags here go last");
   cmd->add_option("--frames", args->frames,
                   "use at most this many frames (same as --set max_frames=N)");
   cmd->add_option("--stride", args->stride, "use every n-th frame (same as --set frame_stride=N)");
@@ -75,9 +80,16 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
                   "depth source: sensor, mvs (multi-view stereo) or auto (same as --set depth=...)")
       ->check(CLI::IsMember({"sensor", "mvs", "auto"}));
   cmd->add_flag("--quiet,-q", args->quiet, "no progress output");
-  cmd->footer("Config keys (defaults):\n" + config::Describe(RunConfig()));
+  cmd->footer("Presets (--preset):\n" + DescribePresets() +
+              "Config keys (defaults; docs/config.md):\n" + config::Describe(RunConfig()));
   cmd->callback([args, exit_code] {
     RunConfig config;
+    if (!args->preset.empty()) {
+      if (Status s = ApplyPreset(args->preset, &config); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+    }
     if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
         !s.ok()) {
       *exit_code = Fail(s);
@@ -110,9 +122,14 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     }
     std::string files;
     for (const std::string& f : result->outputs) files += " " + f;
-    std::fprintf(stderr, "fused %d of %d frames (%s depth) in %.2f s\noutputs in %s:%s\n",
-                 result->frames_integrated, result->frames, result->depth_source.c_str(),
-                 result->wall_time_s, args->output.c_str(), files.c_str());
+    std::fprintf(stderr, "fused %d of %d frames (%s depth) in %.2f s\n", result->frames_integrated,
+                 result->frames, result->depth_source.c_str(), result->wall_time_s);
+    for (size_t r = 1; r < kNotFusedCount; ++r) {
+      if (result->not_fused[r] == 0) continue;
+      std::fprintf(stderr, "  %zu not fused: %s\n", result->not_fused[r],
+                   NotFusedExplanation(static_cast<NotFused>(r)));
+    }
+    std::fprintf(stderr, "outputs in %s:%s\n", args->output.c_str(), files.c_str());
     *exit_code = 0;
   });
 }

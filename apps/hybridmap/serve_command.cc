@@ -15,6 +15,7 @@
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/server/detector_service.h"
 #include "hybridmap/server/mapping_server.h"
+#include "hybridmap/server/presets.h"
 
 namespace hybridmap {
 
@@ -24,6 +25,7 @@ void AddServeCommand(CLI::App& app, int* exit_code) {
                          "Run the mapping server: clients stream frames (native or original "
                          "protocol), each session fuses its map; Ctrl-C saves and stops");
   struct Args {
+    std::string preset;
     std::string config_file;
     std::vector<std::string> overrides;
     std::string output = "out/serve";
@@ -35,8 +37,12 @@ void AddServeCommand(CLI::App& app, int* exit_code) {
     double duration_s = 0;
   };
   auto args = std::make_shared<Args>();
-  cmd->add_option("--config,-c", args->config_file, "YAML config file (keys listed below)");
-  cmd->add_option("--set", args->overrides, "override a config key (repeatable)");
+  cmd->add_option("--preset", args->preset, "a preset (listed below), applied first");
+  cmd->add_option("--config,-c", args->config_file,
+                  "YAML config file (keys listed below), applied after the preset");
+  cmd->add_option("--set", args->overrides,
+                  "override a config key (repeatable), after the config file; the flags here go "
+                  "last");
   cmd->add_option("--output,-o", args->output, "output folder (one sub-folder per session)")
       ->capture_default_str();
   cmd->add_option("--port", args->native_port, "native protocol port (0 = any free, -1 = off)")
@@ -51,21 +57,31 @@ void AddServeCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--duration", args->duration_s,
                   "stop (and save) after this many seconds; 0 = until SIGINT/SIGTERM")
       ->capture_default_str();
-  cmd->footer("SIGUSR1 saves every session's outputs and goes on.\nConfig keys (defaults):\n" +
+  cmd->footer("SIGUSR1 saves every session's outputs and goes on.\nPresets (--preset):\n" +
+              DescribePresets() + "Config keys (defaults; docs/config.md):\n" +
               config::Describe(ServeConfig()));
-  cmd->callback([args, exit_code] {
+  cmd->callback([cmd, args, exit_code] {
     ServeConfig config;
-    config.output_dir = args->output;
-    config.native_port = args->native_port;
-    config.legacy_port = args->legacy_port;
-    config.listen_address = args->listen;
-    config.access_token = args->token;
-    config.pool_full_strategy = args->strategy;
+    if (!args->preset.empty()) {
+      if (Status s = ApplyPreset(args->preset, &config); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+    }
     if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
         !s.ok()) {
       *exit_code = Fail(s);
       return;
     }
+    // The command's flags go last, over the config file, but only those given (their defaults
+    // are the config's own).
+    const auto given = [&](const char* flag) { return cmd->get_option(flag)->count() > 0; };
+    if (given("--output")) config.output_dir = args->output;
+    if (given("--port")) config.native_port = args->native_port;
+    if (given("--legacy-port")) config.legacy_port = args->legacy_port;
+    if (given("--listen")) config.listen_address = args->listen;
+    if (given("--token")) config.access_token = args->token;
+    if (given("--queue")) config.pool_full_strategy = args->strategy;
     // Signals are taken synchronously by this thread; every server thread inherits the mask.
     sigset_t signals;
     sigemptyset(&signals);
@@ -131,17 +147,21 @@ void AddDetectServeCommand(CLI::App& app, int* exit_code) {
                   "stop after this many seconds; 0 = until SIGINT/SIGTERM")
       ->capture_default_str();
   cmd->footer("Config keys (defaults):\n" + config::Describe(DetectorServiceConfig()));
-  cmd->callback([args, exit_code] {
+  cmd->callback([cmd, args, exit_code] {
     DetectorServiceConfig config;
     config.port = args->port;
-    config.listen_address = args->listen;
-    config.access_token = args->token;
     config.detector.type = args->detector;
     if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
         !s.ok()) {
       *exit_code = Fail(s);
       return;
     }
+    // The flags given go over the config file.
+    const auto given = [&](const char* flag) { return cmd->get_option(flag)->count() > 0; };
+    if (given("--port")) config.port = args->port;
+    if (given("--listen")) config.listen_address = args->listen;
+    if (given("--token")) config.access_token = args->token;
+    if (given("--detector")) config.detector.type = args->detector;
     sigset_t signals;
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);

@@ -79,45 +79,7 @@ sim::SimOptions PopulatedSim(int people, int frames, const std::string& trajecto
   return sim;
 }
 
-TEST(MappingServerTest, NativeReplayInWaitModeGivesTheSameMeshAsTheOfflineRun) {
-  const auto source = Source();
-  const fs::path offline = TempDir("offline"), served = TempDir("served");
-  RunConfig run;
-  run.max_frames = 10;
-  run.maps.octree.pixel_stride = 2;
-  run.picture.width_px = 320;
-  run.picture.height_px = 240;
-  const auto offline_result = RunOffline(*source, run, offline);
-  ASSERT_TRUE(offline_result.ok()) << offline_result.status().ToString();
-
-  auto server = MappingServer::Start(TestConfig(served));
-  ASSERT_TRUE(server.ok()) << server.status().ToString();
-  ReplayOptions options;
-  options.port = (*server)->native_port();
-  options.max_frames = 10;
-  auto result = Replay(*source, options);
-  ASSERT_TRUE(result.ok()) << result.status().ToString();
-  EXPECT_EQ(result->frames_sent, 10);
-  EXPECT_EQ(result->frames_queued, 10);
-  EXPECT_EQ(result->server_fused, 10u);
-  const fs::path session_dir = served / ("session-" + std::to_string(result->session_id));
-  auto a = ReadPlyMesh(offline / "mesh.ply");
-  auto b = ReadPlyMesh(session_dir / "mesh.ply");
-  ASSERT_TRUE(a.ok() && b.ok());
-  ASSERT_EQ(a->vertices.size(), b->vertices.size());
-  ASSERT_EQ(a->triangles.size(), b->triangles.size());
-  double max_error = 0;
-  for (size_t i = 0; i < a->vertices.size(); ++i)
-    max_error = std::max(max_error, double((a->vertices[i] - b->vertices[i]).norm()));
-  EXPECT_LT(max_error, 1e-5) << "geometry is the same; only colours differ (JPEG on the wire)";
-  for (const char* f : {"mesh.glb", "octree.bt", "octree.ot", "map.png", "metrics.json"}) {
-    EXPECT_TRUE(fs::exists(session_dir / f)) << f;
-  }
-  (*server)->Shutdown();
-  EXPECT_TRUE(fs::exists(served / "server_stats.json"));
-  fs::remove_all(offline);
-  fs::remove_all(served);
-}
+// The same mesh as `run`: run_equals_serve_test.cc.
 
 TEST(MappingServerTest, MonocularClientsAreMappedWithMultiViewStereo) {
   const auto source = Source();

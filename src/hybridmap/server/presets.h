@@ -1,0 +1,42 @@
+#pragma once
+/// Presets: named settings of the pipeline's keys (config/presets/NAME.yaml, compiled into the
+/// program), for `--preset NAME` of `run` and `serve`. A preset is applied first; the config
+/// file, then --set overrides and the command's own flags go over it.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hybridmap/core/config.h"
+#include "hybridmap/core/status.h"
+
+namespace hybridmap {
+
+struct Preset {
+  const char* name;
+  const char* yaml;  // the file's text, its first comment lines saying what it is for
+};
+
+/// Every preset, by name.
+const std::vector<Preset>& Presets();
+
+/// The preset `name`, or NotFound listing the presets there are.
+StatusOr<Preset> FindPreset(std::string_view name);
+
+/// "  NAME  first comment line" per preset, for --help.
+std::string DescribePresets();
+
+/// Applies the preset `name` to `options` (its keys only; the rest keep their values).
+template <typename T>
+Status ApplyPreset(std::string_view name, T* options) {
+  HM_ASSIGN_OR_RETURN(const Preset preset, FindPreset(name));
+  YAML::Node node;
+  try {
+    node = YAML::Load(preset.yaml);
+  } catch (const YAML::Exception& e) {
+    return InternalError("preset '" + std::string(name) + "' is not valid YAML: " + e.what());
+  }
+  return config::FromYaml(node, options, "preset '" + std::string(name) + "'");
+}
+
+}  // namespace hybridmap
