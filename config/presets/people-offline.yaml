@@ -1,4 +1,4 @@
-# people-offline (run only): the people preset with two passes: a first pass over the sequence
+# people-offline: `run` only. The people preset with two passes: a first pass over the sequence
 # fuses the octree whose free space the second pass's masks read (the space seen free anywhere
 # in the sequence, also later), and the second also masks the people the first found later.
 # Twice the time; the best masks offline.

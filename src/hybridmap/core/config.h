@@ -8,8 +8,15 @@
 ///   };
 ///
 /// Fields are bool, int, double, float, std::string, or nested structs with their own Visit.
+/// A field may declare its choices or its range beside it:
+///
+///     v("depth", depth, "depth source", config::OneOf{"sensor, mvs, auto"});
+///     v("threads", threads, "thread budget", config::Range{1, 256});
+///
 /// From that one declaration come YAML reading (unknown keys are errors), YAML writing (the
-/// effective config beside every output), `key.sub=value` overrides, and a listing for --help.
+/// effective config beside every output), `key.sub=value` overrides, the check of the declared
+/// choices and ranges (CheckDeclared, with messages naming the full key), a listing for --help
+/// and the Markdown reference (docs/config.md).
 
 #include <yaml-cpp/yaml.h>
 
@@ -28,6 +35,32 @@ namespace hybridmap::config {
 /// A key an options struct had before and its name now: a struct that lists them in a static
 /// `RenamedKeys()` gets, for a config or override that still uses one, an error naming the new
 /// key (instead of "unknown key").
+/// The names a string field may take, ", "-separated (declared once, beside the field).
+struct OneOf {
+  std::string_view names;
+  bool Contains(std::string_view value) const {
+    size_t start = 0;
+    while (start <= names.size()) {
+      size_t end = names.find(',', start);
+      if (end == std::string_view::npos) end = names.size();
+      std::string_view name = names.substr(start, end - start);
+      while (!name.empty() && name.front() == ' ') name.remove_prefix(1);
+      if (name == value) return true;
+      start = end + 1;
+    }
+    return false;
+  }
+};
+
+/// The inclusive range of a number field (declared once, beside the field).
+template <typename T>
+struct Range {
+  T min;
+  T max;
+};
+template <typename T>
+Range(T, T) -> Range<T>;
+
 struct RenamedKey {
   const char* old_key;
   const char* new_key;
@@ -67,8 +100,8 @@ std::string TypeName() {
 class YamlWriter {
  public:
   explicit YamlWriter(const YAML::Node& node) : node_(node) {}
-  template <typename F>
-  void operator()(const char* name, F& field, const char* /*doc*/) {
+  template <typename F, typename... C>
+  void operator()(const char* name, F& field, const char* /*doc*/, const C&... /*declared*/) {
     if constexpr (kIsSection<F>) {
       YamlWriter sub{YAML::Node(YAML::NodeType::Map)};
       field.Visit(sub);
@@ -85,8 +118,8 @@ class YamlReader {
   YamlReader(const YAML::Node& node, std::string prefix)
       : node_(node), prefix_(std::move(prefix)) {}
 
-  template <typename F>
-  void operator()(const char* name, F& field, const char* /*doc*/) {
+  template <typename F, typename... C>
+  void operator()(const char* name, F& field, const char* /*doc*/, const C&... /*declared*/) {
     known_.insert(name);
     if (!status_.ok()) return;
     const YAML::Node child = node_[name];
@@ -139,26 +172,122 @@ class YamlReader {
   Status status_;
 };
 
+// A field's value as YAML writes it (0.05, not 0.050000000000000003).
+template <typename F>
+std::string ValueText(const F& field) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(15);
+  e.SetFloatPrecision(7);
+  e << field;
+  return e.c_str();
+}
+
+inline std::string DeclaredText() { return ""; }
+inline std::string DeclaredText(const OneOf& o) { return "one of: " + std::string(o.names); }
+template <typename T>
+std::string DeclaredText(const Range<T>& r) {
+  return "in [" + ValueText(r.min) + ", " + ValueText(r.max) + "]";
+}
+
 class Describer {
  public:
   explicit Describer(std::string prefix) : prefix_(std::move(prefix)) {}
-  template <typename F>
-  void operator()(const char* name, F& field, const char* doc) {
+  template <typename F, typename... C>
+  void operator()(const char* name, F& field, const char* doc, const C&... declared) {
     if constexpr (kIsSection<F>) {
       Describer sub(prefix_ + name + ".");
       field.Visit(sub);
       out_ << sub.out_.str();
     } else {
-      YAML::Emitter e;
-      e.SetDoublePrecision(15);  // 0.05, not 0.050000000000000003
-      e.SetFloatPrecision(7);
-      e << field;
-      out_ << "  " << prefix_ << name << " = " << e.c_str() << "\n      " << doc << "\n";
+      out_ << "  " << prefix_ << name << " = " << ValueText(field) << "\n      " << doc;
+      ((out_ << " (" << DeclaredText(declared) << ")"), ...);
+      out_ << "\n";
     }
   }
   std::ostringstream out_;
 
  private:
+  std::string prefix_;
+};
+
+// Markdown table rows: | `key` | default | meaning |, sections flattened with dotted keys.
+class MarkdownDescriber {
+ public:
+  MarkdownDescriber(std::string prefix, const std::set<std::string>* skip)
+      : prefix_(std::move(prefix)), skip_(skip) {}
+  template <typename F, typename... C>
+  void operator()(const char* name, F& field, const char* doc, const C&... declared) {
+    if (skip_ != nullptr && skip_->contains(name)) return;
+    if constexpr (kIsSection<F>) {
+      MarkdownDescriber sub(prefix_ + name + ".", nullptr);
+      field.Visit(sub);
+      out_ << sub.out_.str();
+    } else {
+      std::string value = ValueText(field);
+      if (value.empty() || value == "\"\"") value = "(empty)";
+      out_ << "| `" << prefix_ << name << "` | `" << value << "` | " << Escape(doc);
+      ((out_ << " (" << Escape(DeclaredText(declared)) << ")"), ...);
+      out_ << " |\n";
+    }
+  }
+  std::ostringstream out_;
+
+ private:
+  static std::string Escape(std::string text) {
+    std::string out;
+    for (char c : text) {
+      if (c == '|') out += "\\";
+      out += c;
+    }
+    return out;
+  }
+  std::string prefix_;
+  const std::set<std::string>* skip_;
+};
+
+// The top-level names a struct declares.
+class NameCollector {
+ public:
+  template <typename F, typename... C>
+  void operator()(const char* name, F& /*field*/, const char* /*doc*/, const C&... /*declared*/) {
+    names_.insert(name);
+  }
+  std::set<std::string> names_;
+};
+
+// The first field whose value breaks its declared choices or range.
+class Checker {
+ public:
+  explicit Checker(std::string prefix) : prefix_(std::move(prefix)) {}
+  template <typename F, typename... C>
+  void operator()(const char* name, F& field, const char* /*doc*/, const C&... declared) {
+    if (!status_.ok()) return;
+    if constexpr (kIsSection<F>) {
+      Checker sub(prefix_ + name + ".");
+      field.Visit(sub);
+      status_ = sub.status_;
+    } else {
+      (Check(prefix_ + name, field, declared), ...);
+    }
+  }
+  Status status_;
+
+ private:
+  template <typename F>
+  void Check(const std::string& key, const F& field, const OneOf& o) {
+    static_assert(std::is_same_v<F, std::string>, "OneOf is for string fields");
+    if (!status_.ok() || o.Contains(field)) return;
+    status_ = InvalidArgumentError(key + " = '" + field + "' is not one of " + std::string(o.names));
+  }
+  template <typename F, typename T>
+  void Check(const std::string& key, const F& field, const Range<T>& r) {
+    static_assert(std::is_arithmetic_v<F>, "Range is for number fields");
+    if (!status_.ok()) return;
+    if (!(field >= static_cast<F>(r.min) && field <= static_cast<F>(r.max))) {
+      status_ = InvalidArgumentError(key + " = " + ValueText(field) + " must be in [" +
+                                     ValueText(r.min) + ", " + ValueText(r.max) + "]");
+    }
+  }
   std::string prefix_;
 };
 
@@ -246,6 +375,32 @@ std::string Describe(const T& options) {
   internal::Describer d("");
   const_cast<T&>(options).Visit(d);
   return d.out_.str();
+}
+
+/// The first field of `options` (and its sections) whose value breaks its declared choices or
+/// range (OneOf, Range), with a message naming the full key; Ok when all hold.
+template <typename T>
+Status CheckDeclared(const T& options, const std::string& prefix = "") {
+  internal::Checker c(prefix);
+  const_cast<T&>(options).Visit(c);  // Visit only reads through the checker.
+  return c.status_;
+}
+
+/// The names of the keys `options` declares at its top level.
+template <typename T>
+std::set<std::string> TopLevelNames(const T& options) {
+  internal::NameCollector c;
+  const_cast<T&>(options).Visit(c);
+  return c.names_;
+}
+
+/// A Markdown table of every key (dotted), its default and its documentation with its declared
+/// choices or range; the top-level keys in `skip` (and their sections) are left out.
+template <typename T>
+std::string DescribeMarkdown(const T& options, const std::set<std::string>& skip = {}) {
+  internal::MarkdownDescriber d("", &skip);
+  const_cast<T&>(options).Visit(d);
+  return "| key | default | meaning |\n|---|---|---|\n" + d.out_.str();
 }
 
 /// Writes the effective config as YAML.

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/core/status.h"
 #include "hybridmap/depth/depth_estimator.h"
 #include "hybridmap/depth/postprocess.h"
@@ -83,7 +84,8 @@ struct PeopleOptions {
   template <typename V>
   void Visit(V& v) {
     v("detector", detector,
-      "skeleton detector: none, movenet, movenet_blazepose, ground_truth (run only) or remote");
+      "skeleton detector: none, movenet, movenet_blazepose, ground_truth (run only) or remote",
+      config::OneOf{"none, movenet, movenet_blazepose, ground_truth, remote"});
     v("floor_known", floor_known, "world z up and z = 0 the floor (sim sequences; serve: also gravity-aligned clients)");
     v("detection", detection, "skeleton detector options");
     v("remote", remote, "detector = remote: the detector service (hybridmap detect-serve)");
@@ -92,7 +94,8 @@ struct PeopleOptions {
     people::PeopleMaskerSelection selection{&masker};
     v("masker", selection, "people_masks = skeletons: bounding_volumes, segmentation or union");
     v("mask_unseen_s", mask_unseen_s,
-      "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)");
+      "people_masks = skeletons: also mask tracked people unseen up to this long (s; 0 = off)",
+      config::Range{0.0, 60.0});
     v("free_space", free_space, "people_masks = skeletons: also mask what lies in free space");
     v("free_space_map", free_space_map,
       "people.free_space also reads this octree file (.ot): a map of the room made before");
@@ -101,11 +104,14 @@ struct PeopleOptions {
     v("free_space_two_pass", free_space_two_pass,
       "run only: people.free_space reads the octree of a first pass over the sequence");
     v("first_pass_far_free_stride_px", first_pass_far_free_stride_px,
-      "free_space_two_pass: the first pass's maps.octree.far_free_stride_px (0 = the same)");
+      "free_space_two_pass: the first pass's maps.octree.far_free_stride_px (0 = the same)",
+      config::Range{0, 64});
     v("second_pass_own_hits", second_pass_own_hits,
-      "free_space_two_pass: the second pass's free_space.own_hits");
+      "free_space_two_pass: the second pass's free_space.own_hits",
+      config::Range{0, 3});
     v("second_pass_mask_ahead_s", second_pass_mask_ahead_s,
-      "free_space_two_pass: also mask people found later, this long before (s; 0 = off)");
+      "free_space_two_pass: also mask people found later, this long before (s; 0 = off)",
+      config::Range{0.0, 60.0});
     v("write_masks", write_masks, "run only: write the people masks into masks/");
     v("fit_bodies", fit_bodies, "fit bodies to the skeletons (skeletons.jsonl, map.png)");
     v("bodies", bodies, "body fitting options");
@@ -139,13 +145,16 @@ struct PipelineOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("threads", threads, "thread budget for fusion and multi-view stereo");
-    v("depth", depth, "depth source: sensor, mvs or auto (sensor if the frame has depth)");
+    v("threads", threads, "thread budget for fusion and multi-view stereo",
+      config::Range{1, 256});
+    v("depth", depth, "depth source: sensor, mvs or auto (sensor if the frame has depth)",
+      config::OneOf{"sensor, mvs, auto"});
     v("mvs", mvs, "multi-view stereo depth");
     v("postprocess", postprocess, "post-processing of estimated depth");
     v("postprocess_sensor_depth", postprocess_sensor_depth, "post-process sensor depth too");
     v("people_masks", people_masks,
-      "depopulate depth with people masks: none, skeletons or sequence (run only)");
+      "depopulate depth with people masks: none, skeletons or sequence (run only)",
+      config::OneOf{"none, skeletons, sequence"});
     v("people", people, "skeleton detection, tracking, bodies and masks (skeletons.jsonl)");
     v("maps", maps, "static maps");
   }

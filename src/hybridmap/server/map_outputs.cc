@@ -12,16 +12,7 @@
 
 namespace hybridmap {
 
-Status PictureOptions::Validate() const {
-  if (width_px < 16 || height_px < 16 || width_px > 8192 || height_px > 8192) {
-    return InvalidArgumentError(
-        fmt::format("picture size {}x{} must be within 16..8192 pixels", width_px, height_px));
-  }
-  if (!(fov_deg > 5 && fov_deg < 170)) {
-    return InvalidArgumentError(fmt::format("picture.fov_deg = {} must be in (5, 170)", fov_deg));
-  }
-  return Status::Ok();
-}
+Status PictureOptions::Validate() const { return config::CheckDeclared(*this, "picture."); }
 namespace {
 
 /// The mean of one camera axis (0 = x, 1 = y, 2 = z) in world coordinates, times `sign`.

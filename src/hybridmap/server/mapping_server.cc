@@ -28,35 +28,9 @@ using net::WireFrame;
 using std::chrono::milliseconds;
 
 Status ServeConfig::Validate() const {
-  for (int port : {native_port, legacy_port}) {
-    if (port < -1 || port > 65535)
-      return InvalidArgumentError(fmt::format("port {} must be in -1..65535", port));
-  }
+  HM_RETURN_IF_ERROR(config::CheckDeclared(*this));
   if (native_port == -1 && legacy_port == -1)
     return InvalidArgumentError("both native_port and legacy_port are off (-1)");
-  if (queue_capacity < 1 || queue_capacity > 1000) {
-    return InvalidArgumentError(
-        fmt::format("queue_capacity = {} must be in 1..1000", queue_capacity));
-  }
-  PoolFullStrategy s;
-  if (!ParsePoolFullStrategy(pool_full_strategy, &s)) {
-    return InvalidArgumentError("pool_full_strategy = '" + pool_full_strategy +
-                                "' is not one of replace_random, discard, wait, grow");
-  }
-  if (read_timeout_ms < 10 || write_timeout_ms < 10) {
-    return InvalidArgumentError(
-        fmt::format("read_timeout_ms = {} and write_timeout_ms = {} must be >= 10", read_timeout_ms,
-                    write_timeout_ms));
-  }
-  if (!(stats_interval_s > 0))
-    return InvalidArgumentError(
-        fmt::format("stats_interval_s = {} must be positive", stats_interval_s));
-  if (max_clients < 1)
-    return InvalidArgumentError(fmt::format("max_clients = {} must be >= 1", max_clients));
-  if (max_message_mb < 1 || max_message_mb > 1024) {
-    return InvalidArgumentError(
-        fmt::format("max_message_mb = {} must be in 1..1024", max_message_mb));
-  }
   if (output_dir.empty()) return InvalidArgumentError("output_dir is empty");
   HM_RETURN_IF_ERROR(PipelineOptions::Validate(PipelineSide::kLive));
   return picture.Validate();

@@ -68,21 +68,31 @@ struct ServeConfig : PipelineOptions {
   template <typename V>
   void Visit(V& v) {
     v("listen_address", listen_address, "address to listen on (loopback by default)");
-    v("native_port", native_port, "native protocol port (0 = any free, -1 = off)");
-    v("legacy_port", legacy_port, "original system's protocol port (0 = any free, -1 = off)");
+    v("native_port", native_port, "native protocol port (0 = any free, -1 = off)",
+      config::Range{-1, 65535});
+    v("legacy_port", legacy_port, "original system's protocol port (0 = any free, -1 = off)",
+      config::Range{-1, 65535});
     v("legacy_compressed", legacy_compressed, "original-protocol clients send JPEG/PNG frames");
     v("access_token", access_token, "token native clients must send (empty = none)");
-    v("queue_capacity", queue_capacity, "frames queued per session");
-    v("pool_full_strategy", pool_full_strategy, "replace_random, discard, wait or grow");
+    v("queue_capacity", queue_capacity, "frames queued per session",
+      config::Range{1, 1000});
+    v("pool_full_strategy", pool_full_strategy, "replace_random, discard, wait or grow",
+      config::OneOf{"replace_random, discard, wait, grow"});
     v("seed", seed, "seed of replace_random");
-    v("read_timeout_ms", read_timeout_ms, "drop a client stalled mid-message this long (ms)");
-    v("idle_timeout_ms", idle_timeout_ms, "drop a client silent between messages this long (ms)");
-    v("write_timeout_ms", write_timeout_ms, "drop a client that does not read for this long (ms)");
-    v("stats_interval_s", stats_interval_s, "period of the statistics log (s)");
+    v("read_timeout_ms", read_timeout_ms, "drop a client stalled mid-message this long (ms)",
+      config::Range{10, 3600000});
+    v("idle_timeout_ms", idle_timeout_ms, "drop a client silent between messages this long (ms)",
+      config::Range{10, 86400000});
+    v("write_timeout_ms", write_timeout_ms, "drop a client that does not read for this long (ms)",
+      config::Range{10, 3600000});
+    v("stats_interval_s", stats_interval_s, "period of the statistics log (s)",
+      config::Range{0.01, 3600.0});
     v("shared_map", shared_map, "fuse every session into one map set");
     v("output_dir", output_dir, "where sessions' outputs are saved");
-    v("max_clients", max_clients, "connections accepted at once");
-    v("max_message_mb", max_message_mb, "largest message accepted (MiB)");
+    v("max_clients", max_clients, "connections accepted at once",
+      config::Range{1, 4096});
+    v("max_message_mb", max_message_mb, "largest message accepted (MiB)",
+      config::Range{1, 1024});
     PipelineOptions::Visit(v);
     v("picture", picture, "map.png");
   }

@@ -24,13 +24,7 @@
 namespace hybridmap {
 
 Status RunConfig::Validate() const {
-  if (max_frames < 0)
-    return InvalidArgumentError(fmt::format("max_frames = {} must be >= 0", max_frames));
-  if (frame_stride < 1) {
-    return InvalidArgumentError(fmt::format("frame_stride = {} must be >= 1", frame_stride));
-  }
-  if (first_frame < 0)
-    return InvalidArgumentError(fmt::format("first_frame = {} must be >= 0", first_frame));
+  HM_RETURN_IF_ERROR(config::CheckDeclared(*this));
   HM_RETURN_IF_ERROR(PipelineOptions::Validate(PipelineSide::kOffline));
   return picture.Validate();
 }

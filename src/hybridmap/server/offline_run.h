@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/core/status.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/pipeline/frame_pipeline.h"
@@ -32,9 +33,12 @@ struct RunConfig : PipelineOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("first_frame", first_frame, "first position in the sequence to use");
-    v("max_frames", max_frames, "number of frames to use (0 = all)");
-    v("frame_stride", frame_stride, "use every n-th frame");
+    v("first_frame", first_frame, "first position in the sequence to use",
+      config::Range{0, 100000000});
+    v("max_frames", max_frames, "number of frames to use (0 = all)",
+      config::Range{0, 100000000});
+    v("frame_stride", frame_stride, "use every n-th frame",
+      config::Range{1, 100000});
     PipelineOptions::Visit(v);
     v("write_depth", write_depth, "write the fused depth images into depth/");
     v("picture", picture, "map.png");

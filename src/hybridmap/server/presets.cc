@@ -13,15 +13,21 @@ StatusOr<Preset> FindPreset(std::string_view name) {
   return NotFoundError("no preset '" + std::string(name) + "' (presets: " + names + ")");
 }
 
+std::string PresetSummary(const Preset& preset) {
+  std::istringstream text(preset.yaml);
+  std::string line, summary;
+  while (std::getline(text, line) && line.rfind('#', 0) == 0) {
+    line = line.substr(line.rfind("# ", 0) == 0 ? 2 : 1);
+    summary += (summary.empty() ? "" : " ") + line;
+  }
+  const std::string prefix = std::string(preset.name) + ": ";
+  if (summary.rfind(prefix, 0) == 0) summary = summary.substr(prefix.size());
+  return summary;
+}
+
 std::string DescribePresets() {
   std::string out;
-  for (const Preset& p : Presets()) {
-    std::istringstream text(p.yaml);
-    std::string first;
-    std::getline(text, first);
-    if (first.rfind("# ", 0) == 0) first = first.substr(2);
-    out += "  " + std::string(p.name) + "\n      " + first + "\n";
-  }
+  for (const Preset& p : Presets()) out += "  " + std::string(p.name) + "\n      " + PresetSummary(p) + "\n";
   return out;
 }
 

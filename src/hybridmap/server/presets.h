@@ -23,7 +23,10 @@ const std::vector<Preset>& Presets();
 /// The preset `name`, or NotFound listing the presets there are.
 StatusOr<Preset> FindPreset(std::string_view name);
 
-/// "  NAME  first comment line" per preset, for --help.
+/// What a preset is for: its leading comment lines joined, without its "NAME: ".
+std::string PresetSummary(const Preset& preset);
+
+/// "  NAME" and its summary per preset, for --help.
 std::string DescribePresets();
 
 /// Applies the preset `name` to `options` (its keys only; the rest keep their values).
