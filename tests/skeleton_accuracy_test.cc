@@ -12,7 +12,7 @@
 
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/server/offline_run.h"
-#include "hybridmap/server/skeleton_evaluation.h"
+#include "hybridmap/eval/skeleton_evaluation.h"
 #include "hybridmap/sim/simulator.h"
 
 namespace hybridmap {

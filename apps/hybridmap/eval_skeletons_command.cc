@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "commands.h"
-#include "hybridmap/server/skeleton_evaluation.h"
+#include "hybridmap/eval/skeleton_evaluation.h"
 
 namespace hybridmap {
 

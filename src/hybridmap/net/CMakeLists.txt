@@ -19,7 +19,7 @@ if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/camera.cc)
   set(detector_protocol_fuzz_extra
     ${CMAKE_CURRENT_SOURCE_DIR}/detector_protocol.cc
-    ${PROJECT_SOURCE_DIR}/src/hybridmap/people/keypoint_set.cc)
+    ${PROJECT_SOURCE_DIR}/src/hybridmap/core/keypoint_set.cc)
   foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz detector_protocol_fuzz)
     set(extra ${${fuzzer}_extra})
     set(out ${PROJECT_BINARY_DIR}/fuzz/${fuzzer})

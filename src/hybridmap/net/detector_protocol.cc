@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/net/byte_io.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap::net {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap::net {
 namespace {

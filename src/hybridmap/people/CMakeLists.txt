@@ -6,7 +6,7 @@ if(OnnxRuntime_FOUND)
 endif()
 
 hybridmap_module(people
-  SOURCES keypoint_set.cc onnx_model.cc movenet.cc blazepose.cc blazepose_detector.cc
+  SOURCES onnx_model.cc movenet.cc blazepose.cc blazepose_detector.cc
           skeleton_detector.cc tracker.cc
           people_masker.cc segmentation_masker.cc body_fitting.cc body_plausibility.cc
           body_silhouette_masker.cc
@@ -19,7 +19,7 @@ target_compile_definitions(hybridmap_people PRIVATE
   HYBRIDMAP_DEFAULT_BODY_MODEL="${PROJECT_SOURCE_DIR}/data/body-model")
 
 hybridmap_test(people_test
-  SOURCES keypoint_set_test.cc skeleton_detector_test.cc tracker_test.cc people_masker_test.cc
+  SOURCES skeleton_detector_test.cc tracker_test.cc people_masker_test.cc
           ground_truth_detector_test.cc blazepose_detector_test.cc
   DEPS hybridmap::people)
 

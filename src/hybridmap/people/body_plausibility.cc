@@ -10,7 +10,7 @@
 #include <tuple>
 #include <utility>
 
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap::people {
 namespace {

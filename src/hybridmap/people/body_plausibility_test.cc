@@ -13,7 +13,7 @@
 
 #include "hybridmap/core/config.h"
 #include "hybridmap/people/body_fitting.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap::people {
 namespace {

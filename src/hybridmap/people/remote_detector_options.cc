@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap::people {
 

@@ -9,7 +9,7 @@
 #include <optional>
 #include <string_view>
 
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap::people {
 namespace {

@@ -4,7 +4,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap::people {
 

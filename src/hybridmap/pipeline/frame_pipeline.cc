@@ -6,7 +6,7 @@
 
 #include "hybridmap/core/log.h"
 #include "hybridmap/mapping/depopulate.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap {
 

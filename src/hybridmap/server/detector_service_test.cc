@@ -15,7 +15,7 @@
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/remote_detector.h"
 #include "hybridmap/net/tcp.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "hybridmap/core/render.h"
 #include "hybridmap/io/image_io.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap {
 

@@ -13,7 +13,7 @@
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/net/legacy_protocol.h"
 #include "hybridmap/net/wire_frame.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
 #include "hybridmap/net/remote_detector.h"
 #include "hybridmap/server/skeleton_output.h"

@@ -31,7 +31,7 @@
 #include "hybridmap/pipeline/frame_pipeline.h"
 #include "hybridmap/pipeline/pipeline_options.h"
 #include "hybridmap/server/map_outputs.h"
-#include "hybridmap/server/pooled_queue.h"
+#include "hybridmap/core/pooled_queue.h"
 #include "hybridmap/server/session.h"
 
 namespace hybridmap {

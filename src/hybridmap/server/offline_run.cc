@@ -17,7 +17,7 @@
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/net/remote_detector.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
 #include "hybridmap/server/skeleton_output.h"
 

@@ -49,13 +49,7 @@ net::native::FrameResult Session::Submit(const net::WireFrame& wire, std::string
   if (setup_.parts.detector != nullptr) {
     // The live slot keeps only the newest frame (its own copy: the pipeline changes its frame
     // in place); the skeleton worker never sees one twice.
-    auto latest = std::make_shared<const Frame>(*frame);
-    {
-      std::lock_guard<std::mutex> lock(latest_mutex_);
-      latest_ = std::move(latest);
-      latest_sequence_ = sequence + 1;
-    }
-    latest_cv_.notify_one();
+    latest_frame_.Put({sequence, std::make_shared<const Frame>(*frame)});
   }
   net::native::FrameResult result = net::native::FrameResult::kDropped;
   {
@@ -79,11 +73,7 @@ std::string Session::LatestSkeletonsJson() const {
 
 void Session::Finish() {
   queue_.Shutdown();
-  {
-    std::lock_guard<std::mutex> lock(latest_mutex_);
-    stop_skeletons_ = true;
-  }
-  latest_cv_.notify_all();
+  latest_frame_.Shutdown();
   std::lock_guard<std::mutex> lock(finish_mutex_);
   if (worker_.joinable()) worker_.join();
   if (skeleton_worker_.joinable()) skeleton_worker_.join();
@@ -155,17 +145,8 @@ void Session::WorkerLoop() {
 void Session::SkeletonLoop() {
   std::uint64_t seen = 0;
   RateLimiter error_log(std::chrono::seconds(2));
-  for (;;) {
-    std::shared_ptr<const Frame> frame;
-    {
-      std::unique_lock<std::mutex> lock(latest_mutex_);
-      latest_cv_.wait(lock, [&] { return stop_skeletons_ || latest_sequence_ != seen; });
-      if (stop_skeletons_) return;
-      seen = latest_sequence_;
-      frame = std::move(latest_);
-    }
-    if (frame == nullptr) continue;
-    const std::uint64_t sequence = seen - 1;
+  while (auto latest = latest_frame_.Take(&seen)) {
+    const auto& [sequence, frame] = *latest;
     Detections found = FindDetections(sequence);
     if (found != nullptr) {
       detections_shared_++;

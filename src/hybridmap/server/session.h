@@ -11,7 +11,6 @@
 
 #include <array>
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <filesystem>
@@ -22,13 +21,14 @@
 #include <thread>
 #include <vector>
 
+#include "hybridmap/core/latest_slot.h"
+#include "hybridmap/core/pooled_queue.h"
 #include "hybridmap/core/timing.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/wire_frame.h"
 #include "hybridmap/pipeline/frame_pipeline.h"
 #include "hybridmap/server/map_outputs.h"
-#include "hybridmap/server/pooled_queue.h"
 
 namespace hybridmap {
 
@@ -142,12 +142,10 @@ class Session {
 
   // The live worker: the newest frame, its own tracker.
   people::SkeletonTracker live_tracker_;  // skeleton worker only
+  /// The newest frame (its sequence number and its own copy) for the live worker.
+  LatestSlot<std::pair<std::uint64_t, std::shared_ptr<const Frame>>> latest_frame_;
   mutable std::mutex latest_mutex_;
-  std::condition_variable latest_cv_;
-  std::shared_ptr<const Frame> latest_;  // guarded by latest_mutex_
-  std::uint64_t latest_sequence_ = 0;    // guarded by latest_mutex_
-  bool stop_skeletons_ = false;          // guarded by latest_mutex_
-  std::string latest_skeletons_json_;    // guarded by latest_mutex_
+  std::string latest_skeletons_json_;  // guarded by latest_mutex_
 
   // Detections of recent frames, by sequence, shared by the two workers.
   mutable std::mutex shared_mutex_;

@@ -17,7 +17,7 @@
 #include "hybridmap/io/body_model.h"
 #include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/body_plausibility.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/people/skeleton.h"
 #include "hybridmap/pipeline/frame_pipeline.h"
 

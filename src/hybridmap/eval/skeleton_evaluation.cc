@@ -1,9 +1,9 @@
-#include "hybridmap/server/skeleton_evaluation.h"
+#include "hybridmap/eval/skeleton_evaluation.h"
 
 #include <map>
 
 #include "hybridmap/eval/skeleton_files.h"
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap {
 namespace {

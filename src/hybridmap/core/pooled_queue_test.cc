@@ -1,4 +1,4 @@
-#include "hybridmap/server/pooled_queue.h"
+#include "hybridmap/core/pooled_queue.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hybridmap/people/keypoint_set.h"
+#include "hybridmap/core/keypoint_set.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "hybridmap/server/skeleton_evaluation.h"
+#include "hybridmap/eval/skeleton_evaluation.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
