@@ -10,9 +10,9 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "hybridmap/eval/skeleton_evaluation.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/server/offline_run.h"
-#include "hybridmap/eval/skeleton_evaluation.h"
 #include "hybridmap/sim/simulator.h"
 
 namespace hybridmap {

@@ -1,11 +1,12 @@
 // docs/config.md is what `hybridmap config --reference` prints, and every key is in it.
 
+#include "config_reference.h"
+
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <sstream>
 
-#include "config_reference.h"
 #include "hybridmap/server/mapping_server.h"
 #include "hybridmap/server/offline_run.h"
 
@@ -24,8 +25,9 @@ TEST(ConfigReferenceTest, DocsConfigMdIsCurrent) {
 
 TEST(ConfigReferenceTest, NamesEveryKeyWithItsDeclaredChoicesAndRanges) {
   const std::string doc = ConfigReference();
-  for (const char* key : {"`depth`", "`people.detector`", "`people.masker.type`", "`maps.tsdf.voxel_size_m`",
-                          "`first_frame`", "`pool_full_strategy`", "`picture.width_px`"}) {
+  for (const char* key :
+       {"`depth`", "`people.detector`", "`people.masker.type`", "`maps.tsdf.voxel_size_m`",
+        "`first_frame`", "`pool_full_strategy`", "`picture.width_px`"}) {
     EXPECT_NE(doc.find(key), std::string::npos) << key;
   }
   EXPECT_NE(doc.find("one of: sensor, mvs, auto"), std::string::npos);

@@ -48,7 +48,7 @@ TEST(NearestIndexTest, PixelCentresMapToThePixelHoldingThem) {
   EXPECT_EQ(NearestIndex(1, 640, 320), 0);
   EXPECT_EQ(NearestIndex(2, 640, 320), 1);
   EXPECT_EQ(NearestIndex(639, 640, 320), 319);
-  EXPECT_EQ(NearestIndex(0, 320, 640), 1);    // centre 0.5 of 320 -> 1.0 of 640
+  EXPECT_EQ(NearestIndex(0, 320, 640), 1);  // centre 0.5 of 320 -> 1.0 of 640
   EXPECT_EQ(NearestIndex(319, 320, 640), 639);
   EXPECT_EQ(NearestIndex(5, 10, 10), 5);
 }

@@ -69,7 +69,9 @@ struct RenamedKey {
 namespace internal {
 
 template <typename T>
-concept HasRenamedKeys = requires { T::RenamedKeys(); };
+concept HasRenamedKeys = requires {
+  T::RenamedKeys();
+};
 
 /// The error for `key` (a full dotted key) when it, or a section above it, was renamed.
 template <typename T>
@@ -277,7 +279,8 @@ class Checker {
   void Check(const std::string& key, const F& field, const OneOf& o) {
     static_assert(std::is_same_v<F, std::string>, "OneOf is for string fields");
     if (!status_.ok() || o.Contains(field)) return;
-    status_ = InvalidArgumentError(key + " = '" + field + "' is not one of " + std::string(o.names));
+    status_ =
+        InvalidArgumentError(key + " = '" + field + "' is not one of " + std::string(o.names));
   }
   template <typename F, typename T>
   void Check(const std::string& key, const F& field, const Range<T>& r) {

@@ -53,9 +53,9 @@ class LatestSlot {
  private:
   std::mutex mutex_;
   std::condition_variable cv_;
-  std::optional<T> value_;     // guarded by mutex_
-  std::uint64_t number_ = 0;   // guarded by mutex_
-  bool shutdown_ = false;      // guarded by mutex_
+  std::optional<T> value_;    // guarded by mutex_
+  std::uint64_t number_ = 0;  // guarded by mutex_
+  bool shutdown_ = false;     // guarded by mutex_
 };
 
 }  // namespace hybridmap

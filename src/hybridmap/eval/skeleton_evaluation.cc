@@ -2,8 +2,8 @@
 
 #include <map>
 
-#include "hybridmap/eval/skeleton_files.h"
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/eval/skeleton_files.h"
 
 namespace hybridmap {
 namespace {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "hybridmap/net/byte_io.h"
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/net/byte_io.h"
 
 namespace hybridmap::net {
 namespace {

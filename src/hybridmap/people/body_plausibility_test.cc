@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "hybridmap/core/config.h"
-#include "hybridmap/people/body_fitting.h"
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/people/body_fitting.h"
 
 namespace hybridmap::people {
 namespace {

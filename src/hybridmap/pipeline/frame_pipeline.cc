@@ -4,9 +4,9 @@
 
 #include <algorithm>
 
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/core/log.h"
 #include "hybridmap/mapping/depopulate.h"
-#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap {
 
@@ -50,9 +50,9 @@ size_t PipelineStats::without_depth() const {
          not_fused[static_cast<size_t>(NotFused::kPostProcessed)];
 }
 
-StatusOr<PipelineParts> MakePipelineParts(
-    const PipelineOptions& options, std::shared_ptr<const people::SkeletonDetector> detector,
-    const std::string& free_space_map_override) {
+StatusOr<PipelineParts> MakePipelineParts(const PipelineOptions& options,
+                                          std::shared_ptr<const people::SkeletonDetector> detector,
+                                          const std::string& free_space_map_override) {
   PipelineParts parts;
   parts.detector = std::move(detector);
   if (options.people_masks == "skeletons") {
@@ -179,17 +179,15 @@ StatusOr<bool> FramePipeline::Depth(Frame& frame, FrameOutcome* out) {
 
 // Step 3: tracking, plausibility and bodies.
 void FramePipeline::TrackAndFit(const Frame& frame, std::vector<people::DetectedPerson> found,
-                                const std::vector<people::Skeleton>* also_mask,
-                                FrameOutcome* out, std::vector<people::Skeleton>* to_mask,
-                                size_t* spared_people) {
+                                const std::vector<people::Skeleton>* also_mask, FrameOutcome* out,
+                                std::vector<people::Skeleton>* to_mask, size_t* spared_people) {
   ScopedTimer t(timings_, "tracking");
   out->detected = true;
   out->detections = found;
   // The people to mask only when masking (no copies and no predictions otherwise).
-  out->skeletons = people::TrackPeople(std::move(found), frame.timestamp_s,
-                                       frame.world_from_camera.translation(),
-                                       options_.people.mask_unseen_s, &tracker_,
-                                       mask_people_ ? to_mask : nullptr);
+  out->skeletons = people::TrackPeople(
+      std::move(found), frame.timestamp_s, frame.world_from_camera.translation(),
+      options_.people.mask_unseen_s, &tracker_, mask_people_ ? to_mask : nullptr);
   *spared_people = to_mask->size();  // the veto spares the people of this pass
   if (mask_people_ && also_mask != nullptr) {
     people::AddPeopleNotNear(*also_mask, tracker_.options().max_match_distance_m, to_mask);
@@ -240,14 +238,13 @@ Status FramePipeline::Mask(Frame& frame, const std::vector<people::Skeleton>& to
   }();
   HM_ASSIGN_OR_RETURN(out->mask, std::move(made));
   const MapPeopleMasks* map_masks = parts_.map_masks.get();
-  if (map_masks == nullptr || !map_masks->enabled() || !out->depth.has_value())
-    return Status::Ok();
+  if (map_masks == nullptr || !map_masks->enabled() || !out->depth.has_value()) return Status::Ok();
   ScopedTimer f(timings_, "free_space");
   const std::vector<people::Skeleton> spared_skeletons(
       to_mask.begin(), to_mask.begin() + static_cast<std::ptrdiff_t>(spared_people));
-  HM_ASSIGN_OR_RETURN(const std::optional<hybridmap::Mask> spared,
-                      map_masks->Spared(&frame, &out->depth, out->depth_camera, floor_known_,
-                                        spared_skeletons));
+  HM_ASSIGN_OR_RETURN(
+      const std::optional<hybridmap::Mask> spared,
+      map_masks->Spared(&frame, &out->depth, out->depth_camera, floor_known_, spared_skeletons));
   // The octree may be another session's too (a map file's is read-only).
   std::unique_lock<std::mutex> lock;
   if (target_.mutex != nullptr && !map_masks->map_alone() && target_.maps->octree() != nullptr)
@@ -260,9 +257,9 @@ Status FramePipeline::Mask(Frame& frame, const std::vector<people::Skeleton>& to
   return Status::Ok();
 }
 
-StatusOr<FrameOutcome> FramePipeline::Process(
-    Frame& frame, const std::vector<people::DetectedPerson>* detections,
-    const std::vector<people::Skeleton>* also_mask) {
+StatusOr<FrameOutcome> FramePipeline::Process(Frame& frame,
+                                              const std::vector<people::DetectedPerson>* detections,
+                                              const std::vector<people::Skeleton>* also_mask) {
   ++stats_.frames;
   FrameOutcome out;
   // 1. Detection beside depth: on the people thread while multi-view stereo runs.
@@ -299,9 +296,9 @@ StatusOr<FrameOutcome> FramePipeline::Process(
                            out.depth->height() == frame.color.height();
     for (people::DetectedPerson& p : people) {
       if (estimated && p.image.keypoint_set == people::KeypointSetId::kCoco17) {
-        std::optional<people::Skeleton> placed = people::PlaceCoco17(
-            p.image, frame.color_camera, frame.world_from_camera, &*out.depth, floor_known_,
-            options_.people.detection.min_keypoint_score);
+        std::optional<people::Skeleton> placed =
+            people::PlaceCoco17(p.image, frame.color_camera, frame.world_from_camera, &*out.depth,
+                                floor_known_, options_.people.detection.min_keypoint_score);
         if (placed) p.world = std::move(placed);
       }
     }
@@ -326,9 +323,8 @@ StatusOr<FrameOutcome> FramePipeline::Process(
   // 6. Post-processing.
   if (estimator_ != nullptr || options_.postprocess_sensor_depth) {
     ScopedTimer t(timings_, "depth_postprocess");
-    HM_ASSIGN_OR_RETURN(
-        const bool kept,
-        postprocessor_.Process(frame.world_from_camera, out.depth_camera, &*out.depth));
+    HM_ASSIGN_OR_RETURN(const bool kept, postprocessor_.Process(frame.world_from_camera,
+                                                                out.depth_camera, &*out.depth));
     if (!kept) {
       out.depth.reset();
       out.not_fused = NotFused::kPostProcessed;

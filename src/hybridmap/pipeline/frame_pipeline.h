@@ -66,13 +66,13 @@ struct PipelineStats {
   size_t frames = 0;
   size_t fused = 0;
   std::array<size_t, kNotFusedCount> not_fused{};  // indexed by NotFused (0 stays 0)
-  size_t depopulated_pixels = 0;    // valid depth pixels removed by the people masks
-  size_t free_space_pixels = 0;     // mask pixels added by people.free_space
-  size_t occupied_veto_pixels = 0;  // mask pixels its veto removed
-  size_t detection_frames = 0;      // frames people were detected in
-  size_t skeletons = 0;             // published skeletons, summed over frames
-  int tracks = 0;                   // tracks started
-  size_t bodies = 0;                // skeletons a body was fitted to
+  size_t depopulated_pixels = 0;                   // valid depth pixels removed by the people masks
+  size_t free_space_pixels = 0;                    // mask pixels added by people.free_space
+  size_t occupied_veto_pixels = 0;                 // mask pixels its veto removed
+  size_t detection_frames = 0;                     // frames people were detected in
+  size_t skeletons = 0;                            // published skeletons, summed over frames
+  int tracks = 0;                                  // tracks started
+  size_t bodies = 0;                               // skeletons a body was fitted to
   /// Skeletons refused a body as implausible, per people::Implausibility (0 stays 0).
   std::array<size_t, people::kImplausibilityCount> bodies_rejected{};
   size_t without_depth() const;  // not fused for want of depth (every reason but the maps')
@@ -107,9 +107,9 @@ struct PipelineParts {
 /// The masker, the map's masks and the body fitter of `options` (the detector is the caller's:
 /// `detector`, which may be null when options.people.detector is none). `free_space_map`
 /// overrides options.people.free_space_map (a first pass's octree, read alone).
-StatusOr<PipelineParts> MakePipelineParts(
-    const PipelineOptions& options, std::shared_ptr<const people::SkeletonDetector> detector,
-    const std::string& free_space_map_override = {});
+StatusOr<PipelineParts> MakePipelineParts(const PipelineOptions& options,
+                                          std::shared_ptr<const people::SkeletonDetector> detector,
+                                          const std::string& free_space_map_override = {});
 
 /// Where frames are fused: a map set, and the mutex that guards it when others read or fuse
 /// into it meanwhile (null: the pipeline's alone).

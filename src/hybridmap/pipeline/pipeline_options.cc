@@ -27,8 +27,8 @@ Status PeopleOptions::Validate(PipelineSide side) const {
   HM_RETURN_IF_ERROR(free_space.Validate().WithContext("people"));
   HM_RETURN_IF_ERROR(OfflineOnly(side, free_space_two_pass, "people.free_space_two_pass",
                                  "the first pass needs the whole sequence"));
-  HM_RETURN_IF_ERROR(OfflineOnly(side, write_masks, "people.write_masks",
-                                 "a session's masks are not written"));
+  HM_RETURN_IF_ERROR(
+      OfflineOnly(side, write_masks, "people.write_masks", "a session's masks are not written"));
   if (free_space_two_pass && !free_space_map.empty()) {
     return InvalidArgumentError(
         "people.free_space_two_pass and people.free_space_map = '" + free_space_map +

@@ -86,7 +86,8 @@ struct PeopleOptions {
     v("detector", detector,
       "skeleton detector: none, movenet, movenet_blazepose, ground_truth (run only) or remote",
       config::OneOf{"none, movenet, movenet_blazepose, ground_truth, remote"});
-    v("floor_known", floor_known, "world z up and z = 0 the floor (sim sequences; serve: also gravity-aligned clients)");
+    v("floor_known", floor_known,
+      "world z up and z = 0 the floor (sim sequences; serve: also gravity-aligned clients)");
     v("detection", detection, "skeleton detector options");
     v("remote", remote, "detector = remote: the detector service (hybridmap detect-serve)");
     v("tracking", tracking, "skeleton tracker options");
@@ -107,8 +108,7 @@ struct PeopleOptions {
       "free_space_two_pass: the first pass's maps.octree.far_free_stride_px (0 = the same)",
       config::Range{0, 64});
     v("second_pass_own_hits", second_pass_own_hits,
-      "free_space_two_pass: the second pass's free_space.own_hits",
-      config::Range{0, 3});
+      "free_space_two_pass: the second pass's free_space.own_hits", config::Range{0, 3});
     v("second_pass_mask_ahead_s", second_pass_mask_ahead_s,
       "free_space_two_pass: also mask people found later, this long before (s; 0 = off)",
       config::Range{0.0, 60.0});
@@ -145,8 +145,7 @@ struct PipelineOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("threads", threads, "thread budget for fusion and multi-view stereo",
-      config::Range{1, 256});
+    v("threads", threads, "thread budget for fusion and multi-view stereo", config::Range{1, 256});
     v("depth", depth, "depth source: sensor, mvs or auto (sensor if the frame has depth)",
       config::OneOf{"sensor, mvs, auto"});
     v("mvs", mvs, "multi-view stereo depth");

@@ -1,5 +1,6 @@
 hybridmap_module(server
-  SOURCES offline_run.cc map_outputs.cc session.cc mapping_server.cc detector_service.cc
+  SOURCES offline_run.cc map_outputs.cc session.cc mapping_server.cc native_connection.cc
+          legacy_connection.cc publisher.cc detector_service.cc
   DEPS hybridmap::pipeline hybridmap::eval hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test

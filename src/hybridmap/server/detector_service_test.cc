@@ -11,11 +11,11 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/remote_detector.h"
 #include "hybridmap/net/tcp.h"
-#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap {
 namespace {

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <optional>
 
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/core/render.h"
 #include "hybridmap/io/image_io.h"
-#include "hybridmap/core/keypoint_set.h"
 
 namespace hybridmap {
 

@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "hybridmap/core/config.h"
+#include "hybridmap/core/status.h"
 #include "hybridmap/mapping/map_set.h"
 #include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/skeleton.h"
-#include "hybridmap/core/config.h"
-#include "hybridmap/core/status.h"
 
 namespace hybridmap {
 
@@ -24,10 +24,8 @@ struct PictureOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("width_px", width_px, "map.png width (pixels)",
-      config::Range{16, 8192});
-    v("height_px", height_px, "map.png height (pixels)",
-      config::Range{16, 8192});
+    v("width_px", width_px, "map.png width (pixels)", config::Range{16, 8192});
+    v("height_px", height_px, "map.png height (pixels)", config::Range{16, 8192});
     v("fov_deg", fov_deg, "horizontal field of view of the overview camera (degrees)",
       config::Range{5.0, 170.0});
   }

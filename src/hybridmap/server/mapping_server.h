@@ -26,12 +26,12 @@
 #include <vector>
 
 #include "hybridmap/core/config.h"
+#include "hybridmap/core/pooled_queue.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/net/tcp.h"
 #include "hybridmap/pipeline/frame_pipeline.h"
 #include "hybridmap/pipeline/pipeline_options.h"
 #include "hybridmap/server/map_outputs.h"
-#include "hybridmap/core/pooled_queue.h"
 #include "hybridmap/server/session.h"
 
 namespace hybridmap {
@@ -74,8 +74,7 @@ struct ServeConfig : PipelineOptions {
       config::Range{-1, 65535});
     v("legacy_compressed", legacy_compressed, "original-protocol clients send JPEG/PNG frames");
     v("access_token", access_token, "token native clients must send (empty = none)");
-    v("queue_capacity", queue_capacity, "frames queued per session",
-      config::Range{1, 1000});
+    v("queue_capacity", queue_capacity, "frames queued per session", config::Range{1, 1000});
     v("pool_full_strategy", pool_full_strategy, "replace_random, discard, wait or grow",
       config::OneOf{"replace_random, discard, wait, grow"});
     v("seed", seed, "seed of replace_random");
@@ -89,10 +88,8 @@ struct ServeConfig : PipelineOptions {
       config::Range{0.01, 3600.0});
     v("shared_map", shared_map, "fuse every session into one map set");
     v("output_dir", output_dir, "where sessions' outputs are saved");
-    v("max_clients", max_clients, "connections accepted at once",
-      config::Range{1, 4096});
-    v("max_message_mb", max_message_mb, "largest message accepted (MiB)",
-      config::Range{1, 1024});
+    v("max_clients", max_clients, "connections accepted at once", config::Range{1, 4096});
+    v("max_message_mb", max_message_mb, "largest message accepted (MiB)", config::Range{1, 1024});
     PipelineOptions::Visit(v);
     v("picture", picture, "map.png");
   }
@@ -124,17 +121,31 @@ class MappingServer {
 
  private:
   explicit MappingServer(const ServeConfig& config);
-  struct Connection;
+  struct Connection {
+    std::unique_ptr<net::TcpConnection> tcp;
+    std::thread thread;
+    std::atomic<bool> done{false};
+  };
+  struct NativeState;  // one native connection's (native_connection.cc)
   void AcceptLoop(net::TcpListener* listener, bool legacy);
-  void ServeNative(Connection* c);
-  void ServeLegacy(Connection* c);
+  void ServeNative(Connection* c);  // native_connection.cc
+  // Its handlers, one per message type: false when the connection is to close.
+  bool OnMessage(NativeState& st, const net::native::Message& m);
+  bool OnHello(NativeState& st, const net::native::Message& m);
+  bool OnFrame(NativeState& st, const net::native::Message& m);
+  bool OnEndOfStream(NativeState& st);
+  bool OnSave(NativeState& st);
+  bool OnSubscribe(NativeState& st, const net::native::Message& m);
+  bool Refuse(NativeState& st, net::native::ErrorCode code, const Status& why);
+  bool Sent(NativeState& st, const Status& status);
+  void ServeLegacy(Connection* c);  // legacy_connection.cc
   std::shared_ptr<Session> OpenSession(const std::string& client, const std::string& protocol,
                                        const net::SessionCalibration& calibration,
                                        bool gravity_aligned);
   void CloseSession(const std::shared_ptr<Session>& session);
   void StatsLoop();
-  /// Sends the subscribed channels' updates (statistics; meshes of maps that changed since
-  /// `published`).
+  /// Sends the subscribed channels' updates (publisher.cc) (statistics; meshes of maps that changed
+  /// since `published`).
   Status Publish(std::uint32_t channels, std::map<std::string, std::uint64_t>* published,
                  const std::function<Status(net::native::MessageType,
                                             const std::vector<std::uint8_t>&)>& send);

@@ -2,7 +2,6 @@
 // misbehaving clients, several clients at once, and saving at shutdown.
 
 #include "hybridmap/server/mapping_server.h"
-#include "hybridmap/server/offline_run.h"
 
 #include <gtest/gtest.h>
 
@@ -19,6 +18,7 @@
 #include "hybridmap/io/ply.h"
 #include "hybridmap/net/wire_frame.h"
 #include "hybridmap/people/skeleton_detector.h"
+#include "hybridmap/server/offline_run.h"
 #include "hybridmap/sim/simulator.h"
 
 namespace hybridmap {

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "hybridmap/core/config.h"
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/core/log.h"
 #include "hybridmap/core/render.h"
 #include "hybridmap/core/thread_pool.h"
@@ -17,7 +18,6 @@
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/net/remote_detector.h"
-#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/server/map_outputs.h"
 #include "hybridmap/server/skeleton_output.h"
 
@@ -166,8 +166,7 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
           output_dir / "masks" / fmt::format("frame-{:06d}.mask.png", frame->index), *out->mask));
     }
     if (config.write_depth) {
-      HM_RETURN_IF_ERROR(
-          WriteFusedDepth(config, depth_dir, *frame, *out, use_mvs, &wrote_camera));
+      HM_RETURN_IF_ERROR(WriteFusedDepth(config, depth_dir, *frame, *out, use_mvs, &wrote_camera));
     }
     stats.Add("frame", frame_watch.ElapsedS());
     if (progress) progress({result.frames, static_cast<int>(positions.size()), wall.ElapsedS()});

@@ -35,10 +35,8 @@ struct RunConfig : PipelineOptions {
   void Visit(V& v) {
     v("first_frame", first_frame, "first position in the sequence to use",
       config::Range{0, 100000000});
-    v("max_frames", max_frames, "number of frames to use (0 = all)",
-      config::Range{0, 100000000});
-    v("frame_stride", frame_stride, "use every n-th frame",
-      config::Range{1, 100000});
+    v("max_frames", max_frames, "number of frames to use (0 = all)", config::Range{0, 100000000});
+    v("frame_stride", frame_stride, "use every n-th frame", config::Range{1, 100000});
     PipelineOptions::Visit(v);
     v("write_depth", write_depth, "write the fused depth images into depth/");
     v("picture", picture, "map.png");

@@ -27,7 +27,8 @@ std::string PresetSummary(const Preset& preset) {
 
 std::string DescribePresets() {
   std::string out;
-  for (const Preset& p : Presets()) out += "  " + std::string(p.name) + "\n      " + PresetSummary(p) + "\n";
+  for (const Preset& p : Presets())
+    out += "  " + std::string(p.name) + "\n      " + PresetSummary(p) + "\n";
   return out;
 }
 

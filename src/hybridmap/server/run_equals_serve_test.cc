@@ -233,10 +233,11 @@ TEST(RunEqualsServeTest, PopulatedSequenceWithThePeoplePresetAndTheFreeSpace) {
     std::string where;
     EXPECT_TRUE(SameJson(a[i], b[i], 1e-6, &where)) << "line " << i << ": " << where;
   }
-  std::printf("run = serve: %zu skeletons, %zu bodies, %zu depopulated pixels; serve shared %llu "
-              "frames' detections between its workers\n",
-              offline->skeletons, offline->bodies, offline->depopulated_pixels,
-              static_cast<unsigned long long>(served.stats.detections_shared));
+  std::printf(
+      "run = serve: %zu skeletons, %zu bodies, %zu depopulated pixels; serve shared %llu "
+      "frames' detections between its workers\n",
+      offline->skeletons, offline->bodies, offline->depopulated_pixels,
+      static_cast<unsigned long long>(served.stats.detections_shared));
   fs::remove_all(out);
 }
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "hybridmap/core/log.h"
+#include "hybridmap/io/json_io.h"
 #include "hybridmap/server/skeleton_output.h"
 
 namespace hybridmap {
@@ -29,8 +30,7 @@ Session::Session(SessionSetup setup, std::shared_ptr<MapSink> sink)
       HM_LOG_ERROR("session {}: cannot write {}", id(), setup_.skeletons_path.string());
   }
   worker_ = std::thread([this] { WorkerLoop(); });
-  if (setup_.parts.detector != nullptr)
-    skeleton_worker_ = std::thread([this] { SkeletonLoop(); });
+  if (setup_.parts.detector != nullptr) skeleton_worker_ = std::thread([this] { SkeletonLoop(); });
 }
 
 Session::~Session() { Finish(); }
@@ -99,9 +99,8 @@ void Session::WorkerLoop() {
   RateLimiter error_log(std::chrono::seconds(2));
   while (auto item = queue_.Pop()) {
     QueuedFrame& queued = *item;
-    const Detections found = setup_.parts.detector != nullptr
-                                 ? FindDetections(queued.sequence)
-                                 : Detections();
+    const Detections found =
+        setup_.parts.detector != nullptr ? FindDetections(queued.sequence) : Detections();
     if (found != nullptr) detections_shared_++;
     StatusOr<FrameOutcome> out = pipeline_.Process(queued.frame, found.get());
     {
@@ -118,8 +117,9 @@ void Session::WorkerLoop() {
     }
     if (out->detected) {
       if (found == nullptr) {
-        ShareDetections(queued.sequence, std::make_shared<const std::vector<people::DetectedPerson>>(
-                                             out->detections));
+        ShareDetections(
+            queued.sequence,
+            std::make_shared<const std::vector<people::DetectedPerson>>(out->detections));
       }
       {
         std::lock_guard<std::mutex> lock(sink_->people_mutex);
@@ -164,8 +164,8 @@ void Session::SkeletonLoop() {
     }
     // Mask-only people (too unsure to publish) are dropped here.
     std::vector<people::Skeleton> skeletons =
-        people::TrackPeople(*found, frame->timestamp_s, frame->world_from_camera.translation(),
-                            0.0, &live_tracker_, nullptr);
+        people::TrackPeople(*found, frame->timestamp_s, frame->world_from_camera.translation(), 0.0,
+                            &live_tracker_, nullptr);
     std::vector<std::optional<people::BodyPose>> bodies;
     if (setup_.parts.fitter != nullptr) {
       const std::optional<Eigen::Vector3d> up =
@@ -234,6 +234,68 @@ SessionStats Session::Stats() const {
   s.output_dir = sink_->directory.string();
   s.saved = saved_;
   return s;
+}
+
+nlohmann::json SessionStatsJson(const SessionStats& s) {
+  return {{"id", s.id},
+          {"client", s.client},
+          {"protocol", s.protocol},
+          {"received", s.received},
+          {"fused", s.fused},
+          {"without_depth", s.without_depth},
+          {"not_fused", NotFusedJson(s.not_fused)},
+          {"rejected", s.rejected},
+          {"dropped_new", s.queue.discarded},
+          {"dropped_queued", s.queue.replaced},
+          {"queued", s.queue.queued},
+          {"input_fps", s.input_fps},
+          {"mapping_hz", s.mapping_hz},
+          {"depopulated_pixels", s.depopulated_pixels},
+          {"free_space_pixels", s.free_space_pixels},
+          {"occupied_veto_pixels", s.occupied_veto_pixels},
+          {"skeleton_frames", s.skeleton_frames},
+          {"skeletons", s.skeletons},
+          {"bodies", s.bodies},
+          {"bodies_rejected", BodiesRejectedJson(s.bodies_rejected)},
+          {"skeleton_hz", s.skeleton_hz},
+          {"detections_shared", s.detections_shared},
+          {"mean_latency_ms", s.mean_latency_ms},
+          {"p95_latency_ms", s.p95_latency_ms},
+          {"finished", s.finished},
+          {"output_dir", s.output_dir}};
+}
+
+Status SaveSink(MapSink& sink, const PictureOptions& picture,
+                const std::vector<SessionStats>& sessions) {
+  PeopleOverlay people;
+  {
+    std::lock_guard<std::mutex> lock(sink.people_mutex);
+    people = sink.people.overlay();
+  }
+  if (sink.fitter != nullptr) AddRecentBodies(*sink.fitter, &people);
+  std::lock_guard<std::mutex> lock(sink.mutex);
+  std::vector<std::string> outputs;
+  HM_RETURN_IF_ERROR(
+      WriteMapOutputs(*sink.maps, sink.poses, picture, sink.directory, &outputs, &people));
+  nlohmann::json metrics;
+  metrics["frames_fused"] = sink.fused;
+  nlohmann::json maps = nlohmann::json::object();
+  for (const auto& map : sink.maps->maps()) maps[map->name()] = map->Stats();
+  metrics["maps"] = maps;
+  nlohmann::json timings = nlohmann::json::object();
+  for (const auto& [stage, s] : sink.stats.Summaries()) {
+    timings[stage] = {{"count", s.count},
+                      {"mean_ms", s.mean_ms},
+                      {"median_ms", s.median_ms},
+                      {"p95_ms", s.p95_ms}};
+  }
+  metrics["timings_ms"] = timings;
+  nlohmann::json list = nlohmann::json::array();
+  for (const SessionStats& s : sessions) {
+    list.push_back(SessionStatsJson(s));
+  }
+  metrics["sessions"] = list;
+  return WriteJsonFile(sink.directory / "metrics.json", metrics);
 }
 
 }  // namespace hybridmap

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
@@ -78,6 +79,14 @@ struct MapSink {
   const people::BodyFitter* fitter = nullptr;  // the server's; null: no bodies
 };
 
+/// A session's figures as JSON (metrics.json, server_stats.json and the Stats channel).
+nlohmann::json SessionStatsJson(const SessionStats& stats);
+
+/// Writes the sink's maps, map.png (with its people) and metrics.json (its frames, maps,
+/// timings and `sessions`' figures) into its directory.
+Status SaveSink(MapSink& sink, const PictureOptions& picture,
+                const std::vector<SessionStats>& sessions);
+
 /// What a session is made with (the server's shared, thread-safe parts and settings).
 struct SessionSetup {
   std::uint64_t id = 0;
@@ -135,7 +144,7 @@ class Session {
   const SessionSetup setup_;
   const std::shared_ptr<MapSink> sink_;
   PooledQueue<QueuedFrame> queue_;
-  FramePipeline pipeline_;  // mapping worker only
+  FramePipeline pipeline_;        // mapping worker only
   std::ofstream skeletons_file_;  // mapping worker only (after construction)
   mutable std::mutex stats_mutex_;
   PipelineStats pipeline_stats_;  // guarded by stats_mutex_: the pipeline's, after each frame

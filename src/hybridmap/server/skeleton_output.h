@@ -14,10 +14,10 @@
 #include <vector>
 
 #include "hybridmap/core/frame.h"
+#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/io/body_model.h"
 #include "hybridmap/people/body_fitting.h"
 #include "hybridmap/people/body_plausibility.h"
-#include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/people/skeleton.h"
 #include "hybridmap/pipeline/frame_pipeline.h"
 
