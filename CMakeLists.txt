@@ -13,7 +13,11 @@ option(HYBRIDMAP_BUILD_TESTS "Build the tests" ON)
 option(HYBRIDMAP_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(HYBRIDMAP_WITH_OPEN3D "Build the Open3D comparison benchmarks (needs libopen3d-dev)" ON)
 
+option(HYBRIDMAP_WERROR "Warnings are errors (CI builds with it)" OFF)
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(HYBRIDMAP_WERROR)
+  add_compile_options(-Werror)
+endif()
 
 # Rebuilds are faster with ccache, when it is installed (optional; the set-up does not need it).
 find_program(HYBRIDMAP_CCACHE ccache)
@@ -26,6 +30,10 @@ include(cmake/HybridmapHelpers.cmake)
 
 if(HYBRIDMAP_BUILD_TESTS)
   enable_testing()
+  # The repository's own gates: the modules' include direction and the code's format.
+  add_test(NAME lint.layers COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_layers)
+  add_test(NAME lint.format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format)
+  set_tests_properties(lint.layers lint.format PROPERTIES LABELS "unit;lint")
 endif()
 
 add_subdirectory(src/hybridmap/core)

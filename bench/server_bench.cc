@@ -5,16 +5,21 @@
 //
 //   build/hybridmap sim --output out/bench-sim --frames 300 --people 3 -q
 //   build/bench/server_bench --input out/bench-sim [--fps 30] [--frames N] [--no-depth]
-//   [--skeletons]
+//   [--skeletons] [--preset NAME] [--set key=value ...]
+//
+// --skeletons is people.detector=movenet; --preset and --set configure the sessions' pipeline as
+// `serve` does (e.g. --preset people: MoveNet + BlazePose, the people masker, the free space).
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "hybridmap/client/replay.h"
 #include "hybridmap/core/log.h"
 #include "hybridmap/server/mapping_server.h"
+#include "hybridmap/server/presets.h"
 
 namespace hm = hybridmap;
 
@@ -24,6 +29,11 @@ int main(int argc, char** argv) {
   int frames = 0;
   bool depth = true;
   bool skeletons = false;
+  std::string preset;
+  std::vector<std::string> overrides;
+  const char* usage =
+      "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth] [--skeletons] "
+      "[--preset NAME] [--set key=value ...]\n";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--no-depth") {
@@ -35,9 +45,7 @@ int main(int argc, char** argv) {
       continue;
     }
     if (i + 1 >= argc) {
-      std::fprintf(
-          stderr,
-          "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth] [--skeletons]\n");
+      std::fprintf(stderr, "%s", usage);
       return 2;
     }
     ++i;
@@ -47,10 +55,12 @@ int main(int argc, char** argv) {
       fps = std::atof(argv[i]);
     } else if (a == "--frames") {
       frames = std::atoi(argv[i]);
+    } else if (a == "--preset") {
+      preset = argv[i];
+    } else if (a == "--set") {
+      overrides.push_back(argv[i]);
     } else {
-      std::fprintf(
-          stderr,
-          "usage: server_bench [--input DIR] [--fps F] [--frames N] [--no-depth] [--skeletons]\n");
+      std::fprintf(stderr, "%s", usage);
       return 2;
     }
   }
@@ -67,8 +77,8 @@ int main(int argc, char** argv) {
       depth ? "with sensor depth" : "colour only (the server runs multi-view stereo)");
   std::printf(
       "| queue strategy | frames sent | input fps | mapping Hz | fused | dropped | mean latency ms "
-      "| p95 latency ms | skeleton Hz |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+      "| p95 latency ms | skeleton Hz | frames detected once for both workers |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string strategy : {"replace_random", "wait"}) {
     const auto out =
         std::filesystem::temp_directory_path() / ("hybridmap_server_bench_" + strategy);
@@ -79,6 +89,14 @@ int main(int argc, char** argv) {
     config.output_dir = out.string();
     config.pool_full_strategy = strategy;
     if (skeletons) config.people.detector = "movenet";
+    hm::Status configured = preset.empty() ? hm::Status::Ok() : hm::ApplyPreset(preset, &config);
+    for (const std::string& o : overrides) {
+      if (configured.ok()) configured = hm::config::ApplyOverride(o, &config);
+    }
+    if (!configured.ok()) {
+      std::fprintf(stderr, "%s\n", configured.ToString().c_str());
+      return 2;
+    }
     auto server = hm::MappingServer::Start(config);
     if (!server.ok()) {
       std::fprintf(stderr, "%s\n", server.status().ToString().c_str());
@@ -98,11 +116,12 @@ int main(int argc, char** argv) {
     }
     const hm::SessionStats s = (*server)->Sessions().at(0);
     (*server)->Shutdown();
-    std::printf("| %s | %d | %.1f | %.1f | %llu | %llu | %.0f | %.0f | %.1f |\n", strategy.c_str(),
-                result->frames_sent, result->frames_sent / result->elapsed_s, s.mapping_hz,
-                static_cast<unsigned long long>(s.fused),
+    std::printf("| %s | %d | %.1f | %.1f | %llu | %llu | %.0f | %.0f | %.1f | %llu |\n",
+                strategy.c_str(), result->frames_sent, result->frames_sent / result->elapsed_s,
+                s.mapping_hz, static_cast<unsigned long long>(s.fused),
                 static_cast<unsigned long long>(s.queue.discarded + s.queue.replaced),
-                s.mean_latency_ms, s.p95_latency_ms, s.skeleton_hz);
+                s.mean_latency_ms, s.p95_latency_ms, s.skeleton_hz,
+                static_cast<unsigned long long>(s.detections_shared));
     std::fflush(stdout);
     std::filesystem::remove_all(out);
   }

@@ -5,8 +5,8 @@
 // segmentation). Asserts the quality of the
 // segmentation masker and of its union with the bounding volumes. Label: model.
 //
-// By default it generates one short sequence. To print the table of docs/evaluation.md on other
-// `hybridmap sim` sequences: HYBRIDMAP_MASK_SEQUENCES=dir1:dir2:... (colon-separated), and
+// By default it generates one short sequence. To print the table of docs/evaluation/people-masks.md
+// on other `hybridmap sim` sequences: HYBRIDMAP_MASK_SEQUENCES=dir1:dir2:... (colon-separated), and
 // optionally HYBRIDMAP_MASKERS="name:key=value key=value;name2:..." (keys of
 // people::PeopleMaskerOptions) to measure other variants; HYBRIDMAP_MASK_SOURCES=truth,movenet,none
 // picks the skeleton sources. MoveNet's people are tracked and masked as `run` masks them (with
@@ -66,8 +66,8 @@ struct Variant {
   std::vector<std::string> overrides;  // of people::PeopleMaskerOptions
 };
 
-// The table's rows (docs/evaluation.md); `checked` marks the ones the test asserts on, which are
-// all that run without HYBRIDMAP_MASK_SEQUENCES.
+// The table's rows (docs/evaluation/people-masks.md); `checked` marks the ones the test asserts on,
+// which are all that run without HYBRIDMAP_MASK_SEQUENCES.
 struct TableVariant {
   Variant variant;
   bool checked = false;
@@ -444,7 +444,10 @@ TEST_F(PeopleMasksTest, SegmentationAndItsUnionCoverThePeople) {
   // MoveNet misses people the crops then miss too; the whole frame finds them (and needs no
   // skeleton at all).
   if (rows.count({"movenet", "segmentation blazepose"}) != 0) {
-    EXPECT_GT(at("movenet", "segmentation blazepose").iou, 0.3);
+    // Measured 0.749 on the test's own sequence (fixed: only the models' arithmetic on another
+    // CPU moves it). Other sequences differ: with MoveNet's skeletons this row averages 0.600
+    // (drone) and 0.692 (orbit) in docs/evaluation/people-masks.md, so the bound is for this one.
+    EXPECT_GT(at("movenet", "segmentation blazepose").iou, 0.7);
     EXPECT_GT(at("movenet", "segmentation blazepose").iou, at("movenet", "bounding volumes").iou);
     EXPECT_GT(at("movenet", "segmentation selfie + whole frame").coverage,
               at("movenet", "segmentation selfie").coverage + 0.1);

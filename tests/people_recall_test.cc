@@ -290,14 +290,19 @@ TEST_F(PeopleRecallTest, DetectorProposals) {
   // presence flag and the repeat test keep false and duplicate people out. (They do not raise
   // recall on these sequences: the people MoveNet misses are close and cut by the image border,
   // where the person detector, which needs the face and the hips, misses them too; see
-  // docs/evaluation.md.)
+  // docs/evaluation/skeletons.md.)
   EXPECT_GE(recall(after), recall(before));
   EXPECT_GE(after.mask_found, before.mask_found);
   EXPECT_GE(after.detections, before.detections);
   EXPECT_GE(precision(after), precision(before) - 0.05);
   if (!root_.empty()) {  // the test's own sequence
-    EXPECT_GE(recall(before), 0.6);
-    EXPECT_GE(precision(after), 0.9);
+    // Measured: 20 of 26 people in view found (0.77), 21 detections, none false. The sequence
+    // is fixed; the bounds allow one person more missed (0.73) and one false detection (0.95)
+    // for the models' arithmetic on another CPU, not more.
+    EXPECT_GE(recall(before), 0.72);
+    EXPECT_GE(recall(after), 0.72);
+    EXPECT_GE(precision(before), 0.95);
+    EXPECT_GE(precision(after), 0.95);
   }
 }
 

@@ -127,15 +127,21 @@ TEST(RunAppTest, MonocularDepthRunAndEvalDepth) {
   const nlohmann::json metrics = nlohmann::json::parse(metrics_file);
   EXPECT_EQ(metrics["depth_source"], "mvs");
   EXPECT_GE(metrics["frames_integrated"].get<int>(), 5) << "all but the first frames";
-  EXPECT_LT(metrics["depth_metrics"]["raw"]["abs_rel"].get<double>(), 0.15);
+  // Measured on these 8 real frames: raw abs-rel 0.117; fused, pixels kept 0.121 at abs-rel
+  // 0.113 (6 frames fused). The frames are fixed and the sweep deterministic, so only the
+  // arithmetic of another CPU (the portable loops instead of AVX2) moves them: the bounds leave
+  // about a tenth.
+  EXPECT_LT(metrics["depth_metrics"]["raw"]["abs_rel"].get<double>(), 0.13);
+  EXPECT_EQ(metrics["frames_not_fused"]["no_depth_yet"].get<int>(), 2)
+      << "the first frames: no keyframe with baseline yet, and said so";
   EXPECT_TRUE(fs::exists(out / "depth" / "frame-000005.depth.png"));
   const Result e = RunHybridmap("eval-depth --input " + std::string(HYBRIDMAP_SOURCE_DIR) +
                                 "/data/hololens-000-subset --estimate " + (out / "depth").string());
   ASSERT_EQ(e.exit_code, 0) << e.output;
   const nlohmann::json j = nlohmann::json::parse(e.output.substr(e.output.find('{')));
   EXPECT_EQ(j["frames"], 8);
-  EXPECT_GT(j["valid_fraction"].get<double>(), 0.05);
-  EXPECT_LT(j["abs_rel"].get<double>(), 0.15);
+  EXPECT_GT(j["valid_fraction"].get<double>(), 0.11);
+  EXPECT_LT(j["abs_rel"].get<double>(), 0.125);
   const Result bad = RunHybridmap("run --depth lidar --output " + out.string());
   EXPECT_NE(bad.exit_code, 0);
   fs::remove_all(out);

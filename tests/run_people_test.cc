@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/eval/mask_files.h"
+#include "hybridmap/eval/skeleton_evaluation.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/server/offline_run.h"
 #include "hybridmap/sim/simulator.h"
@@ -107,10 +108,24 @@ TEST(RunPeopleTest, SkeletonsAreDetectedTrackedAndMaskedOut) {
 
   auto masks = EvaluateMaskFolders((root / "seq").string(), (root / "out" / "masks").string());
   ASSERT_TRUE(masks.ok()) << masks.status().ToString();
+  auto skeletons =
+      EvaluateSkeletonFiles(root / "out" / "skeletons.jsonl", root / "seq" / "skeletons.json", {});
+  ASSERT_TRUE(skeletons.ok()) << skeletons.status().ToString();
+  const SkeletonSummary& k = skeletons->summary;
   std::printf(
-      "bounding volumes of MoveNet skeletons placed on the floor: coverage %.3f, IoU %.3f\n",
-      masks->mean.coverage, masks->mean.iou);
-  EXPECT_GT(masks->mean.coverage, 0.3);
+      "bounding volumes of MoveNet skeletons placed on the floor: coverage %.3f, IoU %.3f; "
+      "skeletons MPJPE %.3f m, 3DPCK %.3f, recall %.3f\n",
+      masks->mean.coverage, masks->mean.iou, k.mpjpe_m, k.pck_all, k.recall);
+  // Measured on this sequence (seed 1): coverage 0.994, IoU 0.296, MPJPE 0.170 m, 3DPCK 0.559,
+  // recall 1.0. It is one fixed sequence, so the figures move only with the models' arithmetic
+  // on another CPU (their kernels): the bounds leave about a tenth of each. (Other seeds of the
+  // same setting are not comparable: on seeds 2-5 the orbit loses the people for many frames,
+  // coverage 0.28-0.999.)
+  EXPECT_GT(masks->mean.coverage, 0.95);
+  EXPECT_GT(masks->mean.iou, 0.26);
+  EXPECT_LT(k.mpjpe_m, 0.19);
+  EXPECT_GT(k.pck_all, 0.5);
+  EXPECT_GE(k.recall, 0.95);
   fs::remove_all(root);
 }
 

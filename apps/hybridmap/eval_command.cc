@@ -27,6 +27,11 @@ void AddEvalReconstructionCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--sample-spacing", args->sample_spacing_m,
                   "sample mesh surfaces with this spacing (m); 0 = use the vertices")
       ->capture_default_str();
+  cmd->add_option("--observed-by", args->observed_by,
+                  "a sequence folder: score against the part of the reference its depth saw");
+  cmd->add_option("--observed-tolerance", args->observed.tolerance_m,
+                  "--observed-by: a reference point is seen within this of the depth (m)")
+      ->capture_default_str();
   cmd->add_option("--output,-o", *output, "also write the JSON to this file");
   cmd->callback([args, output, exit_code] {
     StatusOr<std::string> json = EvaluateReconstructionFiles(*args);

@@ -60,7 +60,7 @@ struct DepthEstimatorOptions {
   /// Source keyframes used per frame (the best by the keyframe score) and the fewest that give
   /// an estimate (fewer: "not ready"). 4 rather than 2: with the cost of the best source per
   /// pixel, more sources cover more of the image (HoloLens sequence: completeness 0.115 ->
-  /// 0.085 m, accuracy 0.075 -> 0.073 m; docs/evaluation.md).
+  /// 0.085 m, accuracy 0.075 -> 0.073 m; docs/evaluation/depth.md).
   int num_sources = 4;
   int min_sources = 1;
   /// Geometric consistency with the keyframes' own estimates (keyframes.h,
@@ -77,7 +77,7 @@ struct DepthEstimatorOptions {
   /// floor_max_height_m along the world axis `floor_up` (x, y, z, -x, -y or -z); each pixel
   /// keeps the more confident of the two estimates. It helps where the floor (or a tabletop) is
   /// seen at a grazing angle, which a fronto-parallel window matches badly
-  /// (docs/evaluation.md); it costs a second sweep.
+  /// (docs/evaluation/depth.md); it costs a second sweep.
   ///
   /// `floor_up = auto`: the mean of the cameras' up directions (image up) over the frames so
   /// far, snapped to the nearest world axis when within 30 degrees of it (cameras held roughly

@@ -29,7 +29,8 @@ struct PlaneSweepOptions {
   /// Depth hypotheses, uniform in inverse depth over [min_depth_m, max_depth_m].
   int num_planes = 64;
   /// 0.5 m rather than nearer: at 64 planes the step is then about a pixel of disparity for the
-  /// HoloLens baselines, and indoors hardly anything is seen nearer (measured: docs/evaluation.md).
+  /// HoloLens baselines, and indoors hardly anything is seen nearer (measured:
+  /// docs/evaluation/depth.md).
   double min_depth_m = 0.5;
   double max_depth_m = 5.0;
   /// Matching cost: "zncc" (1 - ZNCC in [0, 2]) or "census" (the Hamming distance of census
@@ -41,7 +42,7 @@ struct PlaneSweepOptions {
   int window_radius_px = 3;
   /// Per plane and pixel, the cost is the mean of the best k source costs (occlusion robust).
   /// 1 (the best source alone) measured better than 2 on the HoloLens sequence: same accuracy,
-  /// completeness 0.129 -> 0.115 m (docs/evaluation.md).
+  /// completeness 0.129 -> 0.115 m (docs/evaluation/depth.md).
   int best_k_sources = 1;
   /// Semi-global aggregation: 0 (off), 4 paths (horizontal and vertical) or 8 (and the
   /// diagonals); penalties on the cost scale.

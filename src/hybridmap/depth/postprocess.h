@@ -43,7 +43,7 @@ struct PostProcessOptions {
   double max_depth_m = 4.0;
   double min_valid_fraction = 0.0;
   /// Off by default: measured on the HoloLens sequence it removes most estimated depth (see
-  /// docs/evaluation.md, "Monocular depth").
+  /// docs/evaluation/depth.md, "Monocular depth").
   bool remove_small_regions = false;
   int region_window_px = 5;
   double region_edge_threshold_m = 0.05;

@@ -27,7 +27,8 @@ namespace hybridmap {
 /// its 8 tested neighbours are also in free space. Every pixel whose depth is within
 /// `depth_tolerance_m` of a counted tested pixel of its own or a neighbouring cell joins the
 /// mask (the full-resolution edges), and the mask then grows into the rest of the person (see
-/// grow_m). Defaults chosen on the tuning sequences (docs/evaluation.md, "Free space").
+/// grow_m). Defaults chosen on the tuning sequences (docs/evaluation/people-masks.md, "Free
+/// space").
 struct FreeSpaceOptions {
   /// Off by default; needs maps.use_octree.
   bool enabled = false;

@@ -372,6 +372,44 @@ TEST(BodyFittingTest, BadInputIsAnError) {
   EXPECT_NE(missing.status().message().find("/nonexistent/model.npz"), std::string::npos);
 }
 
+// An independent check of the fit: keypoints made by hand from the model's own rest joints (not
+// by the fitter's forward kinematics), the whole body turned and moved and the left forearm
+// bent about the elbow by hand; the fitted joints land on them.
+TEST(BodyFittingTest, LandsOnHandMadeKeypointsOfTheRestJoints) {
+  const BodyFitter& fitter = Mpfb2();
+  const BodyModel& m = fitter.model();
+  std::vector<Eigen::Vector3d> rest(BodyModel::kSmpl24Joints);
+  for (int k = 0; k < BodyModel::kSmpl24Joints; ++k) {
+    const BodyModel::JointRef& r = m.smpl24[static_cast<size_t>(k)];
+    const BodyJoint& j = m.joints[static_cast<size_t>(r.joint)];
+    rest[static_cast<size_t>(k)] = r.tail ? j.tail_rest : j.head_rest;
+  }
+  // The left forearm (elbow 18 -> wrist 20 -> hand 22) bent 60 degrees about the axis across
+  // the arm and the body's up.
+  const Eigen::Vector3d elbow = rest[18];
+  const Eigen::Vector3d forearm = (rest[20] - elbow).normalized();
+  const Eigen::Vector3d up = (rest[12] - rest[0]).normalized();
+  const Eigen::AngleAxisd bend(60 * M_PI / 180, forearm.cross(up).normalized());
+  for (int k : {20, 22})
+    rest[static_cast<size_t>(k)] = elbow + bend * (rest[static_cast<size_t>(k)] - elbow);
+  // The whole body turned 90 degrees about its up axis and moved.
+  const Eigen::AngleAxisd turn(M_PI / 2, up);
+  const Eigen::Vector3d moved(1.5, -0.5, 0.2);
+  Skeleton s;
+  s.keypoint_set = KeypointSetId::kSmpl24;
+  for (const Eigen::Vector3d& p : rest) s.points_world.push_back(turn * p + moved);
+  s.scores.assign(s.points_world.size(), 1.0f);
+  auto fit = fitter.Fit(s);
+  ASSERT_TRUE(fit.ok()) << fit.status().ToString();
+  double worst = 0;
+  for (size_t k = 0; k < s.points_world.size(); ++k)
+    worst = std::max(worst, (fit->smpl24_world[k] - s.points_world[k]).norm());
+  std::printf("hand-made keypoints: worst fitted joint %.2f mm away\n", 1e3 * worst);
+  // The same bound as for the fitter's own poses (RecoversKnownPosesFromSmpl24Keypoints).
+  EXPECT_LT(worst, 0.005);
+  EXPECT_NEAR(fit->pose.shape, 0.0, 0.02) << "the rest body's own shape";
+}
+
 // The silhouette masker on a body 3 m in front of a camera (camera frame = world frame).
 TEST(BodySilhouetteMaskerTest, MasksTheFittedBody) {
   const BodyFitter& fitter = Mpfb2();
@@ -400,6 +438,26 @@ TEST(BodySilhouetteMaskerTest, MasksTheFittedBody) {
   }
   ASSERT_GT(either, 500u);
   EXPECT_GT(static_cast<double>(both) / static_cast<double>(either), 0.9);
+  // Independently of the rasterizer: the mask spans the rows between the pinhole projections of
+  // the nose and the ankles (COCO 0, 15, 16), and not much more (the crown is about 0.12 m above
+  // the nose, the soles about 0.08 m below the ankles: some 13 % of the 1.5 m span; bound 30 %).
+  int top = frame.color_camera.height, bottom = -1;
+  for (int y = 0; y < mask->height(); ++y) {
+    for (int x = 0; x < mask->width(); ++x) {
+      if ((*mask)(x, y) == 0) continue;
+      top = std::min(top, y);
+      bottom = std::max(bottom, y);
+    }
+  }
+  const auto row = [&](int k) {
+    return frame.color_camera.Project(keypoints->points_world[static_cast<size_t>(k)]).y();
+  };
+  const double nose = row(0), ankles = std::max(row(15), row(16));
+  const double span = std::abs(ankles - nose);
+  EXPECT_LE(top, std::min(nose, ankles) + 1);
+  EXPECT_GE(bottom, std::max(nose, ankles) - 1);
+  EXPECT_LE(bottom - top, 1.3 * span + 2) << "nose at row " << nose << ", ankles at " << ankles
+                                          << ", mask rows " << top << ".." << bottom;
   // Dilation grows it; an unplaceable skeleton leaves the mask empty; bad input is an error.
   BodySilhouetteOptions dilated;
   dilated.dilation_px = 2;

@@ -21,8 +21,8 @@
 ///     (shoulder-elbow-wrist) angles at least their minimum (180 degrees = straight).
 ///
 /// The defaults hold for every ground-truth skeleton of the simulator's walkers with margin
-/// for people who sit, squat or bend (docs/evaluation.md, "Body plausibility"). Thread-safe
-/// (pure functions).
+/// for people who sit, squat or bend (docs/evaluation/skeletons.md, "Body plausibility").
+/// Thread-safe (pure functions).
 
 #include <Eigen/Core>
 #include <optional>

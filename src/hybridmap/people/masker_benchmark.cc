@@ -109,14 +109,15 @@ HM_MASKER_BENCHMARK(segmentation_selfie_whole_frame,
 HM_MASKER_BENCHMARK(blazepose_dilated, "type=segmentation dilation_px=3");
 HM_MASKER_BENCHMARK(blazepose_body_silhouette_fallback,
                     "type=union union_of=segmentation,body_silhouettes union_fallback_share=0.5");
-// The best of docs/evaluation.md: BlazePose and selfie crops, the selfie on the whole frame, and
-// body-sized volumes, volume by volume, for the limbs and people they miss.
+// The best of docs/evaluation/people-masks.md: BlazePose and selfie crops, the selfie on the whole
+// frame, and body-sized volumes, volume by volume, for the limbs and people they miss.
 HM_MASKER_BENCHMARK(
     best_union, JoinOverrides("type=union union_fallback_share=0.2 "
                               "segmentation.model=blazepose+selfie segmentation.full_frame=true",
                               BodySizedVolumes()));
-// GrabCut refinement (docs/evaluation.md): the crops, the whole frame and the body silhouettes
-// ORed, refined by one GrabCut iteration; and the same with the middle-sized volumes ORed in.
+// GrabCut refinement (docs/evaluation/people-masks.md): the crops, the whole frame and the body
+// silhouettes ORed, refined by one GrabCut iteration; and the same with the middle-sized volumes
+// ORed in.
 HM_MASKER_BENCHMARK(union_silhouettes_grabcut,
                     "type=union union_of=segmentation,body_silhouettes "
                     "segmentation.model=blazepose+selfie segmentation.full_frame=true "
@@ -129,7 +130,8 @@ HM_MASKER_BENCHMARK(
                   MiddleVolumes()));
 
 // The depth inside the original's volumes (margin 0.15 m), alone and kept as sure foreground
-// by GrabCut on the selfie crops and whole frame (the best of docs/evaluation.md with depth).
+// by GrabCut on the selfie crops and whole frame (the best of docs/evaluation/people-masks.md with
+// depth).
 HM_MASKER_BENCHMARK(depth_volumes, "type=depth_volumes");
 HM_MASKER_BENCHMARK(selfie_whole_frame_grabcut_keep_depth_volumes,
                     "type=segmentation segmentation.model=selfie segmentation.full_frame=true "

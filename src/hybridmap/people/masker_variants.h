@@ -1,5 +1,5 @@
 #pragma once
-/// Masker settings that docs/evaluation.md measures by name, as config overrides of
+/// Masker settings that docs/evaluation/people-masks.md measures by name, as config overrides of
 /// PeopleMaskerOptions (masker_options.h), shared by people_masks_test and masker_benchmark.
 
 #include <string>
@@ -20,7 +20,7 @@ inline std::vector<std::string> BodySizedVolumes() {
 
 /// Volumes a third of the way from the body-sized ones to the original's: loose enough to cover
 /// what the segmentation and the silhouettes miss, tight enough for GrabCut to trim (chosen on
-/// the tuning sequences of docs/evaluation.md).
+/// the tuning sequences of docs/evaluation/people-masks.md).
 inline std::vector<std::string> MiddleVolumes() {
   return {"bounding_volumes.forearm_radius_m=0.113",    "bounding_volumes.forearm_stretch=1.928",
           "bounding_volumes.upper_arm_radius_m=0.120",  "bounding_volumes.upper_arm_stretch=1.232",

@@ -25,7 +25,7 @@ struct MoveNetOptions {
   double min_person_score = 0.15;
   /// The image fills this share of the network input's width and height, centred, the rest
   /// black (1: all of it): below 1 close people look smaller, as the network saw them in
-  /// training, and far ones smaller still (docs/evaluation.md, "Person proposals").
+  /// training, and far ones smaller still (docs/evaluation/skeletons.md, "Person proposals").
   double input_fill = 1.0;
 
   template <typename V>

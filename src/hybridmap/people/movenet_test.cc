@@ -269,7 +269,9 @@ TEST(MoveNetTest, BlazePoseWithoutTheFloor) {
   // The least-squares translation alone: BlazePose's too-small bodies land too near.
   const Scores s = RunOnFrames("movenet_blazepose", /*floor_known=*/false);
   EXPECT_EQ(s.placed, s.blazepose);  // without the floor only BlazePose places people
-  EXPECT_LE(Percentile(s.errors_world, 0.5), 0.6);
+  // Measured 0.49 m on these 10 fixed frames (21 people placed): only the models' arithmetic on
+  // another CPU moves it, by far less than the 0.04 m left here.
+  EXPECT_LE(Percentile(s.errors_world, 0.5), 0.53);
 }
 
 TEST(MoveNetTest, PlacementWithTheDepthImage) {

@@ -77,7 +77,7 @@ struct BoundingVolumeOptions {
 ///   model "selfie": MediaPipe selfie segmentation (selfie-segmentation.onnx) on the square
 ///     around the box's part in the image (see `crop`);
 ///   model "blazepose+selfie": both, the larger probability of the two.
-/// Defaults chosen on two tuning sequences (docs/evaluation.md, "People masks").
+/// Defaults chosen on two tuning sequences (docs/evaluation/people-masks.md, "People masks").
 struct SegmentationMaskerOptions {
   std::string model = "blazepose";
   /// Model folder; empty = DefaultModelDir() ($HYBRIDMAP_MODEL_DIR or the configured cache).

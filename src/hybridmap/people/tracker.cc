@@ -76,7 +76,7 @@ const SignatureIndex& IndexFor(KeypointSetId id) {
 constexpr double kMinBoneM = 0.05, kMaxBoneM = 1.2;
 // What a pair is worth against leaving its skeleton and track unmatched, in gates (measured:
 // 2 and 3 gave the same identity figures on the detected sims, 3 fewer switches with noisy
-// ground truth; docs/evaluation.md).
+// ground truth; docs/evaluation/skeletons.md).
 constexpr double kPairWorth = 3.0;
 
 }  // namespace
