@@ -113,6 +113,20 @@ TEST(RunAppTest, EvalReconstructionPrintsJson) {
   EXPECT_DOUBLE_EQ(j["accuracy_m"].get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(j["completeness_m"].get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(j["f_score"].get<double>(), 1.0);
+  // Against what the sequence's frames saw: the mesh of 6 of its frames is mostly seen by them.
+  const Result seen = RunHybridmap("eval-reconstruction --reference " + ply + " --estimate " +
+                                   ply + " --observed-by " + std::string(HYBRIDMAP_SOURCE_DIR) +
+                                   "/data/hololens-000-subset");
+  ASSERT_EQ(seen.exit_code, 0) << seen.output;
+  const nlohmann::json k = nlohmann::json::parse(seen.output.substr(seen.output.find('{')));
+  EXPECT_GT(k["reference_points"].get<double>(), 0.5 * k["reference_points_total"].get<double>())
+      << "the mesh is of the frames that saw it";
+  EXPECT_LE(k["reference_points"].get<double>(), k["reference_points_total"].get<double>());
+  EXPECT_DOUBLE_EQ(k["completeness_m"].get<double>(), 0.0);
+  const Result none = RunHybridmap("eval-reconstruction --reference " + ply + " --estimate " + ply +
+                                   " --observed-by /nonexistent/sequence");
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.output.find("/nonexistent/sequence"), std::string::npos) << none.output;
   fs::remove_all(out);
 }
 

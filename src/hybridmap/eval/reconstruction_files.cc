@@ -27,22 +27,28 @@ StatusOr<std::string> EvaluateReconstructionFiles(const ReconstructionFilesOptio
                       LoadPoints(options.reference_path, options.sample_spacing_m));
   HM_ASSIGN_OR_RETURN(PointCloud estimate,
                       LoadPoints(options.estimate_path, options.sample_spacing_m));
-  const size_t reference_points = reference.size();
-  if (!options.observed_by.empty()) {
-    HM_ASSIGN_OR_RETURN(std::unique_ptr<FrameSource> source, OpenSequence(options.observed_by));
-    HM_ASSIGN_OR_RETURN(reference, ObservedPoints(reference, *source, options.observed));
-    if (reference.empty()) {
-      return FailedPreconditionError("no point of '" + options.reference_path +
-                                     "' was seen by the frames of '" + options.observed_by + "'");
-    }
-  }
   HM_ASSIGN_OR_RETURN(ReconstructionEval eval,
                       EvaluateReconstruction(reference, estimate, options.eval));
   if (options.observed_by.empty()) return ToJson(eval);
+  // Completeness and recall against the part the sequence saw; accuracy and precision against
+  // the whole reference (an estimate on the true surface is right wherever that is).
+  HM_ASSIGN_OR_RETURN(std::unique_ptr<FrameSource> source, OpenSequence(options.observed_by));
+  HM_ASSIGN_OR_RETURN(const PointCloud observed,
+                      ObservedPoints(reference, *source, options.observed));
+  if (observed.empty()) {
+    return FailedPreconditionError("no point of '" + options.reference_path +
+                                   "' was seen by the frames of '" + options.observed_by + "'");
+  }
+  HM_ASSIGN_OR_RETURN(const ReconstructionEval seen,
+                      EvaluateReconstruction(observed, estimate, options.eval));
+  eval.completeness = seen.completeness;
+  eval.recall = seen.recall;
+  const double sum = eval.precision + eval.recall;
+  eval.f_score = sum > 0 ? 2.0 * eval.precision * eval.recall / sum : 0.0;
+  eval.reference_points = seen.reference_points;
   nlohmann::json j = nlohmann::json::parse(ToJson(eval));
   j["observed_by"] = options.observed_by;
-  j["reference_points"] = reference_points;
-  j["reference_points_observed"] = reference.size();
+  j["reference_points_total"] = reference.size();
   return j.dump(2);
 }
 

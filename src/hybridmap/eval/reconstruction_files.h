@@ -15,16 +15,17 @@ struct ReconstructionFilesOptions {
   /// > 0: meshes are sampled on their triangles at this spacing (m); 0: their vertices are used.
   /// Files without faces are always used as point clouds.
   double sample_spacing_m = 0.0;
-  /// A sequence folder (empty: none): the reference is cropped to the part its frames' depth saw
-  /// (ObservedPoints), as the paper scores a map against the surface the camera observed.
+  /// A sequence folder (empty: none): completeness and recall are scored against the part of the
+  /// reference its frames' depth saw (ObservedPoints), as the paper scores a map against the
+  /// surface the camera observed; accuracy and precision still against the whole reference.
   std::string observed_by;
   ObservedPointsOptions observed;
   ReconstructionEvalOptions eval;
 };
 
 /// Reads both files, evaluates, and returns the figures as JSON (keys accuracy_m,
-/// completeness_m, f_score, ... of ToJson; with observed_by also "reference_points",
-/// "reference_points_observed" and "observed_by").
+/// completeness_m, f_score, ... of ToJson; with observed_by, "reference_points" counts the
+/// observed part, "reference_points_total" the whole, and "observed_by" names the sequence).
 StatusOr<std::string> EvaluateReconstructionFiles(const ReconstructionFilesOptions& options);
 
 }  // namespace hybridmap
