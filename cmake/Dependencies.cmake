@@ -13,6 +13,13 @@ find_package(ZLIB REQUIRED)
 
 if(HYBRIDMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)
+  # Only to cross-check the project's own glTF writer and zip reader (io/library_crosscheck_test).
+  # (libzip through pkg-config: Debian's CMake config of it needs the zip tools installed too.)
+  find_package(TinyGLTF QUIET)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(LIBZIP QUIET IMPORTED_TARGET libzip)
+  endif()
   include(GoogleTest)
 endif()
 if(HYBRIDMAP_BUILD_BENCHMARKS)

@@ -114,8 +114,8 @@ TEST(RunAppTest, EvalReconstructionPrintsJson) {
   EXPECT_DOUBLE_EQ(j["completeness_m"].get<double>(), 0.0);
   EXPECT_DOUBLE_EQ(j["f_score"].get<double>(), 1.0);
   // Against what the sequence's frames saw: the mesh of 6 of its frames is mostly seen by them.
-  const Result seen = RunHybridmap("eval-reconstruction --reference " + ply + " --estimate " +
-                                   ply + " --observed-by " + std::string(HYBRIDMAP_SOURCE_DIR) +
+  const Result seen = RunHybridmap("eval-reconstruction --reference " + ply + " --estimate " + ply +
+                                   " --observed-by " + std::string(HYBRIDMAP_SOURCE_DIR) +
                                    "/data/hololens-000-subset");
   ASSERT_EQ(seen.exit_code, 0) << seen.output;
   const nlohmann::json k = nlohmann::json::parse(seen.output.substr(seen.output.find('{')));

@@ -25,11 +25,7 @@ std::optional<Eigen::Vector3d> FloorAxis(const std::string& name) {
 }
 
 Status DepthEstimatorOptions::Validate() const {
-  if (type != "plane_sweep" && type != "sgbm" && type != "sensor") {
-    return InvalidArgumentError("mvs.type = '" + type +
-                                "' is not a depth backend (plane_sweep, "
-                                "sgbm, sensor)");
-  }
+  HM_RETURN_IF_ERROR(config::CheckDeclared(*this, "mvs."));
   if (width_px < 16 || width_px > 4096 || height_px < 0 || height_px > 4096 ||
       (height_px > 0 && height_px < 16)) {
     return InvalidArgumentError(
@@ -52,13 +48,6 @@ Status DepthEstimatorOptions::Validate() const {
   if (floor_planes != 0 && (floor_planes < 3 || floor_planes > 1024)) {
     return InvalidArgumentError(
         fmt::format("mvs.floor_planes = {} must be 0 (off) or in [3, 1024]", floor_planes));
-  }
-  if (floor_up != "auto" && !FloorAxis(floor_up).has_value()) {
-    return InvalidArgumentError("mvs.floor_up = '" + floor_up +
-                                "' must be one of x, y, z, -x, -y, -z, auto");
-  }
-  if (floor_height != "given" && floor_height != "auto") {
-    return InvalidArgumentError("mvs.floor_height = '" + floor_height + "' must be given or auto");
   }
   if (!(floor_max_height_m > floor_min_height_m)) {
     return InvalidArgumentError(

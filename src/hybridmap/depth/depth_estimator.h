@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/core/frame.h"
 #include "hybridmap/core/status.h"
 #include "hybridmap/core/thread_pool.h"
@@ -96,7 +97,8 @@ struct DepthEstimatorOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("type", type, "backend: plane_sweep, sgbm or sensor");
+    v("type", type, "backend: plane_sweep, sgbm or sensor",
+      config::OneOf{"plane_sweep, sgbm, sensor"});
     v("width_px", width_px, "working width (pixels)");
     v("height_px", height_px, "working height (pixels; 0 = keep the aspect ratio)");
     v("num_sources", num_sources, "source keyframes per frame (best scores)");
@@ -110,9 +112,11 @@ struct DepthEstimatorOptions {
     v("geometric_drop_unchecked", geometric_drop_unchecked,
       "drop pixels that no keyframe with depth sees");
     v("floor_planes", floor_planes, "floor-parallel planes of a second sweep (0 = off)");
-    v("floor_up", floor_up, "world axis pointing up: x, y, z, -x, -y, -z or auto (from the poses)");
+    v("floor_up", floor_up, "world axis pointing up: x, y, z, -x, -y, -z or auto (from the poses)",
+      config::OneOf{"x, y, z, -x, -y, -z, auto"});
     v("floor_height", floor_height,
-      "given (heights are world heights) or auto (relative to the floor the sweep finds)");
+      "given (heights are world heights) or auto (relative to the floor the sweep finds)",
+      config::OneOf{"given, auto"});
     v("floor_min_height_m", floor_min_height_m,
       "lowest floor-parallel plane (m along up; from the floor with floor_height = auto)");
     v("floor_max_height_m", floor_max_height_m,

@@ -9,3 +9,13 @@ hybridmap_test(io_test
   SOURCES image_io_test.cc json_io_test.cc sequence_test.cc ply_test.cc gltf_test.cc
           octree_io_test.cc body_model_test.cc
   DEPS hybridmap::io)
+
+# The glTF writer and the zip reader against TinyGLTF and libzip (test-only dependencies).
+if(TARGET TinyGLTF::TinyGLTF AND TARGET PkgConfig::LIBZIP)
+  hybridmap_test(library_crosscheck_test
+    SOURCES library_crosscheck_test.cc
+    DEPS hybridmap::io TinyGLTF::TinyGLTF PkgConfig::LIBZIP)
+  hybridmap_benchmark(gltf_benchmark
+    SOURCES gltf_benchmark.cc
+    DEPS hybridmap::io TinyGLTF::TinyGLTF)
+endif()

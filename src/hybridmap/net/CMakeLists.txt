@@ -45,3 +45,7 @@ if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
 else()
   message(STATUS "clang++ not found: the protocol fuzz targets are not built")
 endif()
+
+hybridmap_benchmark(wire_frame_benchmark
+  SOURCES wire_frame_benchmark.cc
+  DEPS hybridmap::net)

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/core/status.h"
 #include "hybridmap/people/body_silhouette_masker.h"
 #include "hybridmap/people/people_masker.h"
@@ -58,22 +59,27 @@ struct PeopleMaskerOptions {
   template <typename V>
   void VisitSelection(V& v) {
     v("type", type,
-      "people masker: bounding_volumes, segmentation, body_silhouettes, depth_volumes or union");
+      "people masker: bounding_volumes, segmentation, body_silhouettes, depth_volumes or union",
+      config::OneOf{"bounding_volumes, segmentation, body_silhouettes, depth_volumes, union"});
     v("union_of", union_of, "type union: the maskers ORed, comma-separated");
     v("union_fallback_share", union_fallback_share,
-      "type union: 0 = OR all; else the first, the others' pieces where it covers less (0-1)");
+      "type union: 0 = OR all; else the first, the others' pieces where it covers less (0-1)",
+      config::Range{0.0, 1.0});
     v("union_fallback_pieces", union_fallback_pieces,
-      "type union: fallback pieces: parts (each volume) or people");
-    v("refine", refine, "mask refinement by colour: none or grabcut");
-    v("refine_band_px", refine_band_px, "grabcut: band around the mask it may grow into (px)");
-    v("refine_iterations", refine_iterations, "grabcut: iterations");
+      "type union: fallback pieces: parts (each volume) or people", config::OneOf{"parts, people"});
+    v("refine", refine, "mask refinement by colour: none or grabcut",
+      config::OneOf{"none, grabcut"});
+    v("refine_band_px", refine_band_px, "grabcut: band around the mask it may grow into (px)",
+      config::Range{1, 100});
+    v("refine_iterations", refine_iterations, "grabcut: iterations", config::Range{1, 20});
     v("refine_max_pixels", refine_max_pixels,
       "grabcut: larger pieces are cut at a smaller scale (pixels; 0 = full size)");
     v("refine_keep_px", refine_keep_px,
-      "grabcut: the mask deeper than this inside its edge is kept (pixels; 0 = none)");
+      "grabcut: the mask deeper than this inside its edge is kept (pixels; 0 = none)",
+      config::Range{0, 100});
     v("refine_keep", refine_keep,
       "grabcut: a masker whose mask joins as sure foreground (e.g. depth_volumes; empty = none)");
-    v("dilation_px", dilation_px, "square dilation of the mask (pixels)");
+    v("dilation_px", dilation_px, "square dilation of the mask (pixels)", config::Range{0, 100});
     v("segmentation", segmentation, "type segmentation: the learned person segmentation");
     v("body_silhouettes", body_silhouettes, "type body_silhouettes: the fitted bodies");
     v("depth_volumes", depth_volumes, "type depth_volumes: the depth inside the volumes");

@@ -29,9 +29,6 @@ Status BoundingVolumeOptions::Validate() const {
   }
   if (slices < 4 || slices > 64)
     return InvalidArgumentError(fmt::format("slices = {} must be in 4..64", slices));
-  if (dilation_px < 0 || dilation_px > 100) {
-    return InvalidArgumentError(fmt::format("dilation_px = {} must be in 0..100", dilation_px));
-  }
   return Status::Ok();
 }
 
@@ -57,16 +54,7 @@ Status DepthVolumeOptions::Validate() const {
 }
 
 Status SegmentationMaskerOptions::Validate() const {
-  if (model != "blazepose" && model != "selfie" && model != "blazepose+selfie") {
-    return InvalidArgumentError("segmentation.model = '" + model +
-                                "' is not one of blazepose, selfie, blazepose+selfie");
-  }
-  if (crop != "auto" && crop != "body" && crop != "visible") {
-    return InvalidArgumentError("segmentation.crop = '" + crop +
-                                "' is not one of auto, body, visible");
-  }
-  if (threads < 1 || threads > 16)
-    return InvalidArgumentError(fmt::format("segmentation.threads = {} must be in 1..16", threads));
+  HM_RETURN_IF_ERROR(config::CheckDeclared(*this, "segmentation."));
   if (!(threshold > 0 && threshold < 1)) {
     return InvalidArgumentError(
         fmt::format("segmentation.threshold = {} must be in (0, 1)", threshold));
@@ -118,36 +106,14 @@ bool KnownSingleType(const std::string& type) {
 }  // namespace
 
 Status PeopleMaskerOptions::Validate() const {
+  HM_RETURN_IF_ERROR(config::CheckDeclared(*this, "masker."));
   if (dilation_px < 0 || dilation_px > 100) {
     return InvalidArgumentError(
         fmt::format("masker.dilation_px = {} must be in 0..100", dilation_px));
   }
-  if (refine != "none" && refine != "grabcut") {
-    return InvalidArgumentError("masker.refine = '" + refine + "' must be none or grabcut");
-  }
-  if (refine_band_px < 1 || refine_band_px > 100) {
-    return InvalidArgumentError(
-        fmt::format("masker.refine_band_px = {} must be in 1..100", refine_band_px));
-  }
   if (refine_max_pixels != 0 && refine_max_pixels < 1000) {
     return InvalidArgumentError(fmt::format(
         "masker.refine_max_pixels = {} must be 0 (no limit) or at least 1000", refine_max_pixels));
-  }
-  if (refine_keep_px < 0 || refine_keep_px > 100) {
-    return InvalidArgumentError(
-        fmt::format("masker.refine_keep_px = {} must be in 0..100", refine_keep_px));
-  }
-  if (refine_iterations < 1 || refine_iterations > 20) {
-    return InvalidArgumentError(
-        fmt::format("masker.refine_iterations = {} must be in 1..20", refine_iterations));
-  }
-  if (!(union_fallback_share >= 0 && union_fallback_share <= 1)) {
-    return InvalidArgumentError(
-        fmt::format("masker.union_fallback_share = {} must be in [0, 1]", union_fallback_share));
-  }
-  if (union_fallback_pieces != "parts" && union_fallback_pieces != "people") {
-    return InvalidArgumentError("masker.union_fallback_pieces = '" + union_fallback_pieces +
-                                "' is not one of parts, people");
   }
   if (!refine_keep.empty() && (refine_keep == "union" || !KnownSingleType(refine_keep))) {
     return InvalidArgumentError(

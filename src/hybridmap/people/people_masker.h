@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/core/frame.h"
 #include "hybridmap/core/status.h"
 #include "hybridmap/people/skeleton.h"
@@ -109,16 +110,18 @@ struct SegmentationMaskerOptions {
 
   template <typename V>
   void Visit(V& v) {
-    v("model", model, "blazepose (BlazePose GHUM), selfie (MediaPipe selfie) or blazepose+selfie");
+    v("model", model, "blazepose (BlazePose GHUM), selfie (MediaPipe selfie) or blazepose+selfie",
+      config::OneOf{"blazepose, selfie, blazepose+selfie"});
     v("model_dir", model_dir, "model folder (empty = $HYBRIDMAP_MODEL_DIR or the set-up cache)");
-    v("threads", threads, "ONNX Runtime intra-op threads (1-16)");
+    v("threads", threads, "ONNX Runtime intra-op threads (1-16)", config::Range{1, 16});
     v("threshold", threshold, "person probability threshold (0-1)");
     v("box_margin", box_margin, "person box growth per side, share of its larger side (0-1)");
     v("min_keypoint_score", min_keypoint_score, "score of a seen keypoint (0-1)");
     v("min_seen_keypoints", min_seen_keypoints, "seen keypoints a person needs (1-33)");
     v("box_from_all_keypoints", box_from_all_keypoints,
       "the box holds every keypoint, not only seen ones");
-    v("crop", crop, "network square: auto, body (the whole person) or visible (its part in view)");
+    v("crop", crop, "network square: auto, body (the whole person) or visible (its part in view)",
+      config::OneOf{"auto, body, visible"});
     v("full_frame", full_frame, "also segment the whole frame (people without a skeleton)");
     v("max_people", max_people, "people segmented per frame (1-32)");
   }

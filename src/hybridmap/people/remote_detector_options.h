@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "hybridmap/core/config.h"
 #include "hybridmap/core/status.h"
 
 namespace hybridmap::people {
@@ -30,15 +31,18 @@ struct RemoteDetectorOptions {
   template <typename V>
   void Visit(V& v) {
     v("host", host, "address of the detector service");
-    v("port", port, "its port");
+    v("port", port, "its port", config::Range{1, 65535});
     v("timeout_ms", timeout_ms, "connection and answer timeout (ms)");
     v("access_token", access_token, "token the service expects (empty: none)");
     v("keypoint_set", keypoint_set, "keypoint set of the world skeletons it returns");
     v("send_depth", send_depth, "send the frame's depth image when there is one");
-    v("image_encoding", image_encoding, "colour image sent as jpeg or raw (exact, larger)");
-    v("jpeg_quality", jpeg_quality, "JPEG quality of the colour image sent (1-100)");
+    v("image_encoding", image_encoding, "colour image sent as jpeg or raw (exact, larger)",
+      config::OneOf{"jpeg, raw"});
+    v("jpeg_quality", jpeg_quality, "JPEG quality of the colour image sent (1-100)",
+      config::Range{1, 100});
     v("place_2d_people", place_2d_people, "place people returned without world keypoints");
-    v("min_keypoint_score", min_keypoint_score, "keypoints below do not place a 2D person");
+    v("min_keypoint_score", min_keypoint_score, "keypoints below do not place a 2D person",
+      config::Range{0.0, 1.0});
     v("retry_after_ms", retry_after_ms, "after a failed connection, wait this long (ms)");
   }
   Status Validate() const;
