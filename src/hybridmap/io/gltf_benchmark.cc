@@ -70,17 +70,16 @@ std::string TinyGltfGlb(const TriangleMesh& mesh) {
     for (int c = 0; c < 3; ++c) indices.push_back(static_cast<std::uint32_t>(t[c]));
   tinygltf::Primitive p;
   const size_t n = mesh.vertices.size();
-  p.attributes["POSITION"] =
-      AddAccessor(&m, AddView(&m, positions, TINYGLTF_TARGET_ARRAY_BUFFER),
-                  TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
+  p.attributes["POSITION"] = AddAccessor(&m, AddView(&m, positions, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                         TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
   p.attributes["NORMAL"] = AddAccessor(&m, AddView(&m, normals, TINYGLTF_TARGET_ARRAY_BUFFER),
                                        TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, n);
   p.attributes["COLOR_0"] =
       AddAccessor(&m, AddView(&m, colors, TINYGLTF_TARGET_ARRAY_BUFFER),
                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, n, true);
-  p.indices = AddAccessor(&m, AddView(&m, indices, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-                          TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
-                          indices.size());
+  p.indices =
+      AddAccessor(&m, AddView(&m, indices, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                  TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size());
   p.mode = TINYGLTF_MODE_TRIANGLES;
   tinygltf::Mesh gm;
   gm.primitives.push_back(p);
