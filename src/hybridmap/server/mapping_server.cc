@@ -188,6 +188,7 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
   setup.pipeline = config_;
   setup.pipeline.people.floor_known = config_.people.floor_known || gravity_aligned;
   setup.parts = parts_;
+  setup.live_subscribers = &skeleton_subscribers_;
   setup.queue_capacity = static_cast<size_t>(config_.queue_capacity);
   setup.strategy = strategy_;
   setup.seed = static_cast<std::uint64_t>(config_.seed);

@@ -168,6 +168,7 @@ class MappingServer {
   std::map<std::string, std::shared_ptr<MapSink>> sinks_;       // guarded by mutex_
   std::uint64_t next_session_id_ = 1;                           // guarded by mutex_
   std::atomic<std::uint64_t> closed_for_errors_{0};
+  std::atomic<int> skeleton_subscribers_{0};  // connections subscribed to the skeletons
   std::once_flag shutdown_once_;
 };
 

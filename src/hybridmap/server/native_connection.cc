@@ -114,6 +114,10 @@ bool MappingServer::OnSubscribe(NativeState& st, const native::Message& m) {
     HM_LOG_WARN("{} subscribed to skeletons, but people.detector is none",
                 st.connection->tcp->peer());
   }
+  // The live workers fit bodies only while someone listens to the skeletons.
+  const bool before = (st.channels & native::kChannelSkeletons) != 0;
+  const bool now = (*channels & native::kChannelSkeletons) != 0;
+  if (now != before) skeleton_subscribers_ += now ? 1 : -1;
   st.channels = *channels;
   st.next_stats = Clock::now();
   return true;
@@ -206,6 +210,7 @@ void MappingServer::ServeNative(Connection* c) {
       st.next_stats = Clock::now() + stats_period;
     }
   }
+  if (st.channels & native::kChannelSkeletons) skeleton_subscribers_--;
   // A client that vanished without end of stream: fuse and save what it sent.
   if (st.session != nullptr) CloseSession(st.session);
 }

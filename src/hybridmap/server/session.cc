@@ -167,7 +167,8 @@ void Session::SkeletonLoop() {
         people::TrackPeople(*found, frame->timestamp_s, frame->world_from_camera.translation(), 0.0,
                             &live_tracker_, nullptr);
     std::vector<std::optional<people::BodyPose>> bodies;
-    if (setup_.parts.fitter != nullptr) {
+    const bool listened = setup_.live_subscribers == nullptr || *setup_.live_subscribers > 0;
+    if (setup_.parts.fitter != nullptr && listened) {
       const std::optional<Eigen::Vector3d> up =
           setup_.pipeline.people.floor_known
               ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ())

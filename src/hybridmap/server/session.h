@@ -101,6 +101,9 @@ struct SessionSetup {
   std::uint64_t seed = 12345;
   /// skeletons.jsonl's path (empty: none).
   std::filesystem::path skeletons_path;
+  /// How many connections listen to the Skeletons channel (null: always someone): the live
+  /// worker fits bodies only while one does (its skeletons are for them alone).
+  const std::atomic<int>* live_subscribers = nullptr;
 };
 
 class Session {
