@@ -429,9 +429,9 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
   // The viewer got skeleton messages while the client streamed.
   native::MessageFramer framer{net::ProtocolLimits()};
   std::vector<std::uint8_t> buf(1 << 16);
-  int skeleton_messages = 0;
+  int skeleton_messages = 0, bodies_published = 0;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (skeleton_messages == 0 && std::chrono::steady_clock::now() < until) {
+  while (bodies_published == 0 && std::chrono::steady_clock::now() < until) {
     auto n = (*viewer)->ReadSome(buf, milliseconds(2000));
     if (!n.ok()) break;
     framer.Feed(std::span(buf).first(*n));
@@ -439,10 +439,17 @@ TEST(MappingServerTest, LiveSkeletonsAreDetectedTrackedAndPublished) {
       auto m = framer.Next();
       ASSERT_TRUE(m.ok());
       if (!m->has_value()) break;
-      if ((*m)->type == native::MessageType::kSkeletons) ++skeleton_messages;
+      if ((*m)->type != native::MessageType::kSkeletons) continue;
+      ++skeleton_messages;
+      // A client listens: the live worker fits the bodies of the people it publishes.
+      auto text = native::DecodeText((*m)->payload, 1u << 26);
+      ASSERT_TRUE(text.ok());
+      const nlohmann::json j = nlohmann::json::parse(*text);
+      for (const auto& p : j["people"]) bodies_published += p.contains("body");
     }
   }
   EXPECT_GT(skeleton_messages, 0);
+  EXPECT_GT(bodies_published, 0);
   const SessionStats s = (*server)->Sessions().at(0);
   (*server)->Shutdown();
   EXPECT_GT(s.skeleton_frames, 5u);
