@@ -4,7 +4,7 @@ hybridmap_module(net
   DEPS hybridmap::people hybridmap::io hybridmap::core)
 
 hybridmap_test(net_test
-  SOURCES legacy_protocol_test.cc native_protocol_test.cc detector_protocol_test.cc
+  SOURCES legacy_protocol_test.cc native_protocol_test.cc detector_protocol_test.cc wire_frame_test.cc
   DEPS hybridmap::net)
 
 # Fuzz targets for every decoder, built with Debian's clang and libFuzzer (libclang-rt-14-dev)

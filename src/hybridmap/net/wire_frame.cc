@@ -17,6 +17,19 @@ Status CheckSize(const char* what, int w, int h, const PinholeCamera& camera) {
   return Status::Ok();
 }
 
+// The encoded image's header must give the calibration's size: nothing larger is decoded.
+Status CheckHeader(const char* what, std::span<const std::uint8_t> bytes,
+                   const PinholeCamera& camera) {
+  StatusOr<std::pair<int, int>> size = EncodedImageSize(bytes);
+  if (!size.ok()) return size.status().WithContext(std::string(what) + " image");
+  if (size->first != camera.width || size->second != camera.height) {
+    return InvalidArgumentError(fmt::format(
+        "{} image header says {}x{} but the session's calibration says {}x{} (not decoded)", what,
+        size->first, size->second, camera.width, camera.height));
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 StatusOr<Frame> DecodeWireFrame(const WireFrame& wire, const SessionCalibration& calibration) {
@@ -29,6 +42,8 @@ StatusOr<Frame> DecodeWireFrame(const WireFrame& wire, const SessionCalibration&
   switch (wire.color_encoding) {
     case ImageEncoding::kJpeg:
     case ImageEncoding::kPng: {
+      // The size from the header, before any pixel is decoded (no decompression bombs).
+      HM_RETURN_IF_ERROR(CheckHeader("colour", wire.color_bytes, cc));
       HM_ASSIGN_OR_RETURN(frame.color, DecodeJpeg(wire.color_bytes));
       break;
     }
@@ -59,6 +74,7 @@ StatusOr<Frame> DecodeWireFrame(const WireFrame& wire, const SessionCalibration&
   DepthImage depth;
   switch (wire.depth_encoding) {
     case ImageEncoding::kPng: {
+      HM_RETURN_IF_ERROR(CheckHeader("depth", wire.depth_bytes, dc));
       HM_ASSIGN_OR_RETURN(depth, DecodePng16(wire.depth_bytes));
       break;
     }
