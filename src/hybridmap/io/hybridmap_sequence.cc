@@ -90,6 +90,15 @@ bool ParseColorFileName(const std::string& name, long long* number) {
 
 StatusOr<Rigid3d> ReadPoseFile(const fs::path& path) {
   HM_ASSIGN_OR_RETURN(Eigen::Matrix4d m, io_internal::ReadMatrix4File(path));
+  // A world_from_camera matrix in column-vector form ends in 0 0 0 1; anything else (say the
+  // transpose, a row-vector matrix with its translation in the last row) is refused, not fixed.
+  const Eigen::RowVector4d last = m.row(3);
+  if ((last - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff() > 1e-6) {
+    return InvalidArgumentError(fmt::format(
+        "pose file '{}' line 4 is '{} {} {} {}', not '0 0 0 1': poses are 4x4 world_from_camera "
+        "matrices for column vectors (a row-vector matrix is their transpose)",
+        path.string(), last[0], last[1], last[2], last[3]));
+  }
   m.row(3) << 0, 0, 0, 1;
   if (!io_internal::AllFinite(m)) {
     return InvalidArgumentError("pose file '" + path.string() + "' contains inf or nan");

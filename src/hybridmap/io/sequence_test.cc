@@ -238,11 +238,11 @@ TEST(HybridmapSequence, PeopleMasksAreReadWhenPresent) {
   EXPECT_NE(bad.status().message().find("frame-000000.mask.png"), std::string::npos);
 }
 
-TEST(HybridmapSequence, PoseLineEndingsAndForcedLastRow) {
+TEST(HybridmapSequence, PoseLineEndingsAndTheLastRow) {
   for (const char* eol : {"\r", "\n", "\r\n"}) {
     TempDir dir;
     MakeHandMadeHybridmap(dir.path(), 2, eol);
-    // A last row that is not exactly 0 0 0 1 is forced to it.
+    // A last row within 1e-6 of 0 0 0 1 is made exactly that.
     Eigen::Matrix4d m = TestPose(1).Matrix();
     m.row(3) << 1e-9, 0, 0, 0.9999999;
     WriteFile(dir / "frame-000001.pose.txt", MatrixRows(m, eol));
@@ -257,6 +257,15 @@ TEST(HybridmapSequence, PoseLineEndingsAndForcedLastRow) {
       EXPECT_EQ(f->depth_camera, f->color_camera);  // no "depth" section: the colour camera
     }
   }
+  // A row-vector matrix (the transpose, its translation in the last row) is an error naming the
+  // file and the line, not silently "fixed" by dropping the translation.
+  TempDir dir;
+  MakeHandMadeHybridmap(dir.path(), 2, "\n");
+  WriteFile(dir / "frame-000001.pose.txt", MatrixRows(TestPose(1).Matrix().transpose(), "\n"));
+  const StatusOr<std::unique_ptr<FrameSource>> transposed = OpenSequence(dir.path());
+  ASSERT_FALSE(transposed.ok());
+  HM_EXPECT_ERROR_CONTAINS(transposed.status(), "frame-000001.pose.txt");
+  HM_EXPECT_ERROR_CONTAINS(transposed.status(), "line 4");
 }
 
 TEST(HybridmapSequence, AllZeroDepthMeansNoDepth) {
