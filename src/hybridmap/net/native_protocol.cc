@@ -22,8 +22,8 @@ StatusOr<Header> DecodeHeader(std::span<const std::uint8_t> bytes, const Protoco
     return InvalidArgumentError(
         fmt::format("bad magic 0x{:08x} (expected \"HMAP\"): not a hybridmap client", magic));
   }
-  if (version != kVersion) {
-    return InvalidArgumentError(fmt::format(
+  if (version != kVersion) {  // Unimplemented: answered with ErrorCode::kUnsupportedVersion
+    return UnimplementedError(fmt::format(
         "protocol version {} is not supported (this server speaks {})", version, kVersion));
   }
   if (!IsKnownType(type)) return InvalidArgumentError(fmt::format("unknown message type {}", type));

@@ -128,8 +128,8 @@ StatusOr<EndAck> DecodeEndAck(std::span<const std::uint8_t> payload);
 enum class ErrorCode : std::uint16_t {
   kMalformed = 1,
   kUnauthorised = 2,
-  kUnsupportedVersion = 3,
-  kProtocolViolation = 4,  // a valid message at the wrong time
+  kUnsupportedVersion = 3,  // the header's version is not kVersion (DecodeHeader: Unimplemented)
+  kProtocolViolation = 4,   // a valid message at the wrong time
   kServerShuttingDown = 5,
   kInternal = 6,
 };

@@ -33,6 +33,9 @@ TEST(NativeProtocolTest, HeaderLayoutAndValidation) {
   EXPECT_NE(
       native::DecodeHeader(std::span(bad).first(12), limits).status().message().find("version"),
       std::string::npos);
+  // Told apart from malformed bytes: the server answers it with ErrorCode::kUnsupportedVersion.
+  EXPECT_EQ(native::DecodeHeader(std::span(bad).first(12), limits).status().code(),
+            StatusCode::kUnimplemented);
   bad = m;
   bad[6] = 99;
   EXPECT_NE(native::DecodeHeader(std::span(bad).first(12), limits).status().message().find("type"),

@@ -145,16 +145,19 @@ std::vector<std::uint8_t> SendRaw(int port, const std::vector<std::uint8_t>& byt
   return reply;
 }
 
-std::string ErrorReason(const std::vector<std::uint8_t>& reply) {
+// The Error message in `reply` (code 0 and an empty reason when there is none).
+native::ErrorMessage ErrorIn(const std::vector<std::uint8_t>& reply) {
   native::MessageFramer framer{net::ProtocolLimits()};
   framer.Feed(reply);
   for (;;) {
     auto m = framer.Next();
-    if (!m.ok() || !m->has_value()) return "";
+    if (!m.ok() || !m->has_value()) return {static_cast<native::ErrorCode>(0), ""};
     if ((*m)->type == native::MessageType::kError)
-      return native::DecodeError((*m)->payload, net::ProtocolLimits())->reason;
+      return *native::DecodeError((*m)->payload, net::ProtocolLimits());
   }
 }
+
+std::string ErrorReason(const std::vector<std::uint8_t>& reply) { return ErrorIn(reply).reason; }
 
 native::Hello TestHello(const FrameSource& source, const std::string& token) {
   native::Hello hello;
@@ -187,6 +190,12 @@ TEST(MappingServerTest, MisbehavingClientsAreClosedAndOthersCarryOn) {
   // Garbage instead of a header.
   EXPECT_NE(ErrorReason(SendRaw(port, std::vector<std::uint8_t>(64, 'x'))).find("magic"),
             std::string::npos);
+  // Another protocol version: Error code 3, as docs/protocol.md says.
+  auto other_version = native::EncodeMessage(native::MessageType::kHello, {});
+  other_version[4] = 9;
+  const native::ErrorMessage version_error = ErrorIn(SendRaw(port, other_version));
+  EXPECT_EQ(version_error.code, native::ErrorCode::kUnsupportedVersion) << version_error.reason;
+  EXPECT_NE(version_error.reason.find("version 9"), std::string::npos) << version_error.reason;
   // An oversized announced length.
   auto oversized = native::EncodeMessage(native::MessageType::kHello, {});
   const std::uint32_t huge = 1u << 30;

@@ -194,7 +194,11 @@ void MappingServer::ServeNative(Connection* c) {
     while (open) {
       StatusOr<std::optional<native::Message>> next = framer.Next();
       if (!next.ok()) {
-        open = Refuse(st, native::ErrorCode::kMalformed, next.status());
+        open = Refuse(st,
+                      next.status().code() == StatusCode::kUnimplemented
+                          ? native::ErrorCode::kUnsupportedVersion
+                          : native::ErrorCode::kMalformed,
+                      next.status());
         break;
       }
       if (!next->has_value()) break;
