@@ -89,11 +89,9 @@ int main(int argc, char** argv) {
     config.output_dir = out.string();
     config.pool_full_strategy = strategy;
     if (skeletons) config.people.detector = "movenet";
-    hm::Status configured = preset.empty() ? hm::Status::Ok() : hm::ApplyPreset(preset, &config);
-    for (const std::string& o : overrides) {
-      if (configured.ok()) configured = hm::config::ApplyOverride(o, &config);
-    }
-    if (!configured.ok()) {
+    if (const hm::Status configured =
+            hm::LoadPresetFileAndOverrides(preset, "", overrides, &config);
+        !configured.ok()) {
       std::fprintf(stderr, "%s\n", configured.ToString().c_str());
       return 2;
     }

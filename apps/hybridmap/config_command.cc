@@ -19,8 +19,7 @@ template <typename T>
 Status PrintEffective(const std::string& preset, const std::string& file,
                       const std::vector<std::string>& overrides) {
   T config;
-  if (!preset.empty()) HM_RETURN_IF_ERROR(ApplyPreset(preset, &config));
-  HM_RETURN_IF_ERROR(config::LoadFileAndOverrides(file, overrides, &config));
+  HM_RETURN_IF_ERROR(LoadPresetFileAndOverrides(preset, file, overrides, &config));
   HM_RETURN_IF_ERROR(config.Validate());
   std::fputs(config::ToYamlString(config).c_str(), stdout);
   return Status::Ok();

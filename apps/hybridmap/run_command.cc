@@ -84,13 +84,8 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
               "Config keys (defaults; docs/config.md):\n" + config::Describe(RunConfig()));
   cmd->callback([args, exit_code] {
     RunConfig config;
-    if (!args->preset.empty()) {
-      if (Status s = ApplyPreset(args->preset, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
-    }
-    if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
+    if (Status s =
+            LoadPresetFileAndOverrides(args->preset, args->config_file, args->overrides, &config);
         !s.ok()) {
       *exit_code = Fail(s);
       return;

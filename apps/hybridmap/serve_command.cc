@@ -62,13 +62,8 @@ void AddServeCommand(CLI::App& app, int* exit_code) {
               config::Describe(ServeConfig()));
   cmd->callback([cmd, args, exit_code] {
     ServeConfig config;
-    if (!args->preset.empty()) {
-      if (Status s = ApplyPreset(args->preset, &config); !s.ok()) {
-        *exit_code = Fail(s);
-        return;
-      }
-    }
-    if (Status s = config::LoadFileAndOverrides(args->config_file, args->overrides, &config);
+    if (Status s =
+            LoadPresetFileAndOverrides(args->preset, args->config_file, args->overrides, &config);
         !s.ok()) {
       *exit_code = Fail(s);
       return;

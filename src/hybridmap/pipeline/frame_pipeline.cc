@@ -50,6 +50,31 @@ size_t PipelineStats::without_depth() const {
          not_fused[static_cast<size_t>(NotFused::kPostProcessed)];
 }
 
+std::vector<std::optional<people::BodyPose>> FitBodies(
+    const people::BodyFitter& fitter, const std::vector<people::Skeleton>& skeletons,
+    bool floor_known, int frame_index, PipelineStats* stats) {
+  // The world's up axis for the plausibility check: +z where the floor is known.
+  const std::optional<Eigen::Vector3d> up =
+      floor_known ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ()) : std::nullopt;
+  std::vector<std::optional<people::BodyPose>> bodies;
+  for (const people::Skeleton& s : skeletons) {
+    // An implausible skeleton (body_plausibility.h) gets no body, nor does one without the
+    // keypoints that orient a body; both are still published and tracked.
+    const people::PlausibilityResult plausible = fitter.CheckPlausibility(s, up);
+    if (!plausible.plausible()) {
+      HM_LOG_DEBUG("frame {}: track {} gets no body: {} ({})", frame_index, s.track_id,
+                   people::ImplausibilityName(plausible.reason), plausible.detail);
+      if (stats != nullptr) ++stats->bodies_rejected[static_cast<size_t>(plausible.reason)];
+      bodies.push_back(std::nullopt);
+      continue;
+    }
+    StatusOr<people::FittedBody> body = fitter.Fit(s);
+    bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
+    if (stats != nullptr) stats->bodies += body.ok();
+  }
+  return bodies;
+}
+
 StatusOr<PipelineParts> MakePipelineParts(const PipelineOptions& options,
                                           std::shared_ptr<const people::SkeletonDetector> detector,
                                           const std::string& free_space_map_override) {
@@ -154,7 +179,9 @@ StatusOr<bool> FramePipeline::Depth(Frame& frame, FrameOutcome* out) {
       out->not_fused = NotFused::kNoSensorDepth;
       return false;
     }
-    out->depth = frame.depth;  // the frame keeps its own for the masker's and metrics' use
+    // Detection has run: the depth moves out of the frame (no copy of it a frame).
+    out->depth = std::move(frame.depth);
+    frame.depth.reset();
     out->depth_camera = frame.depth_camera;
     return true;
   }
@@ -198,24 +225,7 @@ void FramePipeline::TrackAndFit(const Frame& frame, std::vector<people::Detected
     stats_.tracks = std::max(stats_.tracks, s.track_id + 1);
   if (parts_.fitter == nullptr) return;
   ScopedTimer b(timings_, "body_fitting");
-  // The world's up axis for the plausibility check: +z where the floor is known.
-  const std::optional<Eigen::Vector3d> up =
-      floor_known_ ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ()) : std::nullopt;
-  for (const people::Skeleton& s : out->skeletons) {
-    // An implausible skeleton (body_plausibility.h) gets no body, nor does one without the
-    // keypoints that orient a body; both are still published and tracked.
-    const people::PlausibilityResult plausible = parts_.fitter->CheckPlausibility(s, up);
-    if (!plausible.plausible()) {
-      HM_LOG_DEBUG("frame {}: track {} gets no body: {} ({})", frame.index, s.track_id,
-                   people::ImplausibilityName(plausible.reason), plausible.detail);
-      ++stats_.bodies_rejected[static_cast<size_t>(plausible.reason)];
-      out->bodies.push_back(std::nullopt);
-      continue;
-    }
-    StatusOr<people::FittedBody> body = parts_.fitter->Fit(s);
-    out->bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
-    stats_.bodies += body.ok();
-  }
+  out->bodies = FitBodies(*parts_.fitter, out->skeletons, floor_known_, frame.index, &stats_);
 }
 
 // Step 4: the people mask and the map's evidence.
@@ -273,13 +283,13 @@ StatusOr<FrameOutcome> FramePipeline::Process(Frame& frame,
       found.emplace(Detect(frame));
     });
   }
-  StatusOr<bool> has_depth = Depth(frame, &out);
-  if (parallel) WaitPeopleJob();
-  if (!has_depth.ok()) return has_depth.status();
-  if (detect && !parallel) {
+  if (detect && !parallel) {  // with the frame's own depth, before it moves out of the frame
     ScopedTimer t(timings_, "people_detection");
     found.emplace(Detect(frame));
   }
+  StatusOr<bool> has_depth = Depth(frame, &out);
+  if (parallel) WaitPeopleJob();
+  if (!has_depth.ok()) return has_depth.status();
   std::vector<people::Skeleton> to_mask;
   size_t spared_people = 0;
   if (parts_.detector != nullptr) {

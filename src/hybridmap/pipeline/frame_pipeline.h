@@ -95,6 +95,13 @@ struct FrameOutcome {
   std::vector<std::optional<people::BodyPose>> bodies;
 };
 
+/// Step 3's bodies: one per skeleton (parallel to `skeletons`), none for a skeleton that fails
+/// the plausibility check (the up axis +z when `floor_known`) or cannot be fitted. Counts into
+/// `stats` (may be null). Thread-safe (the fitter is).
+std::vector<std::optional<people::BodyPose>> FitBodies(
+    const people::BodyFitter& fitter, const std::vector<people::Skeleton>& skeletons,
+    bool floor_known, int frame_index, PipelineStats* stats = nullptr);
+
 /// The pipeline's parts that may be shared (each thread-safe), made by MakePipelineParts or
 /// given by the caller (a remote detector, a fake in tests).
 struct PipelineParts {
@@ -135,7 +142,8 @@ class FramePipeline {
   /// without a detector.
   StatusOr<std::vector<people::DetectedPerson>> Detect(const Frame& frame) const;
 
-  /// Every step on one frame (in time order). `detections`: Detect's result on this frame when
+  /// Every step on one frame (in time order); when its sensor depth is the depth used, it moves
+  /// from `frame` into the outcome. `detections`: Detect's result on this frame when
   /// it was already run (null: detected here). `also_mask`: people to mask as well (null:
   /// none; a second pass's people found later), not spared by the map's veto. Fails on an
   /// error that would fail again on the next frame (a broken masker, say); a frame that cannot

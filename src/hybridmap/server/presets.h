@@ -42,4 +42,13 @@ Status ApplyPreset(std::string_view name, T* options) {
   return config::FromYaml(node, options, "preset '" + std::string(name) + "'");
 }
 
+/// A command's config in order: the preset `preset` (none when empty), the YAML file `path`
+/// (none when empty), then each `key=value` of `overrides` (config::LoadFileAndOverrides).
+template <typename T>
+Status LoadPresetFileAndOverrides(std::string_view preset, const std::string& path,
+                                  const std::vector<std::string>& overrides, T* options) {
+  if (!preset.empty()) HM_RETURN_IF_ERROR(ApplyPreset(preset, options));
+  return config::LoadFileAndOverrides(path, overrides, options);
+}
+
 }  // namespace hybridmap

@@ -166,23 +166,13 @@ void Session::SkeletonLoop() {
     std::vector<people::Skeleton> skeletons =
         people::TrackPeople(*found, frame->timestamp_s, frame->world_from_camera.translation(), 0.0,
                             &live_tracker_, nullptr);
-    std::vector<std::optional<people::BodyPose>> bodies;
+    // Bodies only while someone listens: the live skeletons are for the subscribers alone.
     const bool listened = setup_.live_subscribers == nullptr || *setup_.live_subscribers > 0;
-    if (setup_.parts.fitter != nullptr && listened) {
-      const std::optional<Eigen::Vector3d> up =
-          setup_.pipeline.people.floor_known
-              ? std::optional<Eigen::Vector3d>(Eigen::Vector3d::UnitZ())
-              : std::nullopt;
-      for (const people::Skeleton& s : skeletons) {
-        // An implausible skeleton (body_plausibility.h) gets no body; it is still published.
-        if (!setup_.parts.fitter->CheckPlausibility(s, up).plausible()) {
-          bodies.push_back(std::nullopt);
-          continue;
-        }
-        StatusOr<people::FittedBody> body = setup_.parts.fitter->Fit(s);
-        bodies.push_back(body.ok() ? std::optional(body->pose) : std::nullopt);
-      }
-    }
+    const std::vector<std::optional<people::BodyPose>> bodies =
+        setup_.parts.fitter != nullptr && listened
+            ? FitBodies(*setup_.parts.fitter, skeletons, setup_.pipeline.people.floor_known,
+                        frame->index)
+            : std::vector<std::optional<people::BodyPose>>();
     nlohmann::json line = SkeletonsLine(*frame, skeletons, bodies);
     line["session"] = id();
     skeleton_frames_++;
