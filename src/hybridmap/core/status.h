@@ -20,6 +20,7 @@ enum class StatusCode {
   kFailedPrecondition,
   kUnimplemented,
   kInternal,
+  kResourceExhausted,  // a budget (memory, connections) would be exceeded
 };
 
 std::string_view StatusCodeName(StatusCode code);
@@ -56,6 +57,9 @@ inline Status UnimplementedError(std::string m) {
   return {StatusCode::kUnimplemented, std::move(m)};
 }
 inline Status InternalError(std::string m) { return {StatusCode::kInternal, std::move(m)}; }
+inline Status ResourceExhaustedError(std::string m) {
+  return {StatusCode::kResourceExhausted, std::move(m)};
+}
 
 /// A value or the error that prevented it.
 template <typename T>

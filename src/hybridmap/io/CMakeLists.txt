@@ -1,12 +1,12 @@
 hybridmap_module(io
-  SOURCES text_util.cc image_io.cc json_io.cc sequence.cc hybridmap_sequence.cc tum_sequence.cc
+  SOURCES text_util.cc file_io.cc image_header.cc image_io.cc json_io.cc sequence.cc hybridmap_sequence.cc tum_sequence.cc
           scannet_sequence.cc dvmvs_sequence.cc ply.cc gltf.cc octree_io.cc
           body_model.cc smpl_npz.cc npz.cc
   DEPS hybridmap::core ${OpenCV_LIBS} octomap octomath nlohmann_json::nlohmann_json
   PRIVATE_DEPS ZLIB::ZLIB)
 
 hybridmap_test(io_test
-  SOURCES image_io_test.cc json_io_test.cc sequence_test.cc ply_test.cc gltf_test.cc
+  SOURCES file_io_test.cc image_io_test.cc json_io_test.cc sequence_test.cc ply_test.cc gltf_test.cc
           octree_io_test.cc body_model_test.cc
   DEPS hybridmap::io)
 

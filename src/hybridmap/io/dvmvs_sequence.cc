@@ -3,6 +3,7 @@
 
 #include <system_error>
 
+#include "hybridmap/core/log.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/sequence_internal.h"
 #include "hybridmap/io/text_util.h"
@@ -64,6 +65,10 @@ StatusOr<std::unique_ptr<FrameSource>> OpenDeepVideoMvsSequence(const fs::path& 
   seq.name = "dvmvs:" + FolderName(dir);
   seq.has_depth = fs::is_directory(dir / "depth", ec);
   seq.depth_scale = kMillimetreDepthScale;
+  HM_LOG_WARN(
+      "DeepVideoMVS sequence '{}' has no timestamps: its frames are taken as {:g} fps (the i-th "
+      "image at i/{:g} s)",
+      dir.string(), kDvmvsFps, kDvmvsFps);
   for (size_t i = 0; i < images.size(); ++i) {
     FrameEntry entry;
     entry.index = static_cast<int>(images[i].number);

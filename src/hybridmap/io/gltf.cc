@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/io/text_util.h"
 
@@ -215,12 +216,7 @@ Status WriteGlb(const fs::path& path, const TriangleMesh& mesh) {
   StatusOr<std::string> encoded = EncodeGlb(mesh);
   if (!encoded.ok()) return encoded.status().WithContext("cannot write " + Quoted(path));
   const std::string& out = *encoded;
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) return IoError("cannot open " + Quoted(path) + " for writing");
-  file.write(out.data(), static_cast<std::streamsize>(out.size()));
-  file.close();
-  if (!file) return IoError("error while writing " + Quoted(path));
-  return Status::Ok();
+  return WriteFileBytes(path, out);
 }
 
 namespace {

@@ -173,7 +173,12 @@ StatusOr<std::unique_ptr<FrameSource>> OpenHybridmapSequence(const fs::path& dir
   const fs::path calib_path = dir / "calib.json";
   HM_ASSIGN_OR_RETURN(const nlohmann::json calib, ReadJsonFile(calib_path));
   if (!calib.is_object() || !calib.contains("colour")) {
-    return InvalidArgumentError(Quoted(calib_path) + ": field 'colour' is missing");
+    return InvalidArgumentError(
+        Quoted(calib_path) + ": field 'colour' is missing" +
+        (calib.is_object() && calib.contains("color") ? " (found 'color': the key is 'colour')"
+                                                      : "") +
+        "; the layout is {\"colour\": {\"width\": W, \"height\": H, \"fx\": .., \"fy\": .., "
+        "\"cx\": .., \"cy\": ..}, \"depth\": {the same, optional}} (docs/usage.md)");
   }
   ListedSequence seq;
   seq.name = "hybridmap:" + FolderName(dir);
@@ -221,6 +226,11 @@ StatusOr<std::unique_ptr<FrameSource>> OpenHybridmapSequence(const fs::path& dir
   const fs::path timestamps_path = dir / "timestamps.txt";
   if (fs::exists(timestamps_path, ec)) {
     HM_ASSIGN_OR_RETURN(timestamps, ReadTimestamps(timestamps_path, n));
+  } else {
+    HM_LOG_WARN(
+        "sequence '{}' has no timestamps.txt: its frames are taken as {:g} fps (frame i at "
+        "i/{:g} s)",
+        dir.string(), kDefaultFps, kDefaultFps);
   }
 
   int depth_count = 0;

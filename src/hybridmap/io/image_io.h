@@ -14,6 +14,7 @@
 
 #include "hybridmap/core/image.h"
 #include "hybridmap/core/status.h"
+#include "hybridmap/io/image_header.h"
 
 namespace hybridmap {
 
@@ -51,10 +52,6 @@ StatusOr<std::vector<std::uint8_t>> EncodeJpeg(const ColorImage& image,
 /// Decodes JPEG (or PNG) bytes with the same channel rules as ReadColorImage.
 StatusOr<ColorImage> DecodeJpeg(std::span<const std::uint8_t> bytes);
 
-/// An encoded image's size (width, height) read from its header alone, decoding no pixel: a PNG's
-/// IHDR, or a JPEG's start-of-frame marker. So that a decoder is never asked to allocate what a
-/// small, hostile file claims (a decompression bomb). InvalidArgument for anything else.
-StatusOr<std::pair<int, int>> EncodedImageSize(std::span<const std::uint8_t> bytes);
 /// Encodes depth as a 16-bit PNG with the rules of WriteDepthPng.
 StatusOr<std::vector<std::uint8_t>> EncodePng16(const DepthImage& depth,
                                                 double depth_scale = kMillimetreDepthScale);

@@ -178,5 +178,21 @@ TEST(ImageIo, InMemoryCodecs) {
   EXPECT_FALSE(EncodeJpeg(ColorImage()).ok());
 }
 
+TEST(ImageIo, ADecompressionBombIsRefusedByItsHeaderWithinTheDecodeBudget) {
+  // A small PNG whose IHDR says 20000x20000 (400 Mpx): refused before a pixel is decoded.
+  StatusOr<std::vector<std::uint8_t>> png = EncodePng16(DepthImage(4, 4, 1.0f));
+  ASSERT_TRUE(png.ok());
+  for (int at : {16, 20}) {
+    (*png)[at] = 0;
+    (*png)[at + 1] = 0;
+    (*png)[at + 2] = 20000 >> 8;
+    (*png)[at + 3] = 20000 & 0xFF;
+  }
+  ASSERT_EQ(*EncodedImageSize(*png), std::make_pair(20000, 20000));
+  const Status refused = DecodePng16(*png).status();
+  HM_EXPECT_ERROR_CONTAINS(refused, "20000x20000");
+  HM_EXPECT_ERROR_CONTAINS(refused, "decode budget");
+}
+
 }  // namespace
 }  // namespace hybridmap

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <string>
 
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/text_util.h"
 
 namespace hybridmap {
@@ -11,17 +12,13 @@ namespace hybridmap {
 Status WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value, int indent) {
   std::string text;
   try {
-    text = value.dump(indent);
+    // Text that is not UTF-8 (a client's name, say) is replaced, not a failure.
+    text = value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
   } catch (const nlohmann::json::exception& e) {
     return InvalidArgumentError("cannot serialise JSON for '" + path.string() + "': " + e.what());
   }
   text += '\n';
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return IoError("cannot open '" + path.string() + "' for writing");
-  out.write(text.data(), static_cast<std::streamsize>(text.size()));
-  out.close();
-  if (!out) return IoError("error while writing '" + path.string() + "'");
-  return Status::Ok();
+  return WriteFileAtomic(path, text);
 }
 
 StatusOr<nlohmann::json> ParseJson(std::string_view text, std::string_view source) {

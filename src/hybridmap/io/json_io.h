@@ -10,7 +10,8 @@
 
 namespace hybridmap {
 
-/// Writes `value` pretty-printed with `indent` spaces (and a final newline).
+/// Writes `value` pretty-printed with `indent` spaces (and a final newline), atomically
+/// (WriteFileAtomic: the file holds the old value or the new, never a part).
 Status WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value,
                      int indent = 2);
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/text_util.h"
 
 namespace hybridmap {
@@ -105,15 +106,6 @@ bool CountBinaryNodes(std::string_view data, size_t* pos, int depth, long long* 
   return true;
 }
 
-Status WriteBytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) return IoError("cannot open " + Quoted(path) + " for writing");
-  file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  file.close();
-  if (!file) return IoError("error while writing " + Quoted(path));
-  return Status::Ok();
-}
-
 }  // namespace
 
 Status WriteOctreeBt(const fs::path& path, const octomap::OcTree& tree) {
@@ -121,7 +113,7 @@ Status WriteOctreeBt(const fs::path& path, const octomap::OcTree& tree) {
   if (!tree.writeBinaryConst(stream)) {
     return InternalError("OctoMap failed to serialise the octree for " + Quoted(path));
   }
-  return WriteBytes(path, stream.str());
+  return WriteFileBytes(path, stream.str());
 }
 
 Status WriteOctreeOt(const fs::path& path, const octomap::OcTree& tree) {
@@ -129,7 +121,7 @@ Status WriteOctreeOt(const fs::path& path, const octomap::OcTree& tree) {
   if (!tree.write(stream)) {
     return InternalError("OctoMap failed to serialise the octree for " + Quoted(path));
   }
-  return WriteBytes(path, stream.str());
+  return WriteFileBytes(path, stream.str());
 }
 
 StatusOr<std::unique_ptr<octomap::OcTree>> ReadOctree(const fs::path& path) {

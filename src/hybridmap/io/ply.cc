@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/text_util.h"
 
 namespace hybridmap {
@@ -120,12 +121,7 @@ Status WritePlyImpl(const fs::path& path, const std::vector<Eigen::Vector3f>& po
       }
     }
   }
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) return IoError("cannot open " + Quoted(path) + " for writing");
-  file.write(out.data(), static_cast<std::streamsize>(out.size()));
-  file.close();
-  if (!file) return IoError("error while writing " + Quoted(path));
-  return Status::Ok();
+  return WriteFileBytes(path, out);
 }
 
 // ---------------------------------------------------------------------------------------------

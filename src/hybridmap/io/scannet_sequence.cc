@@ -64,6 +64,10 @@ StatusOr<std::unique_ptr<FrameSource>> OpenScanNetSequence(const fs::path& dir) 
     }
     seq.frames.push_back(std::move(entry));
   }
+  HM_LOG_WARN(
+      "ScanNet sequence '{}': an exported folder has no timestamps, so frames are taken at "
+      "ScanNet's {:g} fps from their numbers (frame n at n/{:g} s)",
+      dir.string(), kScanNetFps, kScanNetFps);
   if (invalid_poses > 0) {
     HM_LOG_WARN("ScanNet sequence '{}': skipped {} of {} frames whose pose is inf/nan",
                 dir.string(), invalid_poses, colors.size());

@@ -1,5 +1,7 @@
 #include "hybridmap/io/sequence.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -42,6 +44,41 @@ std::string_view SequenceFormatName(SequenceFormat format) {
   return "unknown";
 }
 
+namespace {
+
+/// Why a folder of frame-*.color.* files is not the hybridmap layout, when it looks like one.
+std::string HybridmapLayoutHint(const std::filesystem::path& dir) {
+  std::error_code ec;
+  long long lowest = -1;
+  size_t jpeg = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (!name.starts_with("frame-")) continue;
+    if (name.ends_with(".color.jpg") || name.ends_with(".color.jpeg")) ++jpeg;
+    if (!name.ends_with(".color.png")) continue;
+    const std::string digits = name.substr(6, name.size() - 6 - 10);
+    if (digits.empty() || digits.size() > 9 ||
+        !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
+    const long long n = std::stoll(digits);
+    if (lowest < 0 || n < lowest) lowest = n;
+  }
+  std::string hint;
+  if (lowest > 0) {
+    hint += fmt::format(
+        " (its colour frames start at frame-{:06d}.color.png; they must be "
+        "numbered 0..N without gaps)",
+        lowest);
+  }
+  if (jpeg > 0) {
+    hint +=
+        fmt::format(" ({} colour frames are JPEG, frame-*.color.jpg; the layout's are PNG)", jpeg);
+  }
+  return hint;
+}
+
+}  // namespace
+
 StatusOr<SequenceFormat> DetectSequenceFormat(const std::filesystem::path& dir) {
   HM_RETURN_IF_ERROR(io_internal::CheckDirExists(dir, "sequence folder"));
   namespace fs = std::filesystem;
@@ -49,26 +86,39 @@ StatusOr<SequenceFormat> DetectSequenceFormat(const std::filesystem::path& dir) 
   const auto file = [&](const char* name) { return fs::is_regular_file(dir / name, ec); };
   const auto folder = [&](const char* name) { return fs::is_directory(dir / name, ec); };
 
+  // Each layout's required entries (a trailing '/' for a folder).
+  struct Layout {
+    SequenceFormat format;
+    std::vector<const char*> needs;
+  };
+  const std::vector<Layout> layouts = {
+      {SequenceFormat::kHybridmap, {"calib.json", "frame-000000.color.png"}},
+      {SequenceFormat::kTumRgbd, {"rgb.txt", "depth.txt", "groundtruth.txt"}},
+      {SequenceFormat::kScanNet, {"color/", "pose/", "intrinsic/intrinsic_color.txt"}},
+      {SequenceFormat::kDeepVideoMvs, {"images/", "poses.txt", "K.txt"}},
+  };
   std::vector<SequenceFormat> matches;
-  if (file("calib.json") && file("frame-000000.color.png")) {
-    matches.push_back(SequenceFormat::kHybridmap);
-  }
-  if (file("rgb.txt") && file("depth.txt") && file("groundtruth.txt")) {
-    matches.push_back(SequenceFormat::kTumRgbd);
-  }
-  if (folder("color") && folder("pose") && file("intrinsic/intrinsic_color.txt")) {
-    matches.push_back(SequenceFormat::kScanNet);
-  }
-  if (folder("images") && file("poses.txt") && file("K.txt")) {
-    matches.push_back(SequenceFormat::kDeepVideoMvs);
+  std::string report;  // per layout, what it lacks
+  for (const Layout& layout : layouts) {
+    std::string missing;
+    for (const std::string need : layout.needs) {
+      const bool is_folder = need.back() == '/';
+      const bool found =
+          is_folder ? folder(need.substr(0, need.size() - 1).c_str()) : file(need.c_str());
+      if (!found) missing += (missing.empty() ? "" : ", ") + need;
+    }
+    if (missing.empty()) {
+      matches.push_back(layout.format);
+      continue;
+    }
+    report += fmt::format("\n  {}: missing {}", SequenceFormatName(layout.format), missing);
+    if (layout.format == SequenceFormat::kHybridmap) report += HybridmapLayoutHint(dir);
   }
   if (matches.size() == 1) return matches.front();
   if (matches.empty()) {
-    return NotFoundError(
-        "no known sequence layout in '" + dir.string() +
-        "'; looked for: calib.json + frame-000000.color.png (hybridmap), rgb.txt + depth.txt + "
-        "groundtruth.txt (tum), color/ + pose/ + intrinsic/intrinsic_color.txt (scannet), "
-        "images/ + poses.txt + K.txt (dvmvs)");
+    return NotFoundError("no known sequence layout in '" + dir.string() +
+                         "'; each layout and what it lacks:" + report +
+                         "\n(docs/usage.md describes the layouts)");
   }
   std::string names;
   for (const SequenceFormat f : matches) {

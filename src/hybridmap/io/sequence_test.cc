@@ -1,9 +1,13 @@
 #include "hybridmap/io/sequence.h"
 
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/io_test_util.h"
@@ -18,6 +22,23 @@ using testing::WriteFile;
 
 constexpr int kW = 8;
 constexpr int kH = 6;
+
+// What the library logs while it lives.
+class LogCapture {
+ public:
+  LogCapture() : sink_(std::make_shared<spdlog::sinks::ostream_sink_mt>(text_)) {
+    spdlog::default_logger()->sinks().push_back(sink_);
+  }
+  ~LogCapture() {
+    auto& sinks = spdlog::default_logger()->sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink_), sinks.end());
+  }
+  std::string text() const { return text_.str(); }
+
+ private:
+  std::ostringstream text_;
+  std::shared_ptr<spdlog::sinks::ostream_sink_mt> sink_;
+};
 
 PinholeCamera TinyCamera(int w = kW, int h = kH) {
   PinholeCamera c;
@@ -117,6 +138,22 @@ TEST(SequenceFormat, DetectListsWhatWasLookedFor) {
   HM_EXPECT_ERROR_CONTAINS(OpenSequence(dir / "missing").status(), "missing");
 }
 
+TEST(SequenceFormat, DetectSaysWhatEachLayoutLacks) {
+  TempDir dir;
+  WriteFile(dir / "calib.json", "{}");
+  WriteFile(dir / "frame-000638.color.png", "");
+  WriteFile(dir / "frame-000639.color.jpg", "");
+  WriteFile(dir / "rgb.txt", "");
+  const Status s = DetectSequenceFormat(dir.path()).status();
+  HM_EXPECT_ERROR_CONTAINS(s, "hybridmap: missing frame-000000.color.png");
+  HM_EXPECT_ERROR_CONTAINS(s, "start at frame-000638.color.png");
+  HM_EXPECT_ERROR_CONTAINS(s, "numbered 0..N without gaps");
+  HM_EXPECT_ERROR_CONTAINS(s, "1 colour frames are JPEG");
+  HM_EXPECT_ERROR_CONTAINS(s, "tum: missing depth.txt, groundtruth.txt");
+  HM_EXPECT_ERROR_CONTAINS(s, "scannet: missing color/, pose/, intrinsic/intrinsic_color.txt");
+  HM_EXPECT_ERROR_CONTAINS(s, "dvmvs: missing images/, poses.txt, K.txt");
+}
+
 // ---------------------------------------------------------------------------------------------
 // hybridmap layout.
 
@@ -194,9 +231,12 @@ TEST(HybridmapSequence, MonocularWithoutDepthFilesAndDefaultTimestamps) {
     ASSERT_TRUE(writer->Write(f).ok());
   }
   fs::remove(dir / "timestamps.txt");
+  LogCapture log;
   StatusOr<std::unique_ptr<FrameSource>> source =
       OpenSequence(dir.path(), SequenceFormat::kHybridmap);
   ASSERT_TRUE(source.ok()) << source.status().ToString();
+  EXPECT_NE(log.text().find("no timestamps.txt: its frames are taken as 30 fps"), std::string::npos)
+      << "a missing timestamp file is a warning naming the rate assumed: " << log.text();
   EXPECT_FALSE((*source)->has_depth());
   const StatusOr<Frame> f = (*source)->Read(1);
   ASSERT_TRUE(f.ok());
@@ -279,6 +319,16 @@ TEST(HybridmapSequence, AllZeroDepthMeansNoDepth) {
 }
 
 TEST(HybridmapSequence, OpenErrorsNameTheFile) {
+  {
+    TempDir dir;
+    MakeHandMadeHybridmap(dir.path(), 2, "\n");
+    WriteFile(dir / "calib.json",
+              R"({"color": {"width": 8, "height": 6, "fx": 10, "fy": 10, "cx": 3.5, "cy": 2.5}})");
+    const auto s = OpenSequence(dir.path(), SequenceFormat::kHybridmap).status();
+    HM_EXPECT_ERROR_CONTAINS(s, "calib.json");
+    HM_EXPECT_ERROR_CONTAINS(s, "found 'color': the key is 'colour'");
+    HM_EXPECT_ERROR_CONTAINS(s, "\"fx\"");
+  }
   {
     TempDir dir;
     MakeHandMadeHybridmap(dir.path(), 3, "\n");

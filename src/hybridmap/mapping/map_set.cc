@@ -38,6 +38,12 @@ Status MapSet::Integrate(const MapInput& input, StageStats* stats) {
   return Status::Ok();
 }
 
+size_t MapSet::MemoryBytes() const {
+  size_t bytes = 0;
+  for (const auto& map : maps_) bytes += map->MemoryBytes();
+  return bytes;
+}
+
 Status MapSet::Save(const std::filesystem::path& directory) {
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);

@@ -36,6 +36,8 @@ class MapSet {
   Status Integrate(const MapInput& input, StageStats* stats);
   /// Saves every map's files into `directory`, creating it.
   Status Save(const std::filesystem::path& directory);
+  /// The maps' memory (StaticMap::MemoryBytes, summed).
+  size_t MemoryBytes() const;
 
   const std::vector<std::unique_ptr<StaticMap>>& maps() const { return maps_; }
   /// The TSDF, or null when the set has none.

@@ -152,6 +152,10 @@ Status OctreeMap::Save(const std::filesystem::path& directory) {
   return WriteOctreeOt((directory / "octree.ot").string(), *tree_);
 }
 
+size_t OctreeMap::MemoryBytes() const {
+  return tree_->size() * (tree_->memoryUsageNode() + sizeof(void*));
+}
+
 std::map<std::string, double> OctreeMap::Stats() const {
   size_t occupied = 0, free = 0;
   for (auto it = tree_->begin_leafs(), end = tree_->end_leafs(); it != end; ++it) {

@@ -67,6 +67,8 @@ class OctreeMap final : public StaticMap {
   /// Writes octree.bt (binary, occupancy only) and octree.ot (full, with probabilities).
   Status Save(const std::filesystem::path& directory) override;
   std::map<std::string, double> Stats() const override;
+  /// The nodes' size and a child pointer each (OctoMap's exact figure walks the tree).
+  size_t MemoryBytes() const override;
 
   const octomap::OcTree& tree() const { return *tree_; }
   /// Occupancy of the leaf at p_world: +1 occupied, 0 free, -1 unknown.

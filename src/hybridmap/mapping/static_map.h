@@ -34,6 +34,8 @@ class StaticMap {
   virtual Status Save(const std::filesystem::path& directory) = 0;
   /// Sizes and counts for metrics.json (memory in bytes, block or node counts, ...).
   virtual std::map<std::string, double> Stats() const = 0;
+  /// The memory the map holds (an estimate, in bytes; cheap enough to ask after every frame).
+  virtual size_t MemoryBytes() const = 0;
 };
 
 }  // namespace hybridmap

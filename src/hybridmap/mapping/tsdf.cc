@@ -429,8 +429,7 @@ std::map<std::string, double> TsdfVolume::Stats() const {
 Status TsdfVolume::Save(const std::filesystem::path& directory) {
   const TriangleMesh& mesh = ExtractMesh();
   if (mesh.vertices.empty()) {
-    HM_LOG_WARN("the TSDF holds no surface: {} and mesh.glb are empty",
-                (directory / "mesh.ply").string());
+    HM_LOG_WARN("the TSDF holds no surface: mesh.ply and mesh.glb are empty");
   }
   HM_RETURN_IF_ERROR(
       WritePly((directory / "mesh.ply").string(), mesh, PlyFormat::kBinaryLittleEndian));

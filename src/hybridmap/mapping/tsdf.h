@@ -79,6 +79,7 @@ class TsdfVolume final : public StaticMap {
   /// Writes mesh.ply and mesh.glb.
   Status Save(const std::filesystem::path& directory) override;
   std::map<std::string, double> Stats() const override;
+  size_t MemoryBytes() const override { return memory_bytes(); }
 
   /// Re-meshes the blocks changed since the last call and returns the whole mesh (vertices
   /// shared between blocks are merged). Vertex normals are set.

@@ -17,10 +17,11 @@ if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/status.cc
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/transform.cc
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/camera.cc)
+  set(image_header_fuzz_extra ${PROJECT_SOURCE_DIR}/src/hybridmap/io/image_header.cc)
   set(detector_protocol_fuzz_extra
     ${CMAKE_CURRENT_SOURCE_DIR}/detector_protocol.cc
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/keypoint_set.cc)
-  foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz detector_protocol_fuzz)
+  foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz detector_protocol_fuzz image_header_fuzz)
     set(extra ${${fuzzer}_extra})
     set(out ${PROJECT_BINARY_DIR}/fuzz/${fuzzer})
     add_custom_command(
@@ -33,6 +34,7 @@ if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
               ${CMAKE_CURRENT_SOURCE_DIR}/byte_io.h ${CMAKE_CURRENT_SOURCE_DIR}/wire_frame.h
               ${CMAKE_CURRENT_SOURCE_DIR}/legacy_protocol.h ${CMAKE_CURRENT_SOURCE_DIR}/native_protocol.h
               ${CMAKE_CURRENT_SOURCE_DIR}/detector_protocol.h
+              ${PROJECT_SOURCE_DIR}/src/hybridmap/io/image_header.h
       COMMENT "Building fuzz target ${fuzzer} with clang"
       VERBATIM)
     add_custom_target(${fuzzer} ALL DEPENDS ${out})

@@ -106,6 +106,12 @@ StatusOr<FrameHeader> DecodeFrameHeader(std::span<const std::uint8_t> bytes,
     }
   }
   if (h.image_bytes[0] == 0) return InvalidArgumentError("frame header colour image size is 0");
+  // The whole frame message, as every native message, within the message limit.
+  if (h.FrameBytes() > limits.max_message_bytes) {
+    return InvalidArgumentError(fmt::format(
+        "frame header announces a frame of {} bytes, above the message limit of {} bytes",
+        h.FrameBytes(), limits.max_message_bytes));
+  }
   return h;
 }
 

@@ -186,6 +186,19 @@ TEST(LegacyProtocolTest, RejectsMalformedHeadersAndFrames) {
   EXPECT_NE(
       legacy::DecodeFrameHeader(bad, calibration, true, limits).status().message().find("limit"),
       std::string::npos);
+  // Two images each within the message limit whose frame together is above it.
+  ProtocolLimits small = limits;
+  small.max_message_bytes = 6000;
+  bad = h;
+  for (int i = 0; i < 2; ++i) {
+    const std::int32_t n = 4000;
+    std::memcpy(bad.data() + 4 * i, &n, 4);
+  }
+  EXPECT_NE(legacy::DecodeFrameHeader(bad, calibration, true, small)
+                .status()
+                .message()
+                .find("above the message limit"),
+            std::string::npos);
   // A frame shorter than announced, and one whose pose is not rigid.
   std::vector<std::uint8_t> frame(header->FrameBytes(), 0);
   EXPECT_FALSE(legacy::DecodeFrame(std::span(frame).first(frame.size() - 1), *header, true).ok());

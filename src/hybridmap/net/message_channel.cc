@@ -1,5 +1,7 @@
 #include "hybridmap/net/message_channel.h"
 
+#include <fmt/format.h>
+
 #include <optional>
 #include <vector>
 
@@ -15,6 +17,8 @@ Status MessageChannel::Send(native::MessageType type, std::span<const std::uint8
 
 StatusOr<native::Message> MessageChannel::Receive(std::chrono::milliseconds idle_timeout,
                                                   std::chrono::milliseconds read_timeout) {
+  using Clock = std::chrono::steady_clock;
+  std::optional<Clock::time_point> deadline;  // once the message's first byte is here
   for (;;) {
     HM_ASSIGN_OR_RETURN(std::optional<native::Message> m, framer_.Next());
     if (m.has_value()) {
@@ -25,10 +29,22 @@ StatusOr<native::Message> MessageChannel::Receive(std::chrono::milliseconds idle
       }
       return std::move(*m);
     }
-    HM_ASSIGN_OR_RETURN(
-        const size_t n,
-        tcp_->ReadSome(buffer_, framer_.buffered() > 0 ? read_timeout : idle_timeout));
-    framer_.Feed(std::span(buffer_).first(n));
+    std::chrono::milliseconds wait = idle_timeout;
+    if (framer_.buffered() > 0) {
+      if (!deadline) deadline = Clock::now() + read_timeout;
+      wait = std::chrono::ceil<std::chrono::milliseconds>(*deadline - Clock::now());
+    }
+    StatusOr<size_t> n = wait.count() > 0 ? tcp_->ReadSome(buffer_, wait)
+                                          : StatusOr<size_t>(FailedPreconditionError(""));
+    if (!n.ok()) {
+      if (framer_.buffered() == 0 || n.status().code() != StatusCode::kFailedPrecondition)
+        return n.status();
+      return FailedPreconditionError(
+          fmt::format("reading from {}: a message did not complete within {} ms of its first "
+                      "byte (a stalled or dripping peer)",
+                      tcp_->peer(), read_timeout.count()));
+    }
+    framer_.Feed(std::span(buffer_).first(*n));
   }
 }
 

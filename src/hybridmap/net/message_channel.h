@@ -18,12 +18,14 @@ class MessageChannel {
 
   Status Send(native::MessageType type, std::span<const std::uint8_t> payload,
               std::chrono::milliseconds timeout);
-  /// The next message, waiting at most `timeout` for each read.
+  /// The next message, waiting at most `timeout` for its first byte and as long again for the
+  /// rest.
   StatusOr<native::Message> Receive(std::chrono::milliseconds timeout) {
     return Receive(timeout, timeout);
   }
-  /// The next message, waiting at most `idle_timeout` for its first byte and `read_timeout` for
-  /// each later piece (a peer stalled mid-message).
+  /// The next message, waiting at most `idle_timeout` for its first byte; the whole message must
+  /// arrive within `read_timeout` of its first byte (a peer stalled mid-message, or one that
+  /// drips bytes to hold the connection, fails).
   StatusOr<native::Message> Receive(std::chrono::milliseconds idle_timeout,
                                     std::chrono::milliseconds read_timeout);
   /// Sends an Error message (best effort: a failure to send is ignored, the caller closes).

@@ -230,6 +230,7 @@ std::vector<std::uint8_t> EncodeFrameAck(const FrameAck& ack) {
   ByteWriter w(&out);
   w.Put(ack.sequence);
   w.Put(static_cast<std::uint8_t>(ack.result));
+  w.PutString(ack.reason);
   return out;
 }
 
@@ -243,6 +244,7 @@ StatusOr<FrameAck> DecodeFrameAck(std::span<const std::uint8_t> payload) {
     return InvalidArgumentError(fmt::format("frame ack result {} is unknown", result));
   }
   a.result = static_cast<FrameResult>(result);
+  HM_RETURN_IF_ERROR(r.GetString("frame ack reason", 4096, &a.reason));
   HM_RETURN_IF_ERROR(r.ExpectEnd("frame ack"));
   return a;
 }
@@ -253,6 +255,7 @@ std::vector<std::uint8_t> EncodeEndAck(const EndAck& ack) {
   w.Put(ack.frames_received);
   w.Put(ack.frames_fused);
   w.Put(ack.frames_dropped);
+  w.Put(ack.frames_rejected);
   return out;
 }
 
@@ -262,6 +265,7 @@ StatusOr<EndAck> DecodeEndAck(std::span<const std::uint8_t> payload) {
   HM_RETURN_IF_ERROR(r.Get("end ack frames received", &a.frames_received));
   HM_RETURN_IF_ERROR(r.Get("end ack frames fused", &a.frames_fused));
   HM_RETURN_IF_ERROR(r.Get("end ack frames dropped", &a.frames_dropped));
+  HM_RETURN_IF_ERROR(r.Get("end ack frames rejected", &a.frames_rejected));
   HM_RETURN_IF_ERROR(r.ExpectEnd("end ack"));
   return a;
 }
@@ -280,7 +284,7 @@ StatusOr<ErrorMessage> DecodeError(std::span<const std::uint8_t> payload,
   ErrorMessage e;
   std::uint16_t code = 0;
   HM_RETURN_IF_ERROR(r.Get("error code", &code));
-  if (code < 1 || code > static_cast<std::uint16_t>(ErrorCode::kInternal)) {
+  if (code < 1 || code > static_cast<std::uint16_t>(ErrorCode::kBusy)) {
     return InvalidArgumentError(fmt::format("error code {} is unknown", code));
   }
   e.code = static_cast<ErrorCode>(code);

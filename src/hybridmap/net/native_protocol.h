@@ -108,19 +108,25 @@ StatusOr<FramePayload> DecodeFrame(std::span<const std::uint8_t> payload,
 enum class FrameResult : std::uint8_t {
   kQueued = 0,    // in the session's queue (may still be replaced by a later frame in a live mode)
   kDropped = 1,   // dropped by the queue policy
-  kRejected = 2,  // undecodable (bad image); the session goes on
+  kRejected = 2,  // undecodable or invalid (a bad image, a size not the calibration's, the
+                  // server's memory budget spent); the session goes on
 };
+/// FrameAck payload: u64 sequence | u8 result | string reason (why a frame was rejected; empty
+/// otherwise).
 struct FrameAck {
   std::uint64_t sequence = 0;
   FrameResult result = FrameResult::kQueued;
+  std::string reason;
 };
 std::vector<std::uint8_t> EncodeFrameAck(const FrameAck& ack);
 StatusOr<FrameAck> DecodeFrameAck(std::span<const std::uint8_t> payload);
 
+/// EndAck payload: u64 frames received | fused | dropped | rejected.
 struct EndAck {
   std::uint64_t frames_received = 0;
   std::uint64_t frames_fused = 0;
   std::uint64_t frames_dropped = 0;
+  std::uint64_t frames_rejected = 0;
 };
 std::vector<std::uint8_t> EncodeEndAck(const EndAck& ack);
 StatusOr<EndAck> DecodeEndAck(std::span<const std::uint8_t> payload);
@@ -132,6 +138,7 @@ enum class ErrorCode : std::uint16_t {
   kProtocolViolation = 4,   // a valid message at the wrong time
   kServerShuttingDown = 5,
   kInternal = 6,
+  kBusy = 7,  // a limit of the server: clients, clients from one address, the memory budget
 };
 struct ErrorMessage {
   ErrorCode code = ErrorCode::kMalformed;

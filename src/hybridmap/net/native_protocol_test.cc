@@ -49,7 +49,7 @@ TEST(NativeProtocolTest, FramerReassemblesAnySplit) {
   std::vector<std::uint8_t> stream;
   for (std::uint64_t seq = 0; seq < 5; ++seq) {
     const auto m = native::EncodeMessage(
-        MessageType::kFrameAck, native::EncodeFrameAck({seq, native::FrameResult::kQueued}));
+        MessageType::kFrameAck, native::EncodeFrameAck({seq, native::FrameResult::kQueued, ""}));
     stream.insert(stream.end(), m.begin(), m.end());
   }
   for (size_t piece : {size_t{1}, size_t{5}, size_t{13}, stream.size()}) {
@@ -162,15 +162,20 @@ TEST(NativeProtocolTest, SmallMessagesRoundTrip) {
   ASSERT_TRUE(ha.ok());
   EXPECT_EQ(ha->session_id, 99u);
   EXPECT_EQ(ha->max_in_flight, 5);
-  auto fa = native::DecodeFrameAck(native::EncodeFrameAck({3, native::FrameResult::kDropped}));
+  auto fa = native::DecodeFrameAck(native::EncodeFrameAck({3, native::FrameResult::kDropped, ""}));
   ASSERT_TRUE(fa.ok());
   EXPECT_EQ(fa->result, native::FrameResult::kDropped);
-  std::vector<std::uint8_t> bad_ack = native::EncodeFrameAck({3, native::FrameResult::kQueued});
-  bad_ack.back() = 9;
+  auto rejected = native::DecodeFrameAck(
+      native::EncodeFrameAck({4, native::FrameResult::kRejected, "colour image is 1x1"}));
+  ASSERT_TRUE(rejected.ok());
+  EXPECT_EQ(rejected->reason, "colour image is 1x1");
+  std::vector<std::uint8_t> bad_ack = native::EncodeFrameAck({3, native::FrameResult::kQueued, ""});
+  bad_ack[8] = 9;  // the result
   EXPECT_FALSE(native::DecodeFrameAck(bad_ack).ok());
-  auto ea = native::DecodeEndAck(native::EncodeEndAck({10, 9, 1}));
+  auto ea = native::DecodeEndAck(native::EncodeEndAck({10, 7, 1, 2}));
   ASSERT_TRUE(ea.ok());
-  EXPECT_EQ(ea->frames_fused, 9u);
+  EXPECT_EQ(ea->frames_fused, 7u);
+  EXPECT_EQ(ea->frames_rejected, 2u);
   const ProtocolLimits limits;
   auto err = native::DecodeError(
       native::EncodeError({native::ErrorCode::kUnauthorised, "wrong token"}), limits);

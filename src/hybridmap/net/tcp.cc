@@ -90,10 +90,20 @@ Status TcpConnection::Wait(short events, std::chrono::milliseconds timeout, cons
 }
 
 Status TcpConnection::ReadExact(std::span<std::uint8_t> bytes, std::chrono::milliseconds timeout) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point deadline = Clock::now() + timeout;
   size_t done = 0;
   while (done < bytes.size()) {
-    HM_ASSIGN_OR_RETURN(const size_t n, ReadSome(bytes.subspan(done), timeout));
-    done += n;
+    const auto left = std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now());
+    StatusOr<size_t> n = left.count() > 0 ? ReadSome(bytes.subspan(done), left)
+                                          : StatusOr<size_t>(FailedPreconditionError(""));
+    if (!n.ok()) {
+      if (n.status().code() != StatusCode::kFailedPrecondition) return n.status();
+      return FailedPreconditionError(fmt::format(
+          "reading from {}: {} of {} bytes arrived within {} ms (a stalled or dripping peer)",
+          peer_, done, bytes.size(), timeout.count()));
+    }
+    done += *n;
   }
   return Status::Ok();
 }
@@ -129,6 +139,13 @@ Status TcpConnection::WriteAll(std::span<const std::uint8_t> bytes,
 }
 
 void TcpConnection::Shutdown() { shutdown(fd_, SHUT_RDWR); }
+
+void TcpConnection::ShutdownRead() { shutdown(fd_, SHUT_RD); }
+
+std::string TcpConnection::address() const {
+  const size_t colon = peer_.rfind(':');
+  return colon == std::string::npos ? peer_ : peer_.substr(0, colon);
+}
 
 TcpListener::TcpListener(int fd, int port, int wake_read, int wake_write)
     : fd_(fd), port_(port), wake_read_(wake_read), wake_write_(wake_write) {}

@@ -26,15 +26,21 @@ class TcpConnection {
   static StatusOr<std::unique_ptr<TcpConnection>> Connect(const std::string& host, int port,
                                                           std::chrono::milliseconds timeout);
 
-  /// Reads exactly bytes.size() bytes. Fails with DataLoss on end of stream ("connection closed
-  /// by peer") and FailedPrecondition on a timeout (a stalled peer).
+  /// Reads exactly bytes.size() bytes, all of them within `timeout` (a deadline for the whole
+  /// read, however slowly the bytes drip). Fails with DataLoss on end of stream ("connection
+  /// closed by peer") and FailedPrecondition when the deadline passes.
   Status ReadExact(std::span<std::uint8_t> bytes, std::chrono::milliseconds timeout);
   /// Reads whatever is available (at least 1 byte), up to bytes.size(); returns the count.
   StatusOr<size_t> ReadSome(std::span<std::uint8_t> bytes, std::chrono::milliseconds timeout);
   Status WriteAll(std::span<const std::uint8_t> bytes, std::chrono::milliseconds timeout);
   /// Wakes blocked calls (they fail) and stops further traffic.
   void Shutdown();
+  /// Wakes blocked reads (they see the end of the stream); writes still go out.
+  void ShutdownRead();
+  /// "address:port" of the other end.
   const std::string& peer() const { return peer_; }
+  /// The other end's address without the port.
+  std::string address() const;
 
  private:
   Status Wait(short events, std::chrono::milliseconds timeout, const char* what);
