@@ -104,15 +104,16 @@ void AddServeCommand(CLI::App& app, int* exit_code) {
         break;
       }
       if (signal == SIGUSR1) {
-        const Status s = (*server)->SaveAll();
-        HM_LOG_INFO("saved on SIGUSR1: {}", s.ToString());
+        if (const Status s = (*server)->SaveAll(); s.ok()) HM_LOG_INFO("saved on SIGUSR1");
         continue;
       }
       break;
     }
     (*server)->Shutdown();
+    const std::vector<std::string> failures = (*server)->SaveFailures();
+    for (const std::string& f : failures) std::fprintf(stderr, "saving failed: %s\n", f.c_str());
     std::fprintf(stderr, "outputs in %s\n", config.output_dir.c_str());
-    *exit_code = 0;
+    *exit_code = failures.empty() ? 0 : 1;
   });
 }
 
@@ -248,8 +249,9 @@ void AddReplayCommand(CLI::App& app, int* exit_code) {
                  r->frames_sent, r->elapsed_s, r->frames_sent / std::max(r->elapsed_s, 1e-9),
                  r->frames_queued, r->frames_dropped, r->frames_rejected);
     if (options->protocol == "native") {
-      std::fprintf(stderr, "; the server fused %llu (session %llu)",
+      std::fprintf(stderr, "; the server fused %llu and rejected %llu (session %llu)",
                    static_cast<unsigned long long>(r->server_fused),
+                   static_cast<unsigned long long>(r->server_rejected),
                    static_cast<unsigned long long>(r->session_id));
     }
     std::fprintf(stderr, "\n");

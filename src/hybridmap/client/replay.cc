@@ -4,6 +4,7 @@
 
 #include <thread>
 
+#include "hybridmap/core/log.h"
 #include "hybridmap/core/timing.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/net/legacy_protocol.h"
@@ -72,6 +73,7 @@ Status NativeClient::ReadAck() {
       break;
     case native::FrameResult::kRejected:
       ++rejected_;
+      if (rejected_ == 1) HM_LOG_WARN("the server rejected frame {}: {}", ack.sequence, ack.reason);
       break;
   }
   return Status::Ok();
@@ -176,6 +178,7 @@ StatusOr<ReplayResult> Replay(const FrameSource& source, const ReplayOptions& op
     result.frames_rejected = native_client->rejected();
     result.server_received = end.frames_received;
     result.server_fused = end.frames_fused;
+    result.server_rejected = end.frames_rejected;
   }
   result.elapsed_s = watch.ElapsedS();
   return result;

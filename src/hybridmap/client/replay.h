@@ -43,7 +43,7 @@ struct ReplayResult {
   int frames_rejected = 0;
   double elapsed_s = 0;
   /// From the server's EndAck (native protocol only).
-  std::uint64_t server_received = 0, server_fused = 0;
+  std::uint64_t server_received = 0, server_fused = 0, server_rejected = 0;
   std::uint64_t session_id = 0;
 };
 

@@ -17,6 +17,11 @@ hybridmap_test(mapping_server_test
   DEPS hybridmap::server hybridmap::client hybridmap::sim
   LABELS integration)
 
+hybridmap_test(server_reliability_test
+  SOURCES server_reliability_test.cc
+  DEPS hybridmap::server hybridmap::client
+  LABELS integration)
+
 
 # The presets (config/presets/*.yaml) are compiled into the program, so that `--preset NAME`
 # works wherever the binary is; a change to one reconfigures.

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "hybridmap/core/config.h"
@@ -112,20 +113,32 @@ void MappingServer::AcceptLoop(net::TcpListener* listener, bool legacy) {
     if (*tcp == nullptr) continue;
     std::lock_guard<std::mutex> lock(mutex_);
     if (stopping_) return;
-    size_t open = 0;
-    for (const auto& c : connections_) open += !c->done;
+    const std::string address = (*tcp)->address();
+    size_t open = 0, from_address = 0;
+    for (const auto& c : connections_) {
+      open += !c->done;
+      from_address += !c->done && c->address == address;
+    }
+    std::string refusal;
     if (static_cast<int>(open) >= config_.max_clients) {
-      HM_LOG_WARN("refusing {}: {} clients already connected (max_clients)", (*tcp)->peer(), open);
+      refusal = fmt::format("too many clients: {} connected (max_clients = {})", open,
+                            config_.max_clients);
+    } else if (static_cast<int>(from_address) >= config_.max_clients_per_address) {
+      refusal = fmt::format("too many clients from {}: {} connected (max_clients_per_address = {})",
+                            address, from_address, config_.max_clients_per_address);
+    }
+    if (!refusal.empty()) {
+      HM_LOG_WARN("refusing {}: {}", (*tcp)->peer(), refusal);
       if (!legacy) {
         const auto e = native::EncodeMessage(
-            native::MessageType::kError,
-            native::EncodeError({native::ErrorCode::kServerShuttingDown, "too many clients"}));
+            native::MessageType::kError, native::EncodeError({native::ErrorCode::kBusy, refusal}));
         (void)(*tcp)->WriteAll(e, milliseconds(200));
       }
       continue;
     }
     auto c = std::make_unique<Connection>();
     c->tcp = std::move(*tcp);
+    c->address = address;
     Connection* raw = c.get();
     HM_LOG_INFO("{} client connected from {}", legacy ? "original-protocol" : "native",
                 raw->tcp->peer());
@@ -162,12 +175,25 @@ void MappingServer::ReapConnections(bool all) {
   }
 }
 
-std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
-                                                    const std::string& protocol,
-                                                    const net::SessionCalibration& calibration,
-                                                    bool gravity_aligned) {
+StatusOr<std::shared_ptr<Session>> MappingServer::OpenSession(
+    const std::string& client, const std::string& protocol,
+    const net::SessionCalibration& calibration, bool gravity_aligned) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (stopping_) return nullptr;
+  if (stopping_) return FailedPreconditionError("the server is shutting down");
+  // Room for the new session's frames (its maps start empty).
+  const std::uint64_t budget = static_cast<std::uint64_t>(config_.max_memory_mb) << 20;
+  const std::uint64_t live = LiveMemoryBytesLocked();
+  const std::uint64_t frames =
+      static_cast<std::uint64_t>(config_.queue_capacity + 3) *
+      (3ull * calibration.color_camera.width * calibration.color_camera.height +
+       4ull * calibration.depth_camera.value_or(calibration.color_camera).width *
+           calibration.depth_camera.value_or(calibration.color_camera).height);
+  if (live + frames > budget) {
+    return ResourceExhaustedError(fmt::format(
+        "the server's memory budget is spent: {} live sessions hold {} MiB, a new one needs {} "
+        "MiB more, max_memory_mb = {}",
+        sessions_.size(), live >> 20, (frames + (1 << 20) - 1) >> 20, config_.max_memory_mb));
+  }
   const std::uint64_t id = next_session_id_++;
   const std::string sink_name = config_.shared_map ? "shared" : fmt::format("session-{}", id);
   std::shared_ptr<MapSink>& sink = sinks_[sink_name];
@@ -206,25 +232,90 @@ std::shared_ptr<Session> MappingServer::OpenSession(const std::string& client,
   return session;
 }
 
+std::uint64_t MappingServer::LiveMemoryBytesLocked() const {
+  std::uint64_t bytes = 0;
+  for (const auto& [name, sink] : sinks_) bytes += sink->memory_bytes;
+  for (const auto& [id, session] : sessions_) bytes += session->FrameMemoryBytes();
+  return bytes;
+}
+
+std::uint64_t MappingServer::LiveMemoryBytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return LiveMemoryBytesLocked();
+}
+
+size_t MappingServer::LiveSessions() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return sessions_.size();
+}
+
+bool MappingServer::MemoryBudgetSpent(std::string* why) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::uint64_t live = LiveMemoryBytesLocked();
+  if (live <= static_cast<std::uint64_t>(config_.max_memory_mb) << 20) return false;
+  *why = fmt::format(
+      "the server's memory budget is spent: {} live sessions hold {} MiB, max_memory_mb = {}",
+      sessions_.size(), live >> 20, config_.max_memory_mb);
+  return true;
+}
+
+bool MappingServer::stopping() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stopping_;
+}
+
+Status MappingServer::SaveSinkAndRecord(const std::shared_ptr<MapSink>& sink,
+                                        const std::string& name) {
+  std::vector<SessionStats> using_sink;
+  for (const SessionStats& s : Sessions()) {
+    if (s.output_dir == sink->directory.string()) using_sink.push_back(s);
+  }
+  Status status = SaveSink(*sink, config_.picture, using_sink);
+  if (!status.ok()) {
+    HM_LOG_ERROR("{}: saving failed, the previous outputs in {} are kept: {}", name,
+                 sink->directory.string(), status.ToString());
+    std::lock_guard<std::mutex> lock(mutex_);
+    save_failures_.push_back(name + ": " + status.ToString());
+  }
+  return status;
+}
+
 void MappingServer::CloseSession(const std::shared_ptr<Session>& session) {
   if (session == nullptr) return;
   session->Finish();
-  std::vector<SessionStats> using_sink;
+  const std::shared_ptr<MapSink>& sink = session->sink();
+  bool sink_used = false;  // by a frame of this session or another
   {
+    std::lock_guard<std::mutex> lock(sink->mutex);
+    sink_used = sink->fused > 0;
+  }
+  const SessionStats before = session->Stats();
+  std::string outcome;
+  if (before.received == 0 && !sink_used) {
+    outcome = "nothing saved (no frames)";
+  } else {
+    const Status saved = SaveSinkAndRecord(sink, sink->directory.filename().string());
+    session->MarkSaved(saved);
+    outcome = saved.ok() ? "saved in " + before.output_dir
+                         : "saving failed, previous outputs kept in " + before.output_dir;
+  }
+  const SessionStats st = session->Stats();
+  {
+    // The session ends here: its figures stay, its threads are joined and its maps go with it
+    // (a shared map stays for the next session).
     std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [id, s] : sessions_) {
-      if (s->sink() == session->sink()) using_sink.push_back(s->Stats());
+    if (sessions_.erase(st.id) > 0) finished_.push_back(st);
+    if (!config_.shared_map) {
+      for (auto it = sinks_.begin(); it != sinks_.end(); ++it) {
+        if (it->second == sink) {
+          sinks_.erase(it);
+          break;
+        }
+      }
     }
   }
-  if (Status s = SaveSink(*session->sink(), config_.picture, using_sink); !s.ok()) {
-    HM_LOG_ERROR("session {}: saving failed: {}", session->id(), s.ToString());
-  }
-  session->MarkSaved();
-  const SessionStats st = session->Stats();
-  HM_LOG_INFO(
-      "session {} closed: {} frames received, {} fused, {} dropped, {} rejected; saved in {}",
-      st.id, st.received, st.fused, st.queue.discarded + st.queue.replaced, st.rejected,
-      st.output_dir);
+  HM_LOG_INFO("session {} closed: {} frames received, {} fused, {} dropped, {} rejected; {}", st.id,
+              st.received, st.fused, st.queue.discarded + st.queue.replaced, st.rejected, outcome);
 }
 
 void MappingServer::LogClientError(const Connection& c, const Status& status) {
@@ -234,30 +325,39 @@ void MappingServer::LogClientError(const Connection& c, const Status& status) {
 
 std::vector<SessionStats> MappingServer::Sessions() const {
   std::vector<std::shared_ptr<Session>> sessions;
+  std::vector<SessionStats> out;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    out = finished_;
     for (const auto& [id, s] : sessions_) sessions.push_back(s);
   }
-  std::vector<SessionStats> out;
   for (const auto& s : sessions) out.push_back(s->Stats());
+  std::sort(out.begin(), out.end(),
+            [](const SessionStats& a, const SessionStats& b) { return a.id < b.id; });
   return out;
 }
 
+std::vector<std::string> MappingServer::SaveFailures() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return save_failures_;
+}
+
 Status MappingServer::SaveAll() {
-  std::vector<std::shared_ptr<MapSink>> sinks;
+  std::vector<std::pair<std::string, std::shared_ptr<MapSink>>> sinks;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [name, sink] : sinks_) sinks.push_back(sink);
+    for (const auto& [name, sink] : sinks_) sinks.emplace_back(name, sink);
   }
-  const std::vector<SessionStats> sessions = Sessions();
-  for (const auto& sink : sinks) {
-    std::vector<SessionStats> mine;
-    for (const SessionStats& s : sessions) {
-      if (s.output_dir == sink->directory.string()) mine.push_back(s);
+  Status first = Status::Ok();
+  for (const auto& [name, sink] : sinks) {
+    {
+      std::lock_guard<std::mutex> lock(sink->mutex);
+      if (sink->fused == 0) continue;  // nothing to save yet
     }
-    HM_RETURN_IF_ERROR(SaveSink(*sink, config_.picture, mine));
+    Status s = SaveSinkAndRecord(sink, name);
+    if (first.ok() && !s.ok()) first = s;
   }
-  return Status::Ok();
+  return first;
 }
 
 void MappingServer::StatsLoop() {
@@ -287,34 +387,55 @@ void MappingServer::Shutdown() {
     if (native_listener_) native_listener_->Shutdown();
     if (legacy_listener_) legacy_listener_->Shutdown();
     for (std::thread& t : accept_threads_) t.join();
-    // Wake connection threads waiting for queue room, then close the connections, whose threads
-    // finish and save their sessions.
+    // Wake connection threads waiting for queue room, and end every connection's reading: each
+    // thread tells its native client the server is shutting down, then fuses and saves its
+    // session. After a grace period for those Errors to go out, the sockets close.
     {
       std::lock_guard<std::mutex> lock(mutex_);
       for (const auto& [id, s] : sessions_) s->StopIntake();
+      for (const auto& c : connections_) c->tcp->ShutdownRead();
+    }
+    const auto grace = Clock::now() + milliseconds(std::min(config_.write_timeout_ms, 2000));
+    for (;;) {
+      bool all_done = true;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        for (const auto& c : connections_) all_done = all_done && c->done;
+      }
+      if (all_done || Clock::now() >= grace) break;
+      std::this_thread::sleep_for(milliseconds(10));
     }
     ReapConnections(true);
     if (stats_thread_.joinable()) stats_thread_.join();
+    // Sessions no connection closes (none, normally), then the maps still live (a shared one).
     std::vector<std::shared_ptr<Session>> sessions;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       for (const auto& [id, s] : sessions_) sessions.push_back(s);
     }
-    for (const auto& s : sessions) s->Finish();
-    if (Status st = SaveAll(); !st.ok())
-      HM_LOG_ERROR("saving at shutdown failed: {}", st.ToString());
+    for (const auto& s : sessions) CloseSession(s);
+    (void)SaveAll();
     nlohmann::json j = nlohmann::json::array();
     for (const SessionStats& s : Sessions()) {
       j.push_back(SessionStatsJson(s));
     }
+    const std::vector<std::string> failures = SaveFailures();
     nlohmann::json stats = {{"sessions", j},
-                            {"connections_closed_for_errors", closed_for_errors_.load()}};
+                            {"connections_closed_for_errors", closed_for_errors_.load()},
+                            {"save_failures", failures}};
     if (Status st =
             WriteJsonFile(std::filesystem::path(config_.output_dir) / "server_stats.json", stats);
         !st.ok()) {
       HM_LOG_ERROR("{}", st.ToString());
+      std::lock_guard<std::mutex> lock(mutex_);
+      save_failures_.push_back("server_stats.json: " + st.ToString());
     }
-    HM_LOG_INFO("server stopped; outputs in {}", config_.output_dir);
+    if (SaveFailures().empty()) {
+      HM_LOG_INFO("server stopped; outputs in {}", config_.output_dir);
+    } else {
+      HM_LOG_ERROR("server stopped; {} saves failed (server_stats.json lists them); outputs in {}",
+                   SaveFailures().size(), config_.output_dir);
+    }
   });
 }
 

@@ -52,17 +52,26 @@ struct ServeConfig : PipelineOptions {
   /// replace_random (the paper's), discard, wait (lossless back-pressure) or grow.
   std::string pool_full_strategy = "replace_random";
   int seed = 12345;
-  /// A client that stops in the middle of a message for longer than this is disconnected.
+  /// A message must arrive whole within this of its first byte, however slowly it drips.
   int read_timeout_ms = 10000;
-  /// A client silent between messages for longer than this is disconnected.
+  /// A native client silent between messages for longer than this is disconnected.
   int idle_timeout_ms = 60000;
+  /// The same for original-protocol clients: long, since the original clients send their
+  /// calibration at once and their first frame only once their tracker is ready, and the
+  /// original server waits for them indefinitely.
+  int legacy_idle_timeout_ms = 3600000;
   int write_timeout_ms = 10000;
   double stats_interval_s = 5.0;
   /// All sessions fuse into one map set instead of one each.
   bool shared_map = false;
   std::string output_dir = "out/serve";
   int max_clients = 16;
+  /// Connections accepted at once from one remote address.
+  int max_clients_per_address = 8;
   int max_message_mb = 64;
+  /// Live sessions' maps and frames together: beyond it new sessions are refused and frames
+  /// rejected (their sessions go on, their maps kept).
+  int max_memory_mb = 4096;
   PictureOptions picture;
 
   template <typename V>
@@ -78,9 +87,12 @@ struct ServeConfig : PipelineOptions {
     v("pool_full_strategy", pool_full_strategy, "replace_random, discard, wait or grow",
       config::OneOf{"replace_random, discard, wait, grow"});
     v("seed", seed, "seed of replace_random");
-    v("read_timeout_ms", read_timeout_ms, "drop a client stalled mid-message this long (ms)",
-      config::Range{10, 3600000});
-    v("idle_timeout_ms", idle_timeout_ms, "drop a client silent between messages this long (ms)",
+    v("read_timeout_ms", read_timeout_ms,
+      "a message must arrive whole within this of its first byte (ms)", config::Range{10, 3600000});
+    v("idle_timeout_ms", idle_timeout_ms,
+      "drop a native client silent between messages this long (ms)", config::Range{10, 86400000});
+    v("legacy_idle_timeout_ms", legacy_idle_timeout_ms,
+      "drop an original-protocol client silent between frames this long (ms)",
       config::Range{10, 86400000});
     v("write_timeout_ms", write_timeout_ms, "drop a client that does not read for this long (ms)",
       config::Range{10, 3600000});
@@ -89,7 +101,13 @@ struct ServeConfig : PipelineOptions {
     v("shared_map", shared_map, "fuse every session into one map set");
     v("output_dir", output_dir, "where sessions' outputs are saved");
     v("max_clients", max_clients, "connections accepted at once", config::Range{1, 4096});
+    v("max_clients_per_address", max_clients_per_address,
+      "connections accepted at once from one address", config::Range{1, 4096});
     v("max_message_mb", max_message_mb, "largest message accepted (MiB)", config::Range{1, 1024});
+    v("max_memory_mb", max_memory_mb,
+      "live sessions' maps and frames together (MiB): new sessions refused, frames rejected "
+      "beyond it",
+      config::Range{16, 1048576});
     PipelineOptions::Visit(v);
     v("picture", picture, "map.png");
   }
@@ -113,9 +131,18 @@ class MappingServer {
   /// Stops accepting, closes every connection, lets every session fuse what it queued, saves
   /// every map and writes server_stats.json. Idempotent; thread-safe.
   void Shutdown();
-  /// Saves every map now (the server goes on).
+  /// Saves every live map now (the server goes on; finished sessions were saved as they
+  /// ended). A failure is logged, kept for server_stats.json and returned; the other maps are
+  /// still saved.
   Status SaveAll();
+  /// Every session's figures: the live ones' now, the finished ones' as they ended.
   std::vector<SessionStats> Sessions() const;
+  /// The saves that failed ("session-3: ..."), in order; serve exits non-zero when any did.
+  std::vector<std::string> SaveFailures() const;
+  /// Live sessions' memory (their maps' and frames'), in bytes.
+  std::uint64_t LiveMemoryBytes() const;
+  /// Live sessions (their threads and maps are freed when they end).
+  size_t LiveSessions() const;
   /// Number of connections closed because of a client's fault, with the last reason.
   std::uint64_t closed_for_errors() const { return closed_for_errors_; }
 
@@ -123,6 +150,7 @@ class MappingServer {
   explicit MappingServer(const ServeConfig& config);
   struct Connection {
     std::unique_ptr<net::TcpConnection> tcp;
+    std::string address;  // the peer's, for max_clients_per_address
     std::thread thread;
     std::atomic<bool> done{false};
   };
@@ -138,11 +166,23 @@ class MappingServer {
   bool OnSubscribe(NativeState& st, const net::native::Message& m);
   bool Refuse(NativeState& st, net::native::ErrorCode code, const Status& why);
   bool Sent(NativeState& st, const Status& status);
+  void TellShuttingDown(NativeState& st);
   void ServeLegacy(Connection* c);  // legacy_connection.cc
-  std::shared_ptr<Session> OpenSession(const std::string& client, const std::string& protocol,
-                                       const net::SessionCalibration& calibration,
-                                       bool gravity_aligned);
+  /// A new session; FailedPrecondition while shutting down, ResourceExhausted when the memory
+  /// budget has no room for it.
+  StatusOr<std::shared_ptr<Session>> OpenSession(const std::string& client,
+                                                 const std::string& protocol,
+                                                 const net::SessionCalibration& calibration,
+                                                 bool gravity_aligned);
+  /// Fuses what the session queued, saves its sink (unless it received nothing), then frees
+  /// the session (and its sink, unless shared_map).
   void CloseSession(const std::shared_ptr<Session>& session);
+  /// Whether the live sessions' memory is past max_memory_mb (with the reason for the client).
+  bool MemoryBudgetSpent(std::string* why) const;
+  std::uint64_t LiveMemoryBytesLocked() const;  // mutex_ held
+  bool stopping() const;
+  /// Saves a sink with the figures of the sessions that use it, recording a failure.
+  Status SaveSinkAndRecord(const std::shared_ptr<MapSink>& sink, const std::string& name);
   void StatsLoop();
   /// Sends the subscribed channels' updates (publisher.cc) (statistics; meshes of maps that changed
   /// since `published`).
@@ -164,8 +204,10 @@ class MappingServer {
   std::condition_variable stop_cv_;
   bool stopping_ = false;                                       // guarded by mutex_
   std::list<std::unique_ptr<Connection>> connections_;          // guarded by mutex_
-  std::map<std::uint64_t, std::shared_ptr<Session>> sessions_;  // guarded by mutex_
-  std::map<std::string, std::shared_ptr<MapSink>> sinks_;       // guarded by mutex_
+  std::map<std::uint64_t, std::shared_ptr<Session>> sessions_;  // guarded by mutex_: live ones
+  std::vector<SessionStats> finished_;                          // guarded by mutex_
+  std::map<std::string, std::shared_ptr<MapSink>> sinks_;       // guarded by mutex_: live ones
+  std::vector<std::string> save_failures_;                      // guarded by mutex_
   std::uint64_t next_session_id_ = 1;                           // guarded by mutex_
   std::atomic<std::uint64_t> closed_for_errors_{0};
   std::atomic<int> skeleton_subscribers_{0};  // connections subscribed to the skeletons

@@ -19,52 +19,23 @@
 #include "hybridmap/net/wire_frame.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/server/offline_run.h"
+#include "hybridmap/server/server_test_util.h"
 #include "hybridmap/sim/simulator.h"
 
 namespace hybridmap {
 namespace {
 
+using server_testing::ErrorIn;
+using server_testing::ErrorReason;
+using server_testing::SendRaw;
+using server_testing::Source;
+using server_testing::TempDir;
+using server_testing::TestConfig;
+using server_testing::TestHello;
+using server_testing::WaitFor;
 namespace fs = std::filesystem;
 namespace native = net::native;
 using std::chrono::milliseconds;
-
-const std::string kData = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-subset";
-
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("hybridmap_server_test_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
-
-ServeConfig TestConfig(const fs::path& out) {
-  ServeConfig c;
-  c.native_port = 0;
-  c.legacy_port = 0;
-  c.output_dir = out.string();
-  c.pool_full_strategy = "wait";
-  c.read_timeout_ms = 2000;
-  c.stats_interval_s = 0.5;
-  c.maps.octree.pixel_stride = 2;
-  c.picture.width_px = 320;
-  c.picture.height_px = 240;
-  return c;
-}
-
-std::unique_ptr<FrameSource> Source() {
-  auto s = OpenSequence(kData);
-  EXPECT_TRUE(s.ok()) << s.status().ToString();
-  return std::move(*s);
-}
-
-bool WaitFor(const std::function<bool()>& done, milliseconds limit = milliseconds(20000)) {
-  const auto until = std::chrono::steady_clock::now() + limit;
-  while (std::chrono::steady_clock::now() < until) {
-    if (done()) return true;
-    std::this_thread::sleep_for(milliseconds(20));
-  }
-  return done();
-}
 
 /// A 480x360 synthetic populated sequence's options, with the project's body and mocap data.
 sim::SimOptions PopulatedSim(int people, int frames, const std::string& trajectory) {
@@ -128,47 +99,6 @@ TEST(MappingServerTest, OriginalProtocolClientsStreamUnchanged) {
   fs::remove_all(out);
 }
 
-// Raw bytes from a misbehaving client; returns what the server said before closing.
-std::vector<std::uint8_t> SendRaw(int port, const std::vector<std::uint8_t>& bytes,
-                                  bool close_early = false) {
-  auto tcp = net::TcpConnection::Connect("127.0.0.1", port, milliseconds(2000));
-  EXPECT_TRUE(tcp.ok());
-  EXPECT_TRUE((*tcp)->WriteAll(bytes, milliseconds(2000)).ok());
-  std::vector<std::uint8_t> reply;
-  if (close_early) return reply;
-  std::vector<std::uint8_t> buf(4096);
-  for (;;) {
-    auto n = (*tcp)->ReadSome(buf, milliseconds(5000));
-    if (!n.ok()) break;  // closed by the server (or timed out, which fails the caller's checks)
-    reply.insert(reply.end(), buf.begin(), buf.begin() + *n);
-  }
-  return reply;
-}
-
-// The Error message in `reply` (code 0 and an empty reason when there is none).
-native::ErrorMessage ErrorIn(const std::vector<std::uint8_t>& reply) {
-  native::MessageFramer framer{net::ProtocolLimits()};
-  framer.Feed(reply);
-  for (;;) {
-    auto m = framer.Next();
-    if (!m.ok() || !m->has_value()) return {static_cast<native::ErrorCode>(0), ""};
-    if ((*m)->type == native::MessageType::kError)
-      return *native::DecodeError((*m)->payload, net::ProtocolLimits());
-  }
-}
-
-std::string ErrorReason(const std::vector<std::uint8_t>& reply) { return ErrorIn(reply).reason; }
-
-native::Hello TestHello(const FrameSource& source, const std::string& token) {
-  native::Hello hello;
-  const Frame f = *source.Read(0);
-  hello.client_name = "test";
-  hello.access_token = token;
-  hello.calibration.color_camera = f.color_camera;
-  hello.calibration.depth_camera = f.depth_camera;
-  return hello;
-}
-
 TEST(MappingServerTest, MisbehavingClientsAreClosedAndOthersCarryOn) {
   const auto source = Source();
   const fs::path out = TempDir("robust");
@@ -221,16 +151,13 @@ TEST(MappingServerTest, MisbehavingClientsAreClosedAndOthersCarryOn) {
       native::EncodeMessage(native::MessageType::kFrame, std::vector<std::uint8_t>(40, 7));
   bad_frame.insert(bad_frame.end(), junk.begin(), junk.end());
   EXPECT_NE(ErrorReason(SendRaw(port, bad_frame)).find("frame"), std::string::npos);
-  // A stalled client (half a header, then silence) is dropped after read_timeout_ms.
+  // A stalled client (half a header, then silence) is told and dropped after read_timeout_ms.
   {
-    auto tcp = net::TcpConnection::Connect("127.0.0.1", port, milliseconds(2000));
-    ASSERT_TRUE(tcp.ok());
     const auto h = native::EncodeMessage(native::MessageType::kHello, native::EncodeHello(hello));
-    ASSERT_TRUE((*tcp)->WriteAll(std::span(h).first(6), milliseconds(1000)).ok());
-    std::vector<std::uint8_t> buf(16);
-    auto n = (*tcp)->ReadSome(buf, milliseconds(5000));
-    EXPECT_FALSE(n.ok()) << "the server closed the stalled connection";
-    EXPECT_EQ(n.status().code(), StatusCode::kDataLoss);
+    const native::ErrorMessage e =
+        ErrorIn(SendRaw(port, std::vector<std::uint8_t>(h.begin(), h.begin() + 6)));
+    EXPECT_EQ(e.code, native::ErrorCode::kProtocolViolation);
+    EXPECT_NE(e.reason.find("read_timeout_ms (300 ms)"), std::string::npos) << e.reason;
   }
   // A client that disconnects mid-frame, after a Hello and one whole frame, without end of stream.
   {

@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include <optional>
+
 #include "hybridmap/core/log.h"
 #include "hybridmap/net/native_protocol.h"
 #include "hybridmap/server/mapping_server.h"
@@ -28,6 +30,17 @@ struct MappingServer::NativeState {
   }
 };
 
+// Tells a native client, before its connection closes, that the server is going away.
+void MappingServer::TellShuttingDown(NativeState& st) {
+  if (st.session == nullptr && st.channels == 0) return;
+  (void)st.Send(
+      native::MessageType::kError,
+      native::EncodeError({native::ErrorCode::kServerShuttingDown,
+                           st.session != nullptr ? "the server is shutting down; what this session "
+                                                   "queued is fused and saved"
+                                                 : "the server is shutting down"}));
+}
+
 // Logs the client's fault, sends it an Error and says the connection is to close.
 bool MappingServer::Refuse(NativeState& st, native::ErrorCode code, const Status& why) {
   LogClientError(*st.connection, why);
@@ -49,13 +62,18 @@ bool MappingServer::OnHello(NativeState& st, const native::Message& m) {
   }
   const std::string client =
       hello->client_name.empty() ? st.connection->tcp->peer() : hello->client_name;
-  st.session = OpenSession(client, "native", hello->calibration, hello->gravity_aligned);
-  if (st.session == nullptr) {
+  StatusOr<std::shared_ptr<Session>> session =
+      OpenSession(client, "native", hello->calibration, hello->gravity_aligned);
+  if (!session.ok()) {
+    HM_LOG_WARN("refusing {}: {}", st.connection->tcp->peer(), session.status().message());
     (void)st.Send(native::MessageType::kError,
-                  native::EncodeError(
-                      {native::ErrorCode::kServerShuttingDown, "the server is shutting down"}));
+                  native::EncodeError({session.status().code() == StatusCode::kResourceExhausted
+                                           ? native::ErrorCode::kBusy
+                                           : native::ErrorCode::kServerShuttingDown,
+                                       session.status().message()}));
     return false;
   }
+  st.session = std::move(*session);
   return Sent(st,
               st.Send(native::MessageType::kHelloAck,
                       native::EncodeHelloAck(
@@ -71,12 +89,19 @@ bool MappingServer::OnFrame(NativeState& st, const native::Message& m) {
   if (!frame.ok())
     return Refuse(st, native::ErrorCode::kMalformed, frame.status().WithContext("frame"));
   std::string why;
-  const native::FrameResult result = st.session->Submit(frame->frame, &why);
+  native::FrameResult result = native::FrameResult::kRejected;
+  if (MemoryBudgetSpent(&why)) {
+    st.session->CountRejected();
+  } else {
+    result = st.session->Submit(frame->frame, &why);
+  }
   if (result == native::FrameResult::kRejected && st.rejected_log.Allow()) {
     HM_LOG_WARN("session {}: frame {} rejected: {}", st.session->id(), frame->frame.index, why);
   }
   return Sent(st, st.Send(native::MessageType::kFrameAck,
-                          native::EncodeFrameAck({frame->sequence, result})));
+                          native::EncodeFrameAck(
+                              {frame->sequence, result,
+                               result == native::FrameResult::kRejected ? why : std::string()})));
 }
 
 bool MappingServer::OnEndOfStream(NativeState& st) {
@@ -87,7 +112,8 @@ bool MappingServer::OnEndOfStream(NativeState& st) {
   CloseSession(st.session);
   const SessionStats s = st.session->Stats();
   (void)st.Send(native::MessageType::kEndAck,
-                native::EncodeEndAck({s.received, s.fused, s.queue.discarded + s.queue.replaced}));
+                native::EncodeEndAck(
+                    {s.received, s.fused, s.queue.discarded + s.queue.replaced, s.rejected}));
   st.session = nullptr;
   return false;  // the conversation is over
 }
@@ -164,28 +190,45 @@ void MappingServer::ServeNative(Connection* c) {
   st.write_timeout = milliseconds(config_.write_timeout_ms);
   native::MessageFramer framer(limits_);
   std::vector<std::uint8_t> buffer(1 << 16);
+  // A message must arrive whole within read_timeout_ms of its first byte (a client that drips
+  // bytes to hold its slot is dropped); between messages the idle timeout applies, and a
+  // subscriber that only listens is woken to send its statistics.
+  std::optional<Clock::time_point> deadline;
   bool open = true;
   while (open) {
-    // Mid-message the read timeout applies (a stalled client), between messages the idle one; a
-    // subscriber that only listens is woken to send its statistics.
-    milliseconds wait = framer.buffered() > 0 ? read_timeout : idle_timeout;
-    if (st.channels != 0 && framer.buffered() == 0) wait = stats_period;
-    StatusOr<size_t> n = tcp.ReadSome(buffer, wait);
+    if (stopping()) {
+      TellShuttingDown(st);
+      break;
+    }
+    milliseconds wait = st.channels != 0 ? stats_period : idle_timeout;
+    if (framer.buffered() > 0) {
+      if (!deadline) deadline = Clock::now() + read_timeout;
+      wait = std::chrono::ceil<milliseconds>(*deadline - Clock::now());
+    } else {
+      deadline.reset();
+    }
+    StatusOr<size_t> n = wait.count() > 0 ? tcp.ReadSome(buffer, wait)
+                                          : StatusOr<size_t>(FailedPreconditionError(""));
     if (!n.ok()) {
-      if (st.channels != 0 && n.status().code() == StatusCode::kFailedPrecondition) {
+      const bool timed_out = n.status().code() == StatusCode::kFailedPrecondition;
+      if (timed_out && framer.buffered() > 0) {
+        Refuse(st, native::ErrorCode::kProtocolViolation,
+               FailedPreconditionError(fmt::format(
+                   "a message did not arrive whole within read_timeout_ms ({} ms) of its first "
+                   "byte ({} bytes of it came)",
+                   config_.read_timeout_ms, framer.buffered())));
+        break;
+      }
+      if (timed_out && st.channels != 0) {
         n = size_t{0};
+      } else if (stopping()) {
+        TellShuttingDown(st);
+        break;
       } else {
-        bool stopping;
-        {
-          std::lock_guard<std::mutex> lock(mutex_);
-          stopping = stopping_;
-        }
-        if (!stopping) {
-          if (st.session != nullptr) {
-            LogClientError(*c, n.status().WithContext("before end of stream"));
-          } else if (n.status().code() != StatusCode::kDataLoss || framer.buffered() > 0) {
-            LogClientError(*c, n.status());
-          }
+        if (st.session != nullptr) {
+          LogClientError(*c, n.status().WithContext("before end of stream"));
+        } else if (n.status().code() != StatusCode::kDataLoss || framer.buffered() > 0) {
+          LogClientError(*c, n.status());
         }
         break;
       }
@@ -203,6 +246,7 @@ void MappingServer::ServeNative(Connection* c) {
       }
       if (!next->has_value()) break;
       open = OnMessage(st, **next);
+      deadline.reset();  // the next message's time starts now
     }
     if (open && st.channels != 0 && Clock::now() >= st.next_stats) {
       if (!Publish(st.channels, &st.published,

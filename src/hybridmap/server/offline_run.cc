@@ -15,6 +15,7 @@
 #include "hybridmap/core/thread_pool.h"
 #include "hybridmap/core/timing.h"
 #include "hybridmap/depth/depth_metrics.h"
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/net/remote_detector.h"
@@ -191,9 +192,12 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
     }
   }
 
+  // The maps, map.png and metrics.json are one set, written together or not at all (a failed
+  // save leaves a previous run's set whole).
+  HM_ASSIGN_OR_RETURN(OutputSet set, OutputSet::Begin(output_dir));
   {
     ScopedTimer t(&stats, "save_maps");
-    HM_RETURN_IF_ERROR(maps->Save(output_dir));
+    HM_RETURN_IF_ERROR(maps->Save(set.staging()));
   }
   if (maps->tsdf() != nullptr)
     result.outputs.insert(result.outputs.end(), {"mesh.ply", "mesh.glb"});
@@ -205,7 +209,7 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
     PeopleOverlay overlay = people_history.overlay();
     if (parts.fitter) AddRecentBodies(*parts.fitter, &overlay);
     HM_RETURN_IF_ERROR(WriteMapPicture(maps->tsdf()->ExtractMesh(), poses, config.picture,
-                                       output_dir / "map.png", &overlay));
+                                       set.staging() / "map.png", &overlay));
   }
   result.wall_time_s = wall.ElapsedS() + (first != nullptr ? first->wall_time_s : 0.0);
   result.depth_source = use_mvs ? "mvs" : "sensor";
@@ -258,8 +262,9 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
   for (const auto& map : maps->maps()) maps_json[map->name()] = map->Stats();
   metrics["maps"] = maps_json;
   result.metrics_path = output_dir / "metrics.json";
-  HM_RETURN_IF_ERROR(WriteJsonFile(result.metrics_path.string(), metrics));
-  result.outputs.insert(result.outputs.end(), {"config.yaml", "metrics.json"});
+  HM_RETURN_IF_ERROR(WriteJsonFile(set.staging() / "metrics.json", metrics));
+  HM_RETURN_IF_ERROR(set.Commit().status());
+  result.outputs.insert(result.outputs.end(), {"config.yaml", "metrics.json", "manifest.json"});
   return result;
 }
 

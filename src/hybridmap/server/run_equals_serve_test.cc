@@ -1,8 +1,9 @@
 // Run equals serve: the same frames through `run` and through `serve` (wait mode, lossless
 // colour on the wire, `replay`) give the same mesh (within 1e-5 m) and the same skeletons.jsonl,
-// because both drive the one frame pipeline. On sensor depth, on multi-view stereo depth with the
-// default post-processing, and on a populated sim sequence with MoveNet + BlazePose, the people
-// preset's masker and the map's free space.
+// because both drive the one frame pipeline. On sensor depth (also from an original-protocol
+// client that pauses 30 s before its first frame), on multi-view stereo depth with the default
+// post-processing, and on a populated sim sequence with MoveNet + BlazePose, the people preset's
+// masker and the map's free space.
 
 #include <gtest/gtest.h>
 
@@ -10,9 +11,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "hybridmap/client/replay.h"
+#include "hybridmap/eval/reconstruction.h"
 #include "hybridmap/io/ply.h"
+#include "hybridmap/net/legacy_protocol.h"
+#include "hybridmap/net/wire_frame.h"
 #include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/server/mapping_server.h"
 #include "hybridmap/server/offline_run.h"
@@ -158,6 +163,77 @@ TEST(RunEqualsServeTest, SensorDepth) {
   EXPECT_LT(MeshDifference(out / "run" / "mesh.ply", served.session_dir / "mesh.ply"), 1e-5);
   for (const char* f : {"mesh.glb", "octree.bt", "octree.ot", "map.png", "metrics.json"})
     EXPECT_TRUE(fs::exists(served.session_dir / f)) << f;
+  fs::remove_all(out);
+}
+
+// The original system's client sends its calibration at once and its first frame only once its
+// tracker is ready, which may take half a minute; the original server waits for it. These are
+// the bytes it sends (JPEG colour, PNG depth, a 4-byte ack read after each frame), with a 30 s
+// pause, three times read_timeout_ms.
+TEST(RunEqualsServeTest, AnOriginalProtocolClientThatPausesThirtySecondsBeforeItsFrames) {
+  auto source = OpenSequence(kData);
+  ASSERT_TRUE(source.ok());
+  const fs::path out = TempDir("legacy_pause");
+  RunConfig run = SmallRun();
+  run.max_frames = 8;
+  auto offline = RunOffline(**source, run, out / "run");
+  ASSERT_TRUE(offline.ok()) << offline.status().ToString();
+  ServeConfig config = ServeLike(run, out / "serve");
+  config.legacy_port = 0;
+  ASSERT_EQ(config.read_timeout_ms, 10000) << "the default";
+  auto server = MappingServer::Start(config);
+  ASSERT_TRUE(server.ok()) << server.status().ToString();
+  auto tcp = net::TcpConnection::Connect("127.0.0.1", (*server)->legacy_port(),
+                                         std::chrono::milliseconds(2000));
+  ASSERT_TRUE(tcp.ok());
+  const std::chrono::milliseconds timeout(20000);
+  const Frame first = *(*source)->Read(0);
+  net::SessionCalibration calibration;
+  calibration.color_camera = first.color_camera;
+  calibration.depth_camera = first.depth_camera;
+  ASSERT_TRUE((*tcp)->WriteAll(net::legacy::EncodeCalibration(calibration), timeout).ok());
+  std::array<std::uint8_t, net::legacy::kAckBytes> ack;
+  ASSERT_TRUE((*tcp)->ReadExact(ack, timeout).ok());
+  std::this_thread::sleep_for(std::chrono::seconds(30));
+  for (int i = 0; i < 8; ++i) {
+    std::vector<std::uint8_t> header;
+    auto message =
+        net::legacy::EncodeFrame(*net::EncodeWireFrame(*(*source)->Read(i)), calibration, &header);
+    ASSERT_TRUE(message.ok());
+    ASSERT_TRUE((*tcp)->WriteAll(header, timeout).ok()) << "frame " << i;
+    ASSERT_TRUE((*tcp)->WriteAll(*message, timeout).ok()) << "frame " << i;
+    ASSERT_TRUE((*tcp)->ReadExact(ack, timeout).ok()) << "frame " << i;
+  }
+  tcp->reset();  // the original protocol ends with the connection
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < until &&
+         !((*server)->Sessions().size() == 1 && (*server)->Sessions()[0].saved))
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::vector<SessionStats> sessions = (*server)->Sessions();
+  ASSERT_EQ(sessions.size(), 1u);
+  EXPECT_EQ(sessions[0].fused, 8u);
+  EXPECT_EQ((*server)->closed_for_errors(), 0u) << "the pause is not an error";
+  // The original protocol carries poses as float32: the same surface, not the same vertices
+  // (marching cubes may add or drop a vertex where a voxel's sign is a rounding away).
+  auto a = ReadPlyMesh(out / "run" / "mesh.ply");
+  auto b = ReadPlyMesh(fs::path(sessions[0].output_dir) / "mesh.ply");
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_NEAR(static_cast<double>(b->vertices.size()), static_cast<double>(a->vertices.size()),
+              1e-3 * a->vertices.size());
+  const auto cloud = [](const TriangleMesh& m) {
+    PointCloud c;
+    for (const Eigen::Vector3f& v : m.vertices) c.points.push_back(v);
+    return c;
+  };
+  ReconstructionEvalOptions options;
+  options.percentiles = {99.0};
+  for (const auto& [from, to] : {std::pair(&*a, &*b), std::pair(&*b, &*a)}) {
+    const DistanceStats d =
+        ComputeDistanceStats(NearestDistances(cloud(*from), cloud(*to)), options);
+    EXPECT_LT(d.percentiles_m.at(0).second, 1e-4) << "99 % of the vertices within 0.1 mm";
+    EXPECT_LT(d.max_m, config.maps.tsdf.voxel_size_m) << "none further than a voxel";
+  }
+  (*server)->Shutdown();
   fs::remove_all(out);
 }
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "hybridmap/core/log.h"
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/server/skeleton_output.h"
 
@@ -22,13 +23,15 @@ Session::Session(SessionSetup setup, std::shared_ptr<MapSink> sink)
                 setup_.pipeline.people.floor_known, nullptr, &sink_->stats),
       live_tracker_(setup_.pipeline.people.tracking),
       started_(Clock::now()) {
-  if (setup_.parts.detector != nullptr && !setup_.skeletons_path.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(setup_.skeletons_path.parent_path(), ec);
-    skeletons_file_.open(setup_.skeletons_path);
-    if (!skeletons_file_)
-      HM_LOG_ERROR("session {}: cannot write {}", id(), setup_.skeletons_path.string());
-  }
+  // The frames in the queue, the one being processed and the live worker's copy, with a
+  // colour and a depth image each.
+  const auto image_bytes = [](const PinholeCamera& c) {
+    return static_cast<std::uint64_t>(c.width) * static_cast<std::uint64_t>(c.height);
+  };
+  const std::uint64_t frame_bytes =
+      3 * image_bytes(setup_.calibration.color_camera) +
+      4 * image_bytes(setup_.calibration.depth_camera.value_or(setup_.calibration.color_camera));
+  frame_memory_bytes_ = frame_bytes * (setup_.queue_capacity + 3);
   worker_ = std::thread([this] { WorkerLoop(); });
   if (setup_.parts.detector != nullptr) skeleton_worker_ = std::thread([this] { SkeletonLoop(); });
 }
@@ -64,6 +67,26 @@ net::native::FrameResult Session::Submit(const net::WireFrame& wire, std::string
   }  // committed
   received_++;
   return result;
+}
+
+void Session::MarkSaved(const Status& outcome) {
+  saved_ = outcome.ok();
+  std::lock_guard<std::mutex> lock(save_mutex_);
+  save_error_ = outcome.ok() ? std::string() : outcome.ToString();
+}
+
+void Session::WriteSkeletonsLine(const nlohmann::json& line) {
+  if (setup_.skeletons_path.empty() || skeletons_failed_) return;
+  if (!skeletons_file_.is_open()) {
+    std::error_code ec;
+    std::filesystem::create_directories(setup_.skeletons_path.parent_path(), ec);
+    skeletons_file_.open(setup_.skeletons_path);
+    if (!skeletons_file_) {
+      HM_LOG_ERROR("session {}: cannot write {}", id(), setup_.skeletons_path.string());
+      skeletons_failed_ = true;
+    }
+  }
+  if (skeletons_file_) skeletons_file_ << line.dump() << "\n" << std::flush;
 }
 
 std::string Session::LatestSkeletonsJson() const {
@@ -128,13 +151,14 @@ void Session::WorkerLoop() {
       }
       nlohmann::json line = SkeletonsLine(queued.frame, out->skeletons, out->bodies);
       line["session"] = id();
-      if (skeletons_file_) skeletons_file_ << line.dump() << "\n" << std::flush;
+      WriteSkeletonsLine(line);
     }
     if (out->fused()) {
       {
         std::lock_guard<std::mutex> lock(sink_->mutex);
         sink_->poses.push_back(queued.frame.world_from_camera);
         sink_->fused++;
+        sink_->memory_bytes = sink_->maps->MemoryBytes();
       }
       latency_.Add("latency",
                    std::chrono::duration<double>(Clock::now() - queued.received).count());
@@ -224,6 +248,10 @@ SessionStats Session::Stats() const {
   }
   s.output_dir = sink_->directory.string();
   s.saved = saved_;
+  {
+    std::lock_guard<std::mutex> lock(save_mutex_);
+    s.save_error = save_error_;
+  }
   return s;
 }
 
@@ -253,6 +281,8 @@ nlohmann::json SessionStatsJson(const SessionStats& s) {
           {"mean_latency_ms", s.mean_latency_ms},
           {"p95_latency_ms", s.p95_latency_ms},
           {"finished", s.finished},
+          {"saved", s.saved},
+          {"save_error", s.save_error},
           {"output_dir", s.output_dir}};
 }
 
@@ -265,9 +295,10 @@ Status SaveSink(MapSink& sink, const PictureOptions& picture,
   }
   if (sink.fitter != nullptr) AddRecentBodies(*sink.fitter, &people);
   std::lock_guard<std::mutex> lock(sink.mutex);
+  HM_ASSIGN_OR_RETURN(OutputSet set, OutputSet::Begin(sink.directory));
   std::vector<std::string> outputs;
   HM_RETURN_IF_ERROR(
-      WriteMapOutputs(*sink.maps, sink.poses, picture, sink.directory, &outputs, &people));
+      WriteMapOutputs(*sink.maps, sink.poses, picture, set.staging(), &outputs, &people));
   nlohmann::json metrics;
   metrics["frames_fused"] = sink.fused;
   nlohmann::json maps = nlohmann::json::object();
@@ -286,7 +317,10 @@ Status SaveSink(MapSink& sink, const PictureOptions& picture,
     list.push_back(SessionStatsJson(s));
   }
   metrics["sessions"] = list;
-  return WriteJsonFile(sink.directory / "metrics.json", metrics);
+  HM_RETURN_IF_ERROR(
+      WriteFileBytes(set.staging() / "metrics.json",
+                     metrics.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n"));
+  return set.Commit().status();
 }
 
 }  // namespace hybridmap

@@ -60,8 +60,9 @@ struct SessionStats {
   double skeleton_hz = 0;
   double mean_latency_ms = 0;  // receipt to fused
   double p95_latency_ms = 0;
-  bool finished = false;  // the worker has fused everything queued
-  bool saved = false;     // and the outputs were written since
+  bool finished = false;   // the worker has fused everything queued
+  bool saved = false;      // and the outputs were written since
+  std::string save_error;  // why the last save failed (empty: it did not)
   std::string output_dir;
 };
 
@@ -74,6 +75,8 @@ struct MapSink {
   std::vector<Rigid3d> poses;    // guarded by mutex: of the fused frames
   StageStats stats;
   std::uint64_t fused = 0;  // guarded by mutex
+  /// The maps' memory after the last fused frame (MapSet::MemoryBytes), for the server's budget.
+  std::atomic<std::uint64_t> memory_bytes{0};
   std::mutex people_mutex;  // apart from `mutex`: the skeleton workers must not wait on fusion
   PeopleHistory people;     // guarded by people_mutex: drawn in map.png
   const people::BodyFitter* fitter = nullptr;  // the server's; null: no bodies
@@ -83,7 +86,8 @@ struct MapSink {
 nlohmann::json SessionStatsJson(const SessionStats& stats);
 
 /// Writes the sink's maps, map.png (with its people) and metrics.json (its frames, maps,
-/// timings and `sessions`' figures) into its directory.
+/// timings and `sessions`' figures) into its directory, as one OutputSet (io/file_io.h): a
+/// failed save leaves the previous set whole.
 Status SaveSink(MapSink& sink, const PictureOptions& picture,
                 const std::vector<SessionStats>& sessions);
 
@@ -123,7 +127,16 @@ class Session {
   /// The newest live skeleton result as JSON (empty before the first).
   std::string LatestSkeletonsJson() const;
 
-  void MarkSaved() { saved_ = true; }
+  /// The outcome of the last save (ok: saved).
+  void MarkSaved(const Status& outcome);
+  /// Counts a frame the server refused before decoding it (its memory budget spent).
+  void CountRejected() {
+    rejected_++;
+    received_++;
+  }
+  /// The memory this session holds besides its maps (queued and in-flight frames; an estimate
+  /// from the calibration).
+  std::uint64_t FrameMemoryBytes() const { return frame_memory_bytes_; }
   /// Refuses further frames (a producer waiting for room is woken and drops its frame).
   void StopIntake() { queue_.Shutdown(); }
   /// No more frames: the worker fuses what is queued, then stops. Idempotent.
@@ -147,8 +160,9 @@ class Session {
   const SessionSetup setup_;
   const std::shared_ptr<MapSink> sink_;
   PooledQueue<QueuedFrame> queue_;
-  FramePipeline pipeline_;        // mapping worker only
-  std::ofstream skeletons_file_;  // mapping worker only (after construction)
+  FramePipeline pipeline_;         // mapping worker only
+  std::ofstream skeletons_file_;   // mapping worker only
+  bool skeletons_failed_ = false;  // mapping worker only
   mutable std::mutex stats_mutex_;
   PipelineStats pipeline_stats_;  // guarded by stats_mutex_: the pipeline's, after each frame
 
@@ -168,6 +182,11 @@ class Session {
   const Clock::time_point started_;
   std::atomic<std::uint64_t> received_{0}, rejected_{0};
   std::atomic<bool> saved_{false};
+  mutable std::mutex save_mutex_;
+  std::string save_error_;  // guarded by save_mutex_
+  std::uint64_t frame_memory_bytes_ = 0;
+  /// Opens skeletons.jsonl on the first line (a session without frames leaves no folder).
+  void WriteSkeletonsLine(const nlohmann::json& line);
   StageStats latency_;
   mutable std::mutex finish_mutex_;
   bool finished_ = false;            // guarded by finish_mutex_
