@@ -1,6 +1,7 @@
 #include "hybridmap/server/mapping_server.h"
 
 #include <fmt/format.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
@@ -18,6 +19,19 @@ namespace hybridmap {
 namespace native = net::native;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
+
+namespace {
+
+// A finished session's maps are tens of MiB in many small blocks: glibc keeps freed memory in
+// its arenas (one per thread that allocated), so without this the process's memory would grow
+// with every session served even though nothing is held.
+void ReleaseFreedMemory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
+
+}  // namespace
 
 Status ServeConfig::Validate() const {
   HM_RETURN_IF_ERROR(config::CheckDeclared(*this));
@@ -314,6 +328,7 @@ void MappingServer::CloseSession(const std::shared_ptr<Session>& session) {
       }
     }
   }
+  ReleaseFreedMemory();
   HM_LOG_INFO("session {} closed: {} frames received, {} fused, {} dropped, {} rejected; {}", st.id,
               st.received, st.fused, st.queue.discarded + st.queue.replaced, st.rejected, outcome);
 }
