@@ -59,13 +59,24 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     int stride = -1;
     std::string depth;
     bool quiet = false;
+    UnposedInputOptions unposed;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("--input,-i", args->input,
-                  "sequence folder (hybridmap, tum, scannet or dvmvs layout)")
+                  "sequence folder (hybridmap, tum, scannet or dvmvs layout), folder of images, or "
+                  "video file")
       ->capture_default_str();
   cmd->add_option("--output,-o", args->output, "output folder")->capture_default_str();
-  cmd->add_option("--format", args->format, "sequence layout: auto, hybridmap, tum, scannet, dvmvs")
+  cmd->add_option("--format", args->format,
+                  "sequence layout: auto, hybridmap, tum, scannet, dvmvs, images, video")
+      ->capture_default_str();
+  cmd->add_option("--calib", args->unposed.calibration,
+                  "camera calibration of a folder of images or a video: a file (OpenCV, ROS or "
+                  "ORB-SLAM YAML) or a preset (tello)");
+  cmd->add_option("--timestamps", args->unposed.timestamps,
+                  "times of a folder's images ('t' or 'name t' per line)");
+  cmd->add_option("--fps", args->unposed.fps,
+                  "frame rate of a folder of images without --timestamps")
       ->capture_default_str();
   cmd->add_option("--preset", args->preset, "a preset (listed below), applied first");
   cmd->add_option("--config,-c", args->config_file,
@@ -103,9 +114,17 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
       *exit_code = Fail(format.status());
       return;
     }
-    StatusOr<std::unique_ptr<FrameSource>> source = OpenSequence(args->input, *format);
+    StatusOr<std::unique_ptr<FrameSource>> source =
+        OpenSequence(args->input, *format, args->unposed);
     if (!source.ok()) {
       *exit_code = Fail(source.status());
+      return;
+    }
+    if (!(*source)->has_poses()) {
+      *exit_code = Fail(FailedPreconditionError(
+          (*source)->name() +
+          " has no camera poses: `run` maps posed frames (a sequence folder with poses); "
+          "hybridmap cannot track a camera from colour alone yet (docs/usage.md, limitations)"));
       return;
     }
     HM_LOG_INFO("input {} ({} frames)", (*source)->name(), (*source)->size());

@@ -24,8 +24,11 @@ StatusOr<SequenceFormat> ParseSequenceFormat(std::string_view name) {
   if (lower == "tum") return SequenceFormat::kTumRgbd;
   if (lower == "scannet") return SequenceFormat::kScanNet;
   if (lower == "dvmvs") return SequenceFormat::kDeepVideoMvs;
-  return InvalidArgumentError("unknown sequence format '" + std::string(name) +
-                              "'; expected one of auto, hybridmap, tum, scannet, dvmvs");
+  if (lower == "images") return SequenceFormat::kImages;
+  if (lower == "video") return SequenceFormat::kVideo;
+  return InvalidArgumentError(
+      "unknown sequence format '" + std::string(name) +
+      "'; expected one of auto, hybridmap, tum, scannet, dvmvs, images, video");
 }
 
 std::string_view SequenceFormatName(SequenceFormat format) {
@@ -40,6 +43,10 @@ std::string_view SequenceFormatName(SequenceFormat format) {
       return "scannet";
     case SequenceFormat::kDeepVideoMvs:
       return "dvmvs";
+    case SequenceFormat::kImages:
+      return "images";
+    case SequenceFormat::kVideo:
+      return "video";
   }
   return "unknown";
 }
@@ -129,10 +136,35 @@ StatusOr<SequenceFormat> DetectSequenceFormat(const std::filesystem::path& dir) 
                               names + "); choose one explicitly");
 }
 
+bool IsVideoFile(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* e : {".mp4", ".mkv", ".mov", ".avi", ".webm", ".h264", ".264", ".m4v", ".ts"}) {
+    if (ext == e) return true;
+  }
+  return false;
+}
+
 StatusOr<std::unique_ptr<FrameSource>> OpenSequence(const std::filesystem::path& dir,
-                                                    SequenceFormat format) {
+                                                    SequenceFormat format,
+                                                    const UnposedInputOptions& unposed) {
   if (format == SequenceFormat::kAuto) {
-    HM_ASSIGN_OR_RETURN(format, DetectSequenceFormat(dir));
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(dir, ec) && IsVideoFile(dir)) {
+      format = SequenceFormat::kVideo;
+    } else {
+      HM_ASSIGN_OR_RETURN(format, DetectSequenceFormat(dir));
+    }
+  }
+  if (format == SequenceFormat::kImages || format == SequenceFormat::kVideo) {
+    if (unposed.calibration.empty()) {
+      return InvalidArgumentError(fmt::format(
+          "'{}' ({}) has no camera calibration: give one (a file, or a preset such as tello)",
+          dir.string(), SequenceFormatName(format)));
+    }
+    if (format == SequenceFormat::kVideo) return io_internal::OpenVideo(dir, unposed);
+    return io_internal::OpenImageFolder(dir, unposed);
   }
   HM_RETURN_IF_ERROR(io_internal::CheckDirExists(dir, "sequence folder"));
   switch (format) {
@@ -145,9 +177,25 @@ StatusOr<std::unique_ptr<FrameSource>> OpenSequence(const std::filesystem::path&
     case SequenceFormat::kDeepVideoMvs:
       return io_internal::OpenDeepVideoMvsSequence(dir);
     case SequenceFormat::kAuto:
+    case SequenceFormat::kImages:
+    case SequenceFormat::kVideo:
       break;
   }
   return InternalError("unhandled sequence format");
+}
+
+StatusOr<TimedPose> FrameSource::ReadPose(int i) const {
+  HM_ASSIGN_OR_RETURN(const Frame frame, Read(i));
+  return TimedPose{frame.timestamp_s, frame.world_from_camera};
+}
+
+StatusOr<Trajectory> SequenceTrajectory(const FrameSource& source) {
+  Trajectory trajectory;
+  for (int i = 0; i < source.size(); ++i) {
+    HM_ASSIGN_OR_RETURN(TimedPose p, source.ReadPose(i));
+    trajectory.push_back(p);
+  }
+  return trajectory;
 }
 
 namespace io_internal {
@@ -160,6 +208,16 @@ class ListedFrameSource final : public FrameSource {
   int size() const override { return static_cast<int>(sequence_.frames.size()); }
   std::string name() const override { return sequence_.name; }
   bool has_depth() const override { return sequence_.has_depth; }
+  bool has_poses() const override { return sequence_.has_poses; }
+
+  StatusOr<TimedPose> ReadPose(int i) const override {
+    if (i < 0 || i >= size()) {
+      return InvalidArgumentError("frame position " + std::to_string(i) + " is outside [0, " +
+                                  std::to_string(size()) + ") of sequence " + sequence_.name);
+    }
+    const FrameEntry& entry = sequence_.frames[static_cast<size_t>(i)];
+    return TimedPose{entry.timestamp_s, entry.world_from_camera};
+  }
 
   StatusOr<Frame> Read(int i) const override {
     if (i < 0 || i >= size()) {
@@ -173,6 +231,11 @@ class ListedFrameSource final : public FrameSource {
     frame.world_from_camera = entry.world_from_camera;
     frame.color_camera = sequence_.color_camera;
     HM_ASSIGN_OR_RETURN(frame.color, ReadColorImage(entry.color_path));
+    if (sequence_.undistorter != nullptr) {
+      StatusOr<ColorImage> undistorted = sequence_.undistorter->Apply(frame.color);
+      if (!undistorted.ok()) return undistorted.status().WithContext(Quoted(entry.color_path));
+      frame.color = std::move(*undistorted);
+    }
     HM_RETURN_IF_ERROR(CheckSize(entry.color_path, frame.color.width(), frame.color.height(),
                                  sequence_.color_camera));
     if (!entry.mask_path.empty()) {

@@ -12,6 +12,7 @@
 
 #include "hybridmap/core/frame.h"
 #include "hybridmap/core/status.h"
+#include "hybridmap/io/trajectory_io.h"
 
 namespace hybridmap {
 
@@ -29,7 +30,16 @@ class FrameSource {
   virtual std::string name() const = 0;
   /// Whether frames carry sensor depth.
   virtual bool has_depth() const = 0;
+  /// The time and world_from_camera of the frame at position `i`, without its images (the
+  /// default reads the frame).
+  virtual StatusOr<TimedPose> ReadPose(int i) const;
+  /// Whether frames carry camera poses; a video or a folder of images does not (their
+  /// world_from_camera is the identity until a tracker gives them one).
+  virtual bool has_poses() const { return true; }
 };
+
+/// Every frame's time and pose, in order (a sequence's trajectory).
+StatusOr<Trajectory> SequenceTrajectory(const FrameSource& source);
 
 enum class SequenceFormat {
   kAuto,
@@ -41,9 +51,26 @@ enum class SequenceFormat {
   kScanNet,
   /// DeepVideoMVS layout: images/, depth/, poses.txt, K.txt.
   kDeepVideoMvs,
+  /// A folder of images (PNG or JPEG) in name order, without poses; needs a calibration.
+  kImages,
+  /// A video file (mp4, mkv, mov, avi, raw H.264) through FFmpeg, without poses; needs a
+  /// calibration.
+  kVideo,
 };
 
-/// "auto", "hybridmap", "tum", "scannet", "dvmvs" (the inverse of SequenceFormatName).
+/// What a source without poses needs: its camera, and its frames' times.
+struct UnposedInputOptions {
+  /// A calibration file or preset name (io/camera_calibration.h); images are undistorted with
+  /// it as they are read.
+  std::string calibration;
+  /// For a folder of images: a file of timestamps (one per image in name order, "t" or
+  /// "name t" per line; '#' comments), else `fps`.
+  std::filesystem::path timestamps;
+  double fps = 30.0;
+};
+
+/// "auto", "hybridmap", "tum", "scannet", "dvmvs", "images", "video" (the inverse of
+/// SequenceFormatName).
 StatusOr<SequenceFormat> ParseSequenceFormat(std::string_view name);
 std::string_view SequenceFormatName(SequenceFormat format);
 
@@ -51,8 +78,13 @@ std::string_view SequenceFormatName(SequenceFormat format);
 /// files looked for, when no layout matches.
 StatusOr<SequenceFormat> DetectSequenceFormat(const std::filesystem::path& dir);
 
-/// Opens the sequence in `dir` (kAuto: detected first).
+/// Opens the sequence in `dir` (kAuto: detected first; a file with a video's extension is a
+/// video). kImages and kVideo need `unposed.calibration`.
 StatusOr<std::unique_ptr<FrameSource>> OpenSequence(const std::filesystem::path& dir,
-                                                    SequenceFormat format = SequenceFormat::kAuto);
+                                                    SequenceFormat format = SequenceFormat::kAuto,
+                                                    const UnposedInputOptions& unposed = {});
+
+/// Whether `path` names a video file by its extension (mp4, mkv, mov, avi, h264, 264, ...).
+bool IsVideoFile(const std::filesystem::path& path);
 
 }  // namespace hybridmap

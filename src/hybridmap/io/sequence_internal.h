@@ -11,6 +11,7 @@
 
 #include "hybridmap/core/camera.h"
 #include "hybridmap/core/transform.h"
+#include "hybridmap/io/camera_calibration.h"
 #include "hybridmap/io/sequence.h"
 
 namespace hybridmap::io_internal {
@@ -33,6 +34,9 @@ struct ListedSequence {
   bool has_depth = false;
   double depth_scale = 1000.0;            // stored value per metre
   bool all_zero_depth_is_absent = false;  // hybridmap layout: monocular runs store zeros
+  bool has_poses = true;                  // false: a folder of images
+  /// Applied to every colour image as it is read (null: none); `color_camera` is its camera.
+  std::shared_ptr<const Undistorter> undistorter;
   std::vector<FrameEntry> frames;
 };
 
@@ -44,6 +48,10 @@ StatusOr<std::unique_ptr<FrameSource>> OpenHybridmapSequence(const std::filesyst
 StatusOr<std::unique_ptr<FrameSource>> OpenTumSequence(const std::filesystem::path& dir);
 StatusOr<std::unique_ptr<FrameSource>> OpenScanNetSequence(const std::filesystem::path& dir);
 StatusOr<std::unique_ptr<FrameSource>> OpenDeepVideoMvsSequence(const std::filesystem::path& dir);
+StatusOr<std::unique_ptr<FrameSource>> OpenImageFolder(const std::filesystem::path& dir,
+                                                       const UnposedInputOptions& options);
+StatusOr<std::unique_ptr<FrameSource>> OpenVideo(const std::filesystem::path& path,
+                                                 const UnposedInputOptions& options);
 
 /// A file in a folder whose stem is a non-negative integer ("00012.png" -> 12).
 struct NumberedFile {

@@ -9,6 +9,7 @@
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/sequence_internal.h"
 #include "hybridmap/io/text_util.h"
+#include "hybridmap/io/trajectory_io.h"
 
 namespace hybridmap::io_internal {
 namespace {
@@ -23,26 +24,6 @@ struct TimedFile {
   fs::path path;
   int line = 0;
 };
-
-struct TimedPose {
-  double t = 0;
-  Eigen::Vector3d translation;
-  Eigen::Quaterniond rotation;
-};
-
-// Non-empty, non-comment lines as (line number, tokens).
-std::vector<std::pair<int, std::vector<std::string_view>>> DataLines(std::string_view text) {
-  std::vector<std::pair<int, std::vector<std::string_view>>> out;
-  const std::vector<std::string_view> lines = SplitLines(text);
-  for (size_t l = 0; l < lines.size(); ++l) {
-    std::string_view line = lines[l];
-    const size_t hash = line.find('#');
-    if (hash != std::string_view::npos) line = line.substr(0, hash);
-    std::vector<std::string_view> tokens = SplitWhitespace(line);
-    if (!tokens.empty()) out.emplace_back(static_cast<int>(l) + 1, std::move(tokens));
-  }
-  return out;
-}
 
 StatusOr<std::vector<TimedFile>> ReadFileList(const fs::path& dir, const char* name) {
   const fs::path path = dir / name;
@@ -60,44 +41,6 @@ StatusOr<std::vector<TimedFile>> ReadFileList(const fs::path& dir, const char* n
   }
   if (files.empty()) return DataLossError(Quoted(path) + " lists no images");
   return files;
-}
-
-StatusOr<std::vector<TimedPose>> ReadGroundTruth(const fs::path& path) {
-  HM_ASSIGN_OR_RETURN(const std::string text, ReadTextFile(path));
-  std::vector<TimedPose> poses;
-  for (const auto& [line, tokens] : DataLines(text)) {
-    const std::string where = path.string() + ":" + std::to_string(line);
-    double v[8];
-    bool ok = tokens.size() == 8;
-    for (size_t k = 0; ok && k < 8; ++k) ok = ParseDouble(tokens[k], &v[k]) && std::isfinite(v[k]);
-    if (!ok) return DataLossError(where + ": expected 't tx ty tz qx qy qz qw' (8 finite numbers)");
-    const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
-    if (std::abs(q.norm() - 1.0) > 1e-2) {
-      return InvalidArgumentError(where + ": quaternion norm " + std::to_string(q.norm()) +
-                                  " is not 1");
-    }
-    poses.push_back({v[0], Eigen::Vector3d(v[1], v[2], v[3]), q.normalized()});
-  }
-  if (poses.empty()) return DataLossError(Quoted(path) + " has no poses");
-  std::stable_sort(poses.begin(), poses.end(),
-                   [](const TimedPose& a, const TimedPose& b) { return a.t < b.t; });
-  return poses;
-}
-
-// Pose at time t (linear translation, slerp rotation); false outside the time range.
-bool InterpolatePose(const std::vector<TimedPose>& poses, double t, Rigid3d* pose) {
-  if (t < poses.front().t || t > poses.back().t) return false;
-  const auto after = std::lower_bound(poses.begin(), poses.end(), t,
-                                      [](const TimedPose& p, double time) { return p.t < time; });
-  if (after->t == t || after == poses.begin()) {
-    *pose = Rigid3d(after->rotation, after->translation);
-    return true;
-  }
-  const TimedPose& b = *after;
-  const TimedPose& a = *(after - 1);
-  const double s = (t - a.t) / (b.t - a.t);
-  *pose = Rigid3d(a.rotation.slerp(s, b.rotation), (1.0 - s) * a.translation + s * b.translation);
-  return true;
 }
 
 // Index of the depth image nearest in time to t, or -1 when none is within the gap.
@@ -169,7 +112,7 @@ StatusOr<std::unique_ptr<FrameSource>> OpenTumSequence(const fs::path& dir) {
   HM_ASSIGN_OR_RETURN(std::vector<TimedFile> depths, ReadFileList(dir, "depth.txt"));
   std::stable_sort(depths.begin(), depths.end(),
                    [](const TimedFile& a, const TimedFile& b) { return a.t < b.t; });
-  HM_ASSIGN_OR_RETURN(const std::vector<TimedPose> poses, ReadGroundTruth(dir / "groundtruth.txt"));
+  HM_ASSIGN_OR_RETURN(const Trajectory poses, ReadTumTrajectory(dir / "groundtruth.txt"));
 
   ListedSequence seq;
   seq.name = "tum:" + FolderName(dir);
