@@ -6,10 +6,11 @@ find_package(spdlog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d videoio)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d videoio)
 find_package(octomap REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(Ceres 2 REQUIRED)  # the tracker's bundle adjustment
 # FFmpeg, for video input (io/video_source.cc).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)

@@ -1,0 +1,8 @@
+hybridmap_module(tracking
+  SOURCES bundle_adjustment.cc
+  DEPS hybridmap::core
+  PRIVATE_DEPS Ceres::ceres)
+
+hybridmap_test(tracking_test
+  SOURCES bundle_adjustment_test.cc
+  DEPS hybridmap::tracking)
