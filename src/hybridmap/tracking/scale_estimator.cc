@@ -1,0 +1,134 @@
+#include "hybridmap/tracking/scale_estimator.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+namespace hybridmap::tracking {
+
+namespace {
+constexpr double kRadToDeg = 180.0 / M_PI;
+}  // namespace
+
+StatusOr<double> PaperScale(const std::vector<Eigen::Vector3d>& positions,
+                            const std::vector<double>& altitudes_m, double min_step_m) {
+  if (positions.size() != altitudes_m.size())
+    return InvalidArgumentError(
+        fmt::format("{} positions for {} altitudes", positions.size(), altitudes_m.size()));
+  if (positions.empty()) return FailedPreconditionError("no altitude samples");
+  double sum_h = 0, sum_p = 0;
+  size_t last = 0;
+  for (size_t i = 1; i < positions.size(); ++i) {
+    const double dh = std::abs(altitudes_m[i] - altitudes_m[last]);
+    if (dh < min_step_m) continue;
+    sum_h += dh;
+    sum_p += (positions[i] - positions[last]).norm();
+    last = i;
+  }
+  if (sum_h == 0 || sum_p <= 0) {
+    return FailedPreconditionError(fmt::format(
+        "the altitude never moved {} m: no vertical motion to learn the scale from", min_step_m));
+  }
+  return sum_h / sum_p;
+}
+
+StatusOr<AltitudeFit> FitAltitude(const std::vector<Eigen::Vector3d>& positions,
+                                  const std::vector<double>& altitudes_m,
+                                  const AltitudeFitOptions& options) {
+  const size_t n = positions.size();
+  if (n != altitudes_m.size())
+    return InvalidArgumentError(
+        fmt::format("{} positions for {} altitudes", n, altitudes_m.size()));
+  if (n < 5) return FailedPreconditionError(fmt::format("{} altitude samples, 5 needed", n));
+  for (size_t i = 0; i < n; ++i) {
+    if (!positions[i].allFinite() || !std::isfinite(altitudes_m[i]))
+      return InvalidArgumentError(fmt::format("sample {} is not finite", i));
+  }
+  // altitude = a . p + b, iteratively reweighted (Huber).
+  Eigen::MatrixXd x(n, 4);
+  Eigen::VectorXd h(n), w = Eigen::VectorXd::Ones(n);
+  for (size_t i = 0; i < n; ++i) {
+    x.row(static_cast<Eigen::Index>(i)) << positions[i].transpose(), 1.0;
+    h(static_cast<Eigen::Index>(i)) = altitudes_m[i];
+  }
+  Eigen::Vector4d theta = Eigen::Vector4d::Zero();
+  Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
+  for (int it = 0; it < std::max(1, options.iterations); ++it) {
+    const Eigen::MatrixXd xw = w.asDiagonal() * x;
+    normal = x.transpose() * xw;
+    theta = normal.ldlt().solve(xw.transpose() * h);
+    const Eigen::VectorXd r = h - x * theta;
+    for (Eigen::Index i = 0; i < r.size(); ++i) {
+      const double a = std::abs(r(i));
+      w(i) = a <= options.huber_m ? 1.0 : options.huber_m / a;
+    }
+  }
+  const Eigen::VectorXd r = h - x * theta;
+  double weighted = 0, weights = 0, sum2 = 0;
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    weighted += w(i) * r(i) * r(i);
+    weights += w(i);
+    sum2 += r(i) * r(i);
+  }
+  AltitudeFit fit;
+  fit.samples = static_cast<int>(n);
+  fit.residual_rms_m = std::sqrt(sum2 / n);
+  const Eigen::Vector3d a = theta.head<3>();
+  fit.scale = a.norm();
+  fit.floor_offset_m = theta(3);
+  // The covariance of (a, b): sigma^2 (X^T W X)^-1, sigma^2 from the weighted residuals (with a
+  // floor of 5 mm, the sensor's resolution, so that exact data do not claim certainty).
+  const double sigma2 = std::max(weighted / std::max(weights - 4.0, 1.0), 0.005 * 0.005);
+  const Eigen::FullPivLU<Eigen::Matrix4d> lu(normal);
+  if (fit.scale <= 1e-12 || !lu.isInvertible()) {
+    fit.determined = false;
+    fit.why =
+        "the camera has not moved in three directions (no vertical motion yet, say): the scale "
+        "and the up axis are not determined";
+    return fit;
+  }
+  fit.up = a / fit.scale;
+  const Eigen::Matrix3d cov_a = sigma2 * lu.inverse().topLeftCorner<3, 3>();
+  fit.scale_sigma =
+      std::sqrt(std::max(0.0, double(fit.up.transpose() * cov_a * fit.up))) / fit.scale;
+  const Eigen::Matrix3d across = Eigen::Matrix3d::Identity() - fit.up * fit.up.transpose();
+  fit.up_sigma_deg =
+      std::atan(std::sqrt(std::max(0.0, (across * cov_a * across).trace())) / fit.scale) *
+      kRadToDeg;
+  if (!std::isfinite(fit.scale_sigma) || fit.scale_sigma > options.max_scale_sigma) {
+    fit.why = fmt::format(
+        "the scale is not determined yet (sigma {:.1f} % of it): the motion has not excited the "
+        "vertical enough",
+        100 * fit.scale_sigma);
+  } else if (!std::isfinite(fit.up_sigma_deg) || fit.up_sigma_deg > options.max_up_sigma_deg) {
+    fit.why = fmt::format(
+        "the up axis is not determined yet (sigma {:.1f} degrees): the camera has moved in too "
+        "few directions",
+        fit.up_sigma_deg);
+  } else {
+    fit.determined = true;
+  }
+  return fit;
+}
+
+Rigid3d AltitudeFit::WorldRotation() const {
+  // z along `up`; x the tracker's x made level (or y, when x is nearly vertical).
+  const Eigen::Vector3d z = up.normalized();
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z.x() * z;
+  if (x.norm() < 0.1) x = Eigen::Vector3d::UnitY() - z.y() * z;
+  x.normalize();
+  Eigen::Matrix3d world_from_tracker;
+  world_from_tracker.row(0) = x.transpose();
+  world_from_tracker.row(1) = z.cross(x).transpose();
+  world_from_tracker.row(2) = z.transpose();
+  return Rigid3d(world_from_tracker, Eigen::Vector3d::Zero());
+}
+
+Eigen::Vector3d AltitudeFit::ToWorld(const Eigen::Vector3d& p) const {
+  Eigen::Vector3d w = scale * (WorldRotation() * p);
+  w.z() += floor_offset_m;
+  return w;
+}
+
+}  // namespace hybridmap::tracking
