@@ -198,10 +198,7 @@ StatusOr<std::shared_ptr<Session>> MappingServer::OpenSession(
   const std::uint64_t budget = static_cast<std::uint64_t>(config_.max_memory_mb) << 20;
   const std::uint64_t live = LiveMemoryBytesLocked();
   const std::uint64_t frames =
-      static_cast<std::uint64_t>(config_.queue_capacity + 3) *
-      (3ull * calibration.color_camera.width * calibration.color_camera.height +
-       4ull * calibration.depth_camera.value_or(calibration.color_camera).width *
-           calibration.depth_camera.value_or(calibration.color_camera).height);
+      SessionFrameMemoryBytes(calibration, static_cast<size_t>(config_.queue_capacity));
   if (live + frames > budget) {
     return ResourceExhaustedError(fmt::format(
         "the server's memory budget is spent: {} live sessions hold {} MiB, a new one needs {} "

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -43,6 +44,23 @@ int ThreadCount() {
 std::string ReadAll(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// A raw native conversation past its Hello and HelloAck (null, with a failure, when it fails).
+std::unique_ptr<net::MessageChannel> OpenSession(const MappingServer& server,
+                                                 const FrameSource& source) {
+  auto tcp = net::TcpConnection::Connect("127.0.0.1", server.native_port(), milliseconds(2000));
+  EXPECT_TRUE(tcp.ok()) << tcp.status().ToString();
+  if (!tcp.ok()) return nullptr;
+  auto channel = std::make_unique<net::MessageChannel>(std::move(*tcp), net::ProtocolLimits());
+  const milliseconds timeout(10000);
+  const Status sent = channel->Send(native::MessageType::kHello,
+                                    native::EncodeHello(TestHello(source, "")), timeout);
+  EXPECT_TRUE(sent.ok()) << sent.ToString();
+  StatusOr<native::Message> ack = channel->Receive(timeout);
+  EXPECT_TRUE(ack.ok() && ack->type == native::MessageType::kHelloAck);
+  if (!sent.ok() || !ack.ok()) return nullptr;
+  return channel;
 }
 
 StatusOr<ReplayResult> ReplayFrames(int port, const FrameSource& source, int first, int count) {
@@ -209,15 +227,10 @@ TEST(ServerReliabilityTest, RejectedFramesAreAckedWithTheirReasonAndCountedInThe
   const fs::path out = TempDir("rejected");
   auto server = MappingServer::Start(TestConfig(out));
   ASSERT_TRUE(server.ok());
-  auto tcp = net::TcpConnection::Connect("127.0.0.1", (*server)->native_port(), milliseconds(2000));
-  ASSERT_TRUE(tcp.ok());
-  net::MessageChannel channel(std::move(*tcp), net::ProtocolLimits());
   const milliseconds timeout(10000);
-  ASSERT_TRUE(
-      channel
-          .Send(native::MessageType::kHello, native::EncodeHello(TestHello(*source, "")), timeout)
-          .ok());
-  ASSERT_TRUE(channel.Receive(timeout).ok());  // HelloAck
+  std::unique_ptr<net::MessageChannel> channel_ptr = OpenSession(**server, *source);
+  ASSERT_NE(channel_ptr, nullptr);
+  net::MessageChannel& channel = *channel_ptr;
   native::FramePayload good{0, *net::EncodeWireFrame(*source->Read(0))};
   native::FramePayload bad{1, good.frame};
   bad.frame.color_bytes.assign(500, 0x42);  // not an image
@@ -277,15 +290,10 @@ TEST(ServerReliabilityTest, NativeClientsAreToldOfAShutdownAndTheirFramesAreSave
   const fs::path out = TempDir("told");
   auto server = MappingServer::Start(TestConfig(out));
   ASSERT_TRUE(server.ok());
-  auto tcp = net::TcpConnection::Connect("127.0.0.1", (*server)->native_port(), milliseconds(2000));
-  ASSERT_TRUE(tcp.ok());
-  net::MessageChannel channel(std::move(*tcp), net::ProtocolLimits());
   const milliseconds timeout(10000);
-  ASSERT_TRUE(
-      channel
-          .Send(native::MessageType::kHello, native::EncodeHello(TestHello(*source, "")), timeout)
-          .ok());
-  ASSERT_TRUE(channel.Receive(timeout).ok());
+  std::unique_ptr<net::MessageChannel> channel_ptr = OpenSession(**server, *source);
+  ASSERT_NE(channel_ptr, nullptr);
+  net::MessageChannel& channel = *channel_ptr;
   for (std::uint64_t i = 0; i < 2; ++i) {
     native::FramePayload p{i, *net::EncodeWireFrame(*source->Read(static_cast<int>(i)))};
     ASSERT_TRUE(channel.Send(native::MessageType::kFrame, native::EncodeFrame(p), timeout).ok());

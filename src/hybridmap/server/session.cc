@@ -23,20 +23,23 @@ Session::Session(SessionSetup setup, std::shared_ptr<MapSink> sink)
                 setup_.pipeline.people.floor_known, nullptr, &sink_->stats),
       live_tracker_(setup_.pipeline.people.tracking),
       started_(Clock::now()) {
-  // The frames in the queue, the one being processed and the live worker's copy, with a
-  // colour and a depth image each.
-  const auto image_bytes = [](const PinholeCamera& c) {
-    return static_cast<std::uint64_t>(c.width) * static_cast<std::uint64_t>(c.height);
-  };
-  const std::uint64_t frame_bytes =
-      3 * image_bytes(setup_.calibration.color_camera) +
-      4 * image_bytes(setup_.calibration.depth_camera.value_or(setup_.calibration.color_camera));
-  frame_memory_bytes_ = frame_bytes * (setup_.queue_capacity + 3);
+  frame_memory_bytes_ = SessionFrameMemoryBytes(setup_.calibration, setup_.queue_capacity);
   worker_ = std::thread([this] { WorkerLoop(); });
   if (setup_.parts.detector != nullptr) skeleton_worker_ = std::thread([this] { SkeletonLoop(); });
 }
 
 Session::~Session() { Finish(); }
+
+std::uint64_t SessionFrameMemoryBytes(const net::SessionCalibration& calibration,
+                                      size_t queue_capacity) {
+  const auto pixels = [](const PinholeCamera& c) {
+    return static_cast<std::uint64_t>(c.width) * static_cast<std::uint64_t>(c.height);
+  };
+  const std::uint64_t frame_bytes =
+      3 * pixels(calibration.color_camera) +
+      4 * pixels(calibration.depth_camera.value_or(calibration.color_camera));
+  return frame_bytes * (queue_capacity + 3);
+}
 
 net::native::FrameResult Session::Submit(const net::WireFrame& wire, std::string* why) {
   // Counted once the frame is queued, dropped or rejected: a frame counted received is in the

@@ -91,6 +91,11 @@ nlohmann::json SessionStatsJson(const SessionStats& stats);
 Status SaveSink(MapSink& sink, const PictureOptions& picture,
                 const std::vector<SessionStats>& sessions);
 
+/// The memory a session's frames take (an estimate from the calibration): the queue's, the one
+/// being processed and the live worker's copy, a colour and a depth image each.
+std::uint64_t SessionFrameMemoryBytes(const net::SessionCalibration& calibration,
+                                      size_t queue_capacity);
+
 /// What a session is made with (the server's shared, thread-safe parts and settings).
 struct SessionSetup {
   std::uint64_t id = 0;
@@ -134,8 +139,7 @@ class Session {
     rejected_++;
     received_++;
   }
-  /// The memory this session holds besides its maps (queued and in-flight frames; an estimate
-  /// from the calibration).
+  /// The memory this session holds besides its maps (SessionFrameMemoryBytes).
   std::uint64_t FrameMemoryBytes() const { return frame_memory_bytes_; }
   /// Refuses further frames (a producer waiting for room is woken and drops its frame).
   void StopIntake() { queue_.Shutdown(); }
