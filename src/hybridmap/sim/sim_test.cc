@@ -1,10 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <random>
+#include <sstream>
 
 #include "hybridmap/core/render.h"
 #include "hybridmap/io/sequence.h"
@@ -144,6 +146,42 @@ TEST(TrajectoryTest, DroneTakesOffTrainsAndFliesInTheRoom) {
   }
   // The camera's y axis (down) points down: no roll.
   EXPECT_LT((poses[300].RotationMatrix() * Eigen::Vector3d::UnitY()).z(), 0.0);
+}
+
+TEST(SimTest, TheAltitudeStreamIsATellosTimeOfFlightSensor) {
+  SimOptions options;
+  options.people = 0;
+  std::vector<double> times, heights;
+  for (int i = 0; i < 300; ++i) {  // 10 s at 30 fps, climbing from 0.1 m to 2.1 m
+    times.push_back(i / 30.0);
+    heights.push_back(0.1 + 2.0 * i / 299.0);
+  }
+  const std::string csv = SimulatedAltitudeCsv(options, times, heights);
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "t,height_m,tof_cm");
+  int samples = 0, off = 0;
+  double last_t = -1;
+  while (std::getline(in, line)) {
+    double t = 0, h = 0;
+    int tof = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%d", &t, &h, &tof), 3) << line;
+    EXPECT_GE(tof, 10);                                     // it reads 10 on the floor
+    EXPECT_NEAR(h, (tof - 10) * 1.1 / 100, 1e-3);           // the original client's correction
+    EXPECT_NEAR(t - last_t, 0.1, last_t < 0 ? 1e9 : 0.02);  // 10 Hz
+    const double truth = 0.1 + 2.0 * t / (299.0 / 30.0);
+    off += std::abs(h - truth) > 0.05;  // the glitches
+    EXPECT_LT(std::abs(h - truth), 0.8);
+    last_t = t;
+    ++samples;
+  }
+  EXPECT_EQ(samples, 100);
+  EXPECT_LE(off, 5) << "about 1 % glitches";
+  options.altitude_rate_hz = 0;
+  EXPECT_EQ(SimulatedAltitudeCsv(options, times, heights), "t,height_m,tof_cm\n");
+  options.altitude_noise_cm = -1;
+  EXPECT_FALSE(options.Validate().ok());
 }
 
 TEST(SimTest, StaticDepthReprojectsBetweenFramesWithinAMillimetre) {

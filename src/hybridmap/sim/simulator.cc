@@ -1,5 +1,7 @@
 #include "hybridmap/sim/simulator.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,6 +10,7 @@
 
 #include "hybridmap/core/config.h"
 #include "hybridmap/core/render.h"
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/io/ply.h"
@@ -88,6 +91,14 @@ Status SimOptions::Validate() const {
     return fail("exposure_variation", std::to_string(exposure_variation), "it must be in [0, 0.9]");
   if (people > 0 && (body_model_dir.empty() || mocap_dir.empty())) {
     return fail("body_model_dir / mocap_dir", "empty", "both are needed when people > 0");
+  }
+  if (!(altitude_rate_hz >= 0 && altitude_rate_hz <= 1000))
+    return fail("altitude_rate_hz", std::to_string(altitude_rate_hz), "it must be in [0, 1000]");
+  if (!(altitude_noise_cm >= 0 && altitude_noise_cm <= 100))
+    return fail("altitude_noise_cm", std::to_string(altitude_noise_cm), "it must be in [0, 100]");
+  if (!(altitude_glitch_rate >= 0 && altitude_glitch_rate <= 1)) {
+    return fail("altitude_glitch_rate", std::to_string(altitude_glitch_rate),
+                "it must be in [0, 1]");
   }
   HM_RETURN_IF_ERROR(room.Validate());
   return Camera().Validate().WithContext("sim camera");
@@ -362,6 +373,26 @@ nlohmann::json Simulator::SceneJson() const {
   return j;
 }
 
+std::string SimulatedAltitudeCsv(const SimOptions& options, const std::vector<double>& times,
+                                 const std::vector<double>& heights_m) {
+  std::mt19937_64 rng(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 17);
+  std::normal_distribution<double> noise(0.0, options.altitude_noise_cm);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::string out = "t,height_m,tof_cm\n";
+  if (options.altitude_rate_hz <= 0) return out;
+  double next = times.empty() ? 0 : times.front();
+  for (size_t i = 0; i < times.size(); ++i) {
+    if (times[i] + 1e-9 < next) continue;
+    next += 1.0 / options.altitude_rate_hz;
+    double tof = heights_m[i] * 100.0 / 1.1 + 10.0 + noise(rng);
+    if (uniform(rng) < options.altitude_glitch_rate)
+      tof += (uniform(rng) < 0.5 ? -1 : 1) * (20.0 + 40.0 * uniform(rng)) / 1.1;
+    const int tof_cm = std::max(10, static_cast<int>(std::lround(tof)));
+    out += fmt::format("{:.6f},{:.3f},{}\n", times[i], (tof_cm - 10) * 1.1 / 100.0, tof_cm);
+  }
+  return out;
+}
+
 Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
                         const std::function<void(const SimProgress&)>& progress) {
   HM_ASSIGN_OR_RETURN(std::unique_ptr<Simulator> sim, Simulator::Create(options));
@@ -373,8 +404,11 @@ Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
   nlohmann::json skeleton_frames = nlohmann::json::array();
   const auto start = std::chrono::steady_clock::now();
   SimFrame f;
+  std::vector<double> times, heights;
   for (int i = 0; i < sim->frame_count(); ++i) {
     HM_RETURN_IF_ERROR(sim->Render(i, &f));
+    times.push_back(f.timestamp_s);
+    heights.push_back(f.world_from_camera.translation().z());
     Frame frame;
     frame.index = i;
     frame.timestamp_s = f.timestamp_s;
@@ -443,6 +477,10 @@ Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
   skeletons["visibility"] =
       "in the image, in front of the camera, on this person's mask, surface at most 0.25 m nearer";
   skeletons["frames"] = skeleton_frames;
+  if (options.altitude_rate_hz > 0) {
+    HM_RETURN_IF_ERROR(
+        WriteFileAtomic(dir / "altitude.csv", SimulatedAltitudeCsv(options, times, heights)));
+  }
   return WriteJsonFile(dir / "skeletons.json", skeletons, 1);
 }
 

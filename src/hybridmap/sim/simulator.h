@@ -54,6 +54,13 @@ struct SimOptions {
   /// Thread budget for shading (the output does not depend on it).
   int threads = 2;
   std::string mocap_dir;
+  /// The altitude stream (altitude.csv), as a Tello's downward time-of-flight sensor gives it:
+  /// whole centimetres of tof = height / 1.1 + 10 cm (it reads 10 on the floor), Gaussian noise,
+  /// and rare glitches; the height written is the original client's correction
+  /// (tof - 10) * 1.1 / 100 m. 0 Hz = no altitude file.
+  double altitude_rate_hz = 10.0;
+  double altitude_noise_cm = 1.0;
+  double altitude_glitch_rate = 0.01;
   RoomOptions room;
 
   template <typename V>
@@ -77,6 +84,11 @@ struct SimOptions {
     v("threads", threads, "thread budget for shading (output does not depend on it)");
     v("body_model_dir", body_model_dir, "folder of the body model (data/body-model)");
     v("mocap_dir", mocap_dir, "folder of the BVH clips (data/cmu-mocap)");
+    v("altitude_rate_hz", altitude_rate_hz,
+      "rate of the simulated time-of-flight altitude (altitude.csv; 0 = none)");
+    v("altitude_noise_cm", altitude_noise_cm, "its noise before rounding to whole cm (sigma)");
+    v("altitude_glitch_rate", altitude_glitch_rate,
+      "share of its samples that are glitches (20-60 cm off)");
     v("room", room, "room generation");
   }
   Status Validate() const;
@@ -159,6 +171,11 @@ struct SimProgress {
   double elapsed_s = 0.0;
 };
 
+/// The altitude.csv text for the frames' times and camera heights (metres above the floor):
+/// samples at `altitude_rate_hz` through the Tello sensor model of the options.
+std::string SimulatedAltitudeCsv(const SimOptions& options, const std::vector<double>& times,
+                                 const std::vector<double>& heights_m);
+
 /// Writes a sequence to `dir` (created; must not already hold one):
 ///   calib.json, frame-%06d.{color,depth}.png, frame-%06d.pose.txt, timestamps.txt
 ///     (the project's sequence layout, io/sequence_writer.h; depth includes the people)
@@ -169,6 +186,7 @@ struct SimProgress {
 ///                                pixels and visibility
 ///   static_mesh.ply              the room's mesh (world frame, vertex colours)
 ///   scene.json                   world frame, room, furniture, people, camera, trajectory
+///   altitude.csv                 t, height_m, tof_cm: the simulated Tello altitude stream
 ///   sim_config.yaml              the effective options
 ///   frame-%06d.overlay.png       (with write_overlays) colour with the COCO-17 skeletons
 Status WriteSimSequence(const SimOptions& options, const std::filesystem::path& dir,
