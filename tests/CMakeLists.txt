@@ -51,3 +51,10 @@ hybridmap_test(body_plausibility_sim_test
   DEPS hybridmap::server hybridmap::people hybridmap::sim hybridmap::io
        nlohmann_json::nlohmann_json
   LABELS integration)
+
+hybridmap_test(track_app_test
+  SOURCES track_app_test.cc
+  DEPS hybridmap::io nlohmann_json::nlohmann_json
+  LABELS integration)
+target_compile_definitions(track_app_test PRIVATE HYBRIDMAP_BINARY="$<TARGET_FILE:hybridmap>")
+add_dependencies(track_app_test hybridmap)

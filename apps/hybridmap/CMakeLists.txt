@@ -1,6 +1,6 @@
 add_executable(hybridmap main.cc run_command.cc eval_command.cc eval_depth_command.cc
-  eval_skeletons_command.cc eval_trajectory_command.cc sim_command.cc serve_command.cc config_command.cc config_reference.cc)
-target_link_libraries(hybridmap PRIVATE hybridmap::server hybridmap::eval hybridmap::depth hybridmap::sim hybridmap::client CLI11::CLI11)
+  eval_skeletons_command.cc eval_trajectory_command.cc track_command.cc tracking_cli.cc sim_command.cc serve_command.cc config_command.cc config_reference.cc)
+target_link_libraries(hybridmap PRIVATE hybridmap::server hybridmap::eval hybridmap::depth hybridmap::sim hybridmap::client hybridmap::tracking CLI11::CLI11)
 target_compile_definitions(hybridmap PRIVATE
   HYBRIDMAP_DEFAULT_INPUT="${PROJECT_SOURCE_DIR}/data/hololens-000-subset")
 set_target_properties(hybridmap PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
@@ -9,4 +9,4 @@ set_source_files_properties(sim_command.cc PROPERTIES COMPILE_DEFINITIONS HYBRID
 # docs/config.md is made from the declarations: the test fails when it is stale.
 hybridmap_test(config_reference_test
   SOURCES config_reference_test.cc config_reference.cc
-  DEPS hybridmap::server hybridmap::sim)
+  DEPS hybridmap::server hybridmap::sim hybridmap::tracking)

@@ -17,6 +17,7 @@ void AddEvalDepthCommand(CLI::App& app, int* exit_code);
 void AddEvalMasksCommand(CLI::App& app, int* exit_code);
 void AddEvalSkeletonsCommand(CLI::App& app, int* exit_code);
 void AddEvalTrajectoryCommand(CLI::App& app, int* exit_code);
+void AddTrackCommand(CLI::App& app, int* exit_code);
 void AddSimCommand(CLI::App& app, int* exit_code);
 void AddServeCommand(CLI::App& app, int* exit_code);
 void AddReplayCommand(CLI::App& app, int* exit_code);

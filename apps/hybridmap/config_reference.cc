@@ -6,6 +6,7 @@
 #include "hybridmap/server/offline_run.h"
 #include "hybridmap/server/presets.h"
 #include "hybridmap/sim/simulator.h"
+#include "hybridmap/tracking/sequence_tracking.h"
 
 namespace hybridmap {
 
@@ -42,6 +43,10 @@ std::string ConfigReference() {
     out += std::string(" `") + r.old_key + "` -> `" + r.new_key + "`;";
   out.back() = '.';
   out += "\n\n## `hybridmap detect-serve`\n\n" + config::DescribeMarkdown(DetectorServiceConfig());
+  out +=
+      "\n## `hybridmap track` (and `run --poses track`)\n\n`track` takes them with `--config` "
+      "and `--set`, `run` with `--track-config` and `--track-set`.\n\n" +
+      config::DescribeMarkdown(tracking::SequenceTrackingOptions());
   out += "\n## `hybridmap sim`\n\n" + config::DescribeMarkdown(sim::SimOptions());
   return out;
 }

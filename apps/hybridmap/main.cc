@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   hybridmap::AddEvalMasksCommand(app, &exit_code);
   hybridmap::AddEvalSkeletonsCommand(app, &exit_code);
   hybridmap::AddEvalTrajectoryCommand(app, &exit_code);
+  hybridmap::AddTrackCommand(app, &exit_code);
   hybridmap::AddSimCommand(app, &exit_code);
   hybridmap::AddServeCommand(app, &exit_code);
   hybridmap::AddReplayCommand(app, &exit_code);

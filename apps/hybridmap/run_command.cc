@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/server/offline_run.h"
 #include "hybridmap/server/presets.h"
+#include "tracking_cli.h"
 
 #ifndef HYBRIDMAP_DEFAULT_INPUT
 #define HYBRIDMAP_DEFAULT_INPUT ""
@@ -60,6 +62,9 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     std::string depth;
     bool quiet = false;
     UnposedInputOptions unposed;
+    std::string poses = "input";
+    TrackingArgs tracking;
+    bool unscaled = false;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("--input,-i", args->input,
@@ -90,6 +95,16 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--depth", args->depth,
                   "depth source: sensor, mvs (multi-view stereo) or auto (same as --set depth=...)")
       ->check(CLI::IsMember({"sensor", "mvs", "auto"}));
+  cmd->add_option("--poses", args->poses,
+                  "where the camera poses come from: input (the sequence's own) or track (the "
+                  "monocular tracker, scaled by --altitude; `hybridmap track` does this step "
+                  "alone)")
+      ->check(CLI::IsMember({"input", "track"}))
+      ->capture_default_str();
+  AddTrackingOptions(cmd, &args->tracking, "track-");
+  cmd->add_flag("--unscaled", args->unscaled,
+                "with --poses track: map even when the poses are not metric (no altitude): the "
+                "map is then in the tracker's unit, not metres");
   cmd->add_flag("--quiet,-q", args->quiet, "no progress output");
   cmd->footer("Presets (--preset):\n" + DescribePresets() +
               "Config keys (defaults; docs/config.md):\n" + config::Describe(RunConfig()));
@@ -120,11 +135,38 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
       *exit_code = Fail(source.status());
       return;
     }
-    if (!(*source)->has_poses()) {
+    if (args->poses == "track") {
+      // Track first, into OUTPUT/tracked, then map that sequence.
+      StatusOr<tracking::SequenceTracking> tracked =
+          TrackForCli(**source, args->input, args->tracking, args->quiet);
+      if (!tracked.ok()) {
+        *exit_code = Fail(tracked.status());
+        return;
+      }
+      std::fprintf(stderr, "%s\n", TrackingSummary(*tracked).c_str());
+      if (!tracked->metric && !args->unscaled) {
+        *exit_code = Fail(FailedPreconditionError(
+            "the tracked poses are not metric (" + tracked->scale_note +
+            "): give --altitude FILE for the scale, or --unscaled to map in the tracker's unit"));
+        return;
+      }
+      const std::filesystem::path dir = std::filesystem::path(args->output) / "tracked";
+      std::error_code ec;
+      if (std::filesystem::exists(dir / "tracking.json", ec)) std::filesystem::remove_all(dir, ec);
+      if (Status s = tracking::WriteTrackedSequence(**source, *tracked, dir); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+      source = OpenSequence(dir);
+      if (!source.ok()) {
+        *exit_code = Fail(source.status());
+        return;
+      }
+    } else if (!(*source)->has_poses()) {
       *exit_code = Fail(FailedPreconditionError(
           (*source)->name() +
-          " has no camera poses: `run` maps posed frames (a sequence folder with poses); "
-          "hybridmap cannot track a camera from colour alone yet (docs/usage.md, limitations)"));
+          " has no camera poses: track them with --poses track (and --altitude FILE for the "
+          "metric scale), or map a posed sequence"));
       return;
     }
     HM_LOG_INFO("input {} ({} frames)", (*source)->name(), (*source)->size());

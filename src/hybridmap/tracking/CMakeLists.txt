@@ -1,8 +1,9 @@
 hybridmap_module(tracking
-  SOURCES bundle_adjustment.cc scale_estimator.cc
-  DEPS hybridmap::core
-  PRIVATE_DEPS Ceres::ceres)
+  SOURCES bundle_adjustment.cc scale_estimator.cc monocular_tracker.cc sequence_tracking.cc
+  DEPS hybridmap::io hybridmap::core
+  PRIVATE_DEPS Ceres::ceres ${OpenCV_LIBS})
 
 hybridmap_test(tracking_test
-  SOURCES bundle_adjustment_test.cc scale_estimator_test.cc
-  DEPS hybridmap::tracking)
+  SOURCES bundle_adjustment_test.cc scale_estimator_test.cc monocular_tracker_test.cc
+          sequence_tracking_test.cc
+  DEPS hybridmap::tracking hybridmap::sim hybridmap::eval ${OpenCV_LIBS})

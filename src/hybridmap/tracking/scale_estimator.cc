@@ -9,6 +9,9 @@ namespace hybridmap::tracking {
 
 namespace {
 constexpr double kRadToDeg = 180.0 / M_PI;
+// A direction whose spread of positions is below this share of the largest is one the camera
+// did not move in.
+constexpr double kUnexcitedRatio = 0.02;
 }  // namespace
 
 StatusOr<double> PaperScale(const std::vector<Eigen::Vector3d>& positions,
@@ -33,6 +36,81 @@ StatusOr<double> PaperScale(const std::vector<Eigen::Vector3d>& positions,
   return sum_h / sum_p;
 }
 
+namespace {
+
+// When the camera has not moved in every direction (a training climb moves along one line, a
+// level flight in a plane), the full fit cannot tell the up axis from the noise across the
+// directions it did not move in; the paper's assumption then fills in: the up axis lies in
+// the directions it moved in. altitude = g . (B^T (p - c)) + b, with B the directions of the
+// motion; a = B g. Returns `full` unchanged (not determined, with its reason) when the camera
+// moved in every direction or the scale is still uncertain.
+AltitudeFit SubspaceFit(const std::vector<Eigen::Vector3d>& positions,
+                        const std::vector<double>& altitudes_m, const Eigen::Vector3d& centre,
+                        const AltitudeFitOptions& options, const AltitudeFit& full) {
+  const size_t n = positions.size();
+  Eigen::Matrix3d spread = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& p : positions) spread += (p - centre) * (p - centre).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(spread);
+  const Eigen::Vector3d values = eigen.eigenvalues();  // ascending
+  if (!(values(2) > 0)) return full;
+  int k = 0;
+  for (int i = 0; i < 3; ++i) k += values(i) >= kUnexcitedRatio * values(2);
+  if (k == 3) return full;
+  const Eigen::MatrixXd basis = eigen.eigenvectors().rightCols(k);  // 3 x k
+  Eigen::MatrixXd x(n, k + 1);
+  Eigen::VectorXd h(n), w = Eigen::VectorXd::Ones(n);
+  for (size_t i = 0; i < n; ++i) {
+    const auto r = static_cast<Eigen::Index>(i);
+    x.row(r).head(k) = (basis.transpose() * (positions[i] - centre)).transpose();
+    x(r, k) = 1.0;
+    h(r) = altitudes_m[i];
+  }
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(k + 1);
+  Eigen::MatrixXd normal;
+  for (int it = 0; it < std::max(1, options.iterations); ++it) {
+    const Eigen::MatrixXd xw = w.asDiagonal() * x;
+    normal = xw.transpose() * x;
+    theta = normal.ldlt().solve(xw.transpose() * h);
+    const Eigen::VectorXd r = h - x * theta;
+    for (Eigen::Index i = 0; i < r.size(); ++i) {
+      const double a = std::abs(r(i));
+      w(i) = a <= options.huber_m ? 1.0 : options.huber_m / a;
+    }
+  }
+  const Eigen::VectorXd r = h - x * theta;
+  double weighted = 0, sum2 = 0;
+  for (Eigen::Index i = 0; i < r.size(); ++i) {
+    weighted += w(i) * r(i) * r(i);
+    sum2 += r(i) * r(i);
+  }
+  const Eigen::VectorXd g = theta.head(k);
+  const double scale = g.norm();
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(normal);
+  if (scale <= 1e-12 || !lu.isInvertible()) return full;
+  const double sigma2 = std::max(weighted / std::max(w.sum() - (k + 1.0), 1.0), 0.005 * 0.005);
+  const Eigen::MatrixXd cov = sigma2 * lu.inverse().topLeftCorner(k, k);
+  const Eigen::VectorXd along = g / scale;
+  const double scale_sigma =
+      std::sqrt(std::max(0.0, double(along.transpose() * cov * along))) / scale;
+  if (!std::isfinite(scale_sigma) || scale_sigma > options.max_scale_sigma) return full;
+  AltitudeFit fit = full;
+  fit.scale = scale;
+  fit.up = basis * along;
+  fit.floor_offset_m = theta(k) - scale * fit.up.dot(centre);
+  fit.scale_sigma = scale_sigma;
+  fit.residual_rms_m = std::sqrt(sum2 / n);
+  fit.determined = true;
+  fit.up_assumed = true;
+  fit.why = fmt::format(
+      "the camera moved {}: the up axis is taken to lie in {} (across {} the fit's sigma is "
+      "{:.1f} degrees)",
+      k == 1 ? "along one line only" : "in one plane only", k == 1 ? "that line" : "that plane",
+      k == 1 ? "it" : "the plane", full.up_sigma_deg);
+  return fit;
+}
+
+}  // namespace
+
 StatusOr<AltitudeFit> FitAltitude(const std::vector<Eigen::Vector3d>& positions,
                                   const std::vector<double>& altitudes_m,
                                   const AltitudeFitOptions& options) {
@@ -45,11 +123,14 @@ StatusOr<AltitudeFit> FitAltitude(const std::vector<Eigen::Vector3d>& positions,
     if (!positions[i].allFinite() || !std::isfinite(altitudes_m[i]))
       return InvalidArgumentError(fmt::format("sample {} is not finite", i));
   }
-  // altitude = a . p + b, iteratively reweighted (Huber).
+  // altitude = a . (p - c) + b' about the positions' centre c, iteratively reweighted (Huber).
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : positions) centre += p;
+  centre /= static_cast<double>(n);
   Eigen::MatrixXd x(n, 4);
   Eigen::VectorXd h(n), w = Eigen::VectorXd::Ones(n);
   for (size_t i = 0; i < n; ++i) {
-    x.row(static_cast<Eigen::Index>(i)) << positions[i].transpose(), 1.0;
+    x.row(static_cast<Eigen::Index>(i)) << (positions[i] - centre).transpose(), 1.0;
     h(static_cast<Eigen::Index>(i)) = altitudes_m[i];
   }
   Eigen::Vector4d theta = Eigen::Vector4d::Zero();
@@ -76,7 +157,7 @@ StatusOr<AltitudeFit> FitAltitude(const std::vector<Eigen::Vector3d>& positions,
   fit.residual_rms_m = std::sqrt(sum2 / n);
   const Eigen::Vector3d a = theta.head<3>();
   fit.scale = a.norm();
-  fit.floor_offset_m = theta(3);
+  fit.floor_offset_m = theta(3) - a.dot(centre);
   // The covariance of (a, b): sigma^2 (X^T W X)^-1, sigma^2 from the weighted residuals (with a
   // floor of 5 mm, the sensor's resolution, so that exact data do not claim certainty).
   const double sigma2 = std::max(weighted / std::max(weights - 4.0, 1.0), 0.005 * 0.005);
@@ -86,7 +167,7 @@ StatusOr<AltitudeFit> FitAltitude(const std::vector<Eigen::Vector3d>& positions,
     fit.why =
         "the camera has not moved in three directions (no vertical motion yet, say): the scale "
         "and the up axis are not determined";
-    return fit;
+    return SubspaceFit(positions, altitudes_m, centre, options, fit);
   }
   fit.up = a / fit.scale;
   const Eigen::Matrix3d cov_a = sigma2 * lu.inverse().topLeftCorner<3, 3>();
@@ -101,14 +182,16 @@ StatusOr<AltitudeFit> FitAltitude(const std::vector<Eigen::Vector3d>& positions,
         "the scale is not determined yet (sigma {:.1f} % of it): the motion has not excited the "
         "vertical enough",
         100 * fit.scale_sigma);
-  } else if (!std::isfinite(fit.up_sigma_deg) || fit.up_sigma_deg > options.max_up_sigma_deg) {
+    return SubspaceFit(positions, altitudes_m, centre, options, fit);
+  }
+  if (!std::isfinite(fit.up_sigma_deg) || fit.up_sigma_deg > options.max_up_sigma_deg) {
     fit.why = fmt::format(
         "the up axis is not determined yet (sigma {:.1f} degrees): the camera has moved in too "
         "few directions",
         fit.up_sigma_deg);
-  } else {
-    fit.determined = true;
+    return SubspaceFit(positions, altitudes_m, centre, options, fit);
   }
+  fit.determined = true;
   return fit;
 }
 

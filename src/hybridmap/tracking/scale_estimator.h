@@ -34,7 +34,7 @@ struct AltitudeFitOptions {
   /// The fit is `determined` when the scale's standard deviation is below this share of it and
   /// the up axis's below `max_up_sigma_deg`.
   double max_scale_sigma = 0.01;
-  double max_up_sigma_deg = 1.0;
+  double max_up_sigma_deg = 2.0;
 };
 
 struct AltitudeFit {
@@ -45,9 +45,13 @@ struct AltitudeFit {
   double up_sigma_deg = 0;
   double residual_rms_m = 0;
   int samples = 0;
-  /// Whether the data determine the scale and the up axis (the sigmas within the options');
-  /// otherwise `why` says what is missing (e.g. no vertical motion yet).
+  /// Whether the data determine the scale (its sigma within the options'); otherwise `why`
+  /// says what is missing (e.g. no vertical motion yet).
   bool determined = false;
+  /// When the scale is determined but the up axis is not (the camera moved along one line
+  /// only, as in a training climb): the up axis is that line, the paper's assumption, and `why`
+  /// says so. More varied motion later determines it.
+  bool up_assumed = false;
   std::string why;
 
   /// The similarity that takes the tracker's frame to the world's: metres, z up along `up`, z = 0

@@ -110,6 +110,21 @@ TEST(ScaleEstimator, ThePapersEstimatorNeedsAPurelyVerticalPhase) {
   EXPECT_NEAR(FitAltitude(f.tracker, f.altitude)->scale, 2.0, 2.0 * 0.005);
 }
 
+TEST(ScaleEstimator, APureClimbGivesTheScaleAndTakesTheClimbAsUp) {
+  // Only the training climb so far: the scale is determined, the up axis is not (the motion
+  // lies on one line), and the fit takes the line, as the paper does, and says so.
+  std::vector<Eigen::Vector3d> climb;
+  for (int i = 0; i < 80; ++i) climb.emplace_back(0, 0, 1.0 + 0.3 * std::sin(i * 0.15));
+  const Observed c = Observe(climb, 1.7, 6);
+  StatusOr<AltitudeFit> fit = FitAltitude(c.tracker, c.altitude);
+  ASSERT_TRUE(fit.ok()) << fit.status().ToString();
+  EXPECT_TRUE(fit->determined) << fit->why;
+  EXPECT_TRUE(fit->up_assumed);
+  EXPECT_NE(fit->why.find("one line"), std::string::npos) << fit->why;
+  EXPECT_NEAR(fit->scale, 1.7, 1.7 * 0.01);
+  EXPECT_LT(AngleDeg(fit->up, c.up_in_tracker), 2.0);
+}
+
 TEST(ScaleEstimator, BadInputIsAClearError) {
   const std::vector<Eigen::Vector3d> p(10, Eigen::Vector3d::Zero());
   EXPECT_FALSE(FitAltitude(p, std::vector<double>(9, 1.0)).ok());
