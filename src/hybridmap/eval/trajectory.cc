@@ -222,6 +222,15 @@ StatusOr<TrajectoryEval> EvaluateTrajectory(const Trajectory& estimate, const Tr
       eval.path_length_m > 0 ? 100.0 * eval.ate_sim3_m.rmse / eval.path_length_m : 0.0;
   eval.scale = eval.sim3.scale;
   eval.scale_error = 1.0 / eval.scale - 1.0;
+  // Gravity: the angle between the estimate's and the reference's world z seen from each
+  // camera, without alignment (a gravity-aligned estimate against a z-up reference).
+  std::vector<double> up_errors;
+  for (const auto& [e, r] : eval.pairs) {
+    const Eigen::Vector3d a = e.pose.rotation().conjugate() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d b = r.pose.rotation().conjugate() * Eigen::Vector3d::UnitZ();
+    up_errors.push_back(std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / M_PI);
+  }
+  eval.up_error_deg = ComputeErrorStats(std::move(up_errors));
   RelativeErrors(eval.pairs, eval.scale, along, options.rpe_delta_m, &eval.rpe_translation_per_m,
                  &eval.rpe_rotation_deg_per_m);
   RelativeErrors(eval.pairs, eval.scale, times, options.rpe_delta_s, &eval.rpe_translation_m_per_s,
@@ -241,6 +250,7 @@ nlohmann::json TrajectoryEvalJson(const TrajectoryEval& e) {
           {"ate_sim3_percent_of_path", e.ate_sim3_percent_of_path},
           {"scale", e.scale},
           {"scale_error", e.scale_error},
+          {"up_error_deg", StatsJson(e.up_error_deg)},
           {"rpe_translation_per_m", StatsJson(e.rpe_translation_per_m)},
           {"rpe_rotation_deg_per_m", StatsJson(e.rpe_rotation_deg_per_m)},
           {"rpe_translation_m_per_s", StatsJson(e.rpe_translation_m_per_s)},

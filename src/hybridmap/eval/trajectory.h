@@ -68,6 +68,9 @@ struct TrajectoryEval {
   /// sim3.scale; the estimate's scale error is 1 / scale - 1 (0 for a metric estimate).
   double scale = 1.0;
   double scale_error = 0;
+  /// The angle (degrees) between the estimate's world z and the reference's as each camera
+  /// sees them, without alignment: how well a gravity-aligned (z up) estimate found the up axis.
+  ErrorStats up_error_deg;
   /// After the Sim(3) scale: translation error per metre of path (a share, 0.01 = 1 %) and
   /// rotation error in degrees per metre, over pairs rpe_delta_m apart; the same per second.
   ErrorStats rpe_translation_per_m, rpe_rotation_deg_per_m;

@@ -56,6 +56,21 @@ TEST(TrajectoryEval, AnEstimateOfArbitraryScaleAlignsExactlyUnderSim3) {
   EXPECT_NEAR(e->path_length_m, 199 * std::hypot(2.0 * 2 * std::sin(0.025), 0.02), 1e-6);
 }
 
+TEST(TrajectoryEval, TheUpErrorIsTheTiltOfTheEstimatesWorld) {
+  const Trajectory reference = Helix(100);
+  // A yaw and a shift leave the up axis; a tilt of 3 degrees about x is the up error everywhere.
+  const Eigen::Quaterniond yaw(Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitZ()));
+  StatusOr<TrajectoryEval> e =
+      EvaluateTrajectory(Transformed(reference, 1.0, yaw, Eigen::Vector3d(1, 2, 0)), reference);
+  ASSERT_TRUE(e.ok());
+  EXPECT_LT(e->up_error_deg.max, 1e-6);
+  const Eigen::Quaterniond tilt(Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d::UnitX()));
+  e = EvaluateTrajectory(Transformed(reference, 1.0, tilt, Eigen::Vector3d::Zero()), reference);
+  ASSERT_TRUE(e.ok());
+  EXPECT_NEAR(e->up_error_deg.median, 3.0, 1e-6);
+  EXPECT_NEAR(e->up_error_deg.max, 3.0, 1e-6);
+}
+
 TEST(TrajectoryEval, ErrorsOfAMetricEstimateAreItsNoise) {
   const Trajectory reference = Helix(400);
   Trajectory estimate = reference;

@@ -7,3 +7,7 @@ hybridmap_test(tracking_test
   SOURCES bundle_adjustment_test.cc scale_estimator_test.cc monocular_tracker_test.cc
           sequence_tracking_test.cc
   DEPS hybridmap::tracking hybridmap::sim hybridmap::eval ${OpenCV_LIBS})
+
+hybridmap_benchmark(tracking_benchmark
+  SOURCES tracking_benchmark.cc
+  DEPS hybridmap::tracking hybridmap::sim ${OpenCV_LIBS})

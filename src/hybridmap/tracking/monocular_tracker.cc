@@ -813,6 +813,12 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
   cv::solvePnPRefineLM(in_object, in_pixels, s.k, cv::Mat(), rvec, tvec);
   const Rigid3d pose = FromRvecTvec(rvec, tvec);
   if (!pose.translation().allFinite()) return mark_lost();
+  // A pose that turned far from the motion model's in one frame is a wrong PnP solution (a
+  // flipped one fits a few points too): the frame is skipped. Not after a loss, where there is
+  // no motion model.
+  if (!lost && predicted.rotation().angularDistance(pose.rotation()) * kRadToDeg >
+                   options_.max_rotation_jump_deg)
+    return mark_lost();
   const bool relocalised = !candidate_point.empty();
   keep_pyramid();
   const int skipped = s.skipped;

@@ -78,6 +78,9 @@ struct TrackerOptions {
   /// Frames that fail (blur, an occlusion) are skipped, up to this many in a row, and the
   /// next one is tracked from the last good one; then tracking is lost.
   int max_skipped_frames = 3;
+  /// A pose further than this (degrees) from the motion model's prediction is a wrong solution
+  /// and its frame is skipped.
+  double max_rotation_jump_deg = 30.0;
   /// Relocalisation: ORB features of a lost frame, and the inliers that accept a pose.
   int relocalisation_features = 1000;
   int min_relocalisation_inliers = 40;
@@ -129,6 +132,9 @@ struct TrackerOptions {
     v("max_skipped_frames", max_skipped_frames,
       "failed frames skipped in a row (tracked from the last good one) before tracking is lost",
       config::Range{0, 100});
+    v("max_rotation_jump_deg", max_rotation_jump_deg,
+      "a pose this far (degrees) from the motion model's is wrong: its frame is skipped",
+      config::Range{1.0, 180.0});
     v("relocalisation_features", relocalisation_features, "ORB features of a lost frame",
       config::Range{100, 20000});
     v("min_relocalisation_inliers", min_relocalisation_inliers,
