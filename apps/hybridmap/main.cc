@@ -1,6 +1,8 @@
 // hybridmap: the command-line program. Each subcommand (commands.h) parses its options and
 // calls the library; nothing else happens here.
 
+#include <spdlog/sinks/stdout_color_sinks.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
@@ -18,6 +20,8 @@ int Fail(const Status& status) {
 }  // namespace hybridmap
 
 int main(int argc, char** argv) {
+  // Logs go to stderr: stdout carries only what a command prints (the evaluations' JSON).
+  spdlog::set_default_logger(spdlog::stderr_color_mt("hybridmap"));
   CLI::App app{"hybridmap: hybrid maps of populated indoor scenes from one moving camera"};
   app.require_subcommand(1);
   std::string log_level = "info";
