@@ -119,6 +119,11 @@ TEST(TrackAppTest, BadInputFailsClearly) {
                    (out / "c").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("altitude.csv:3"), std::string::npos) << r.output;
+  // Masks from a folder that is not there.
+  r = RunHybridmap("track --input " + kRun + " --exclude-masks " + (out / "none").string() +
+                   " --output " + (out / "e").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--exclude-masks"), std::string::npos) << r.output;
   // Frames where the tracker never starts (blank): a clear error, no sequence.
   const fs::path blank = out / "blank";
   fs::create_directories(blank);

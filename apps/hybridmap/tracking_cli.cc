@@ -9,6 +9,7 @@
 #include "hybridmap/core/log.h"
 #include "hybridmap/eval/trajectory.h"
 #include "hybridmap/io/altitude_io.h"
+#include "hybridmap/io/image_io.h"
 #include "hybridmap/io/trajectory_io.h"
 
 namespace hybridmap {
@@ -28,6 +29,10 @@ void AddTrackingOptions(CLI::App* cmd, TrackingArgs* args, const std::string& pr
   cmd->add_option(
       "--" + prefix + "set", args->overrides,
       "override a tracking key: --" + prefix + "set tracker.max_features=1000 (repeatable)");
+  cmd->add_option("--exclude-masks", args->exclude_masks,
+                  "folder of people masks, frame-%06d.mask.png by frame number (255 = person: "
+                  "what `run --set people.write_masks=true` and `sim` write): no features are "
+                  "taken there; frames without a file are tracked unmasked");
   cmd->add_option("--align-to", args->align_to,
                   "for evaluation: align the poses by Sim(3) to this reference trajectory (TUM, "
                   "EuRoC or a sequence folder) instead of scaling them by altitude");
@@ -84,10 +89,24 @@ StatusOr<tracking::SequenceTracking> TrackForCli(const FrameSource& source, cons
     HM_ASSIGN_OR_RETURN(altitude, ReadAltitudeFile(altitude_path));
     HM_LOG_INFO("altitude: {} samples from {}", altitude.size(), altitude_path.string());
   }
+  tracking::ExclusionMasks exclude;
+  if (!args.exclude_masks.empty()) {
+    const fs::path dir = args.exclude_masks;
+    if (!fs::is_directory(dir, ec))
+      return NotFoundError("--exclude-masks: '" + dir.string() + "' is not a folder");
+    exclude = [dir](const Frame& frame) -> StatusOr<std::optional<Mask>> {
+      const fs::path path = dir / fmt::format("frame-{:06d}.mask.png", frame.index);
+      std::error_code e;
+      if (!fs::is_regular_file(path, e)) return std::optional<Mask>();
+      HM_ASSIGN_OR_RETURN(Mask mask, ReadMaskPng(path));
+      return std::optional<Mask>(std::move(mask));
+    };
+  }
   TrackingProgress progress(quiet);
   HM_ASSIGN_OR_RETURN(tracking::SequenceTracking tracked,
                       tracking::TrackSequence(source, altitude.empty() ? nullptr : &altitude,
-                                              options, std::ref(progress)));
+                                              options, std::ref(progress), exclude));
+  if (exclude) HM_LOG_INFO("exclusion masks: {} frames had one", tracked.masked_frames);
   if (!args.align_to.empty() && tracked.tracked > 0) {
     HM_ASSIGN_OR_RETURN(const Trajectory reference, LoadReference(args.align_to));
     HM_ASSIGN_OR_RETURN(const TrajectoryEval e, EvaluateTrajectory(tracked.poses, reference));

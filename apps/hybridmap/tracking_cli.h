@@ -18,7 +18,8 @@ struct TrackingArgs {
   std::string scale;        // fit, paper, none (empty: the config's)
   std::string config_file;  // YAML of SequenceTrackingOptions
   std::vector<std::string> overrides;
-  std::string align_to;  // a reference trajectory: Sim(3)-align the poses to it
+  std::string align_to;       // a reference trajectory: Sim(3)-align the poses to it
+  std::string exclude_masks;  // folder of frame-%06d.mask.png: no features there
 };
 
 /// Adds --altitude, --scale, --align-to and the config options, the latter named with

@@ -99,6 +99,33 @@ TEST(MonocularTracker, TracksASyntheticDroneFlight) {
   EXPECT_LT(e->ate_sim3_percent_of_path, 1.0);
 }
 
+TEST(MonocularTracker, NoFeatureIsTakenWhereTheExclusionMaskIs) {
+  auto source = OpenSequence(fs::path(HYBRIDMAP_SOURCE_DIR) / "data" / "hololens-000-run");
+  ASSERT_TRUE(source.ok());
+  const Frame frame = *(*source)->Read(0);
+  MonocularTracker free_tracker(frame.color_camera), masked_tracker(frame.color_camera);
+  StatusOr<TrackResult> free = free_tracker.Track(frame.color);
+  ASSERT_TRUE(free.ok());
+  EXPECT_GT(free->tracks, 300);
+  // Everything but the left quarter excluded: the corners are only there.
+  Mask mask(frame.color.width(), frame.color.height(), kMaskOn);
+  for (int y = 0; y < mask.height(); ++y)
+    for (int x = 0; x < mask.width() / 4; ++x) mask.Row(y)[x] = 0;
+  StatusOr<TrackResult> masked = masked_tracker.Track(frame.color, &mask);
+  ASSERT_TRUE(masked.ok());
+  EXPECT_GT(masked->tracks, 0);
+  EXPECT_LT(masked->tracks, free->tracks / 2);
+  // All excluded: nothing to track.
+  MonocularTracker blind(frame.color_camera);
+  const Mask all(frame.color.width(), frame.color.height(), kMaskOn);
+  for (int i = 0; i < 3; ++i) {
+    StatusOr<TrackResult> r = blind.Track((*source)->Read(i)->color, &all);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r->tracks, 0);
+    EXPECT_EQ(r->state, TrackingState::kInitialising);
+  }
+}
+
 TEST(MonocularTracker, BadInputIsAnErrorOrAStateNeverACrash) {
   const PinholeCamera camera{320, 240, 300, 300, 159.5, 119.5};
   MonocularTracker tracker(camera);

@@ -54,7 +54,8 @@ StatusOr<AltitudeFit> PaperFit(const std::vector<Eigen::Vector3d>& positions,
 StatusOr<SequenceTracking> TrackSequence(const FrameSource& source,
                                          const std::vector<AltitudeSample>* altitude,
                                          const SequenceTrackingOptions& options,
-                                         const std::function<void(int, int, double)>& progress) {
+                                         const std::function<void(int, int, double)>& progress,
+                                         const ExclusionMasks& exclude) {
   HM_RETURN_IF_ERROR(options.Validate());
   if (source.size() == 0) return InvalidArgumentError(source.name() + " has no frames");
   HM_ASSIGN_OR_RETURN(const Frame first, source.Read(0));
@@ -66,7 +67,17 @@ StatusOr<SequenceTracking> TrackSequence(const FrameSource& source,
   for (int i = 0; i < source.size(); ++i) {
     HM_ASSIGN_OR_RETURN(const Frame frame, source.Read(i));
     const auto t0 = std::chrono::steady_clock::now();
-    StatusOr<TrackResult> tracked = tracker.Track(frame.color);
+    std::optional<Mask> mask;
+    if (exclude) {
+      StatusOr<std::optional<Mask>> m = exclude(frame);
+      if (!m.ok()) {
+        return m.status().WithContext(
+            fmt::format("{} frame {}: its exclusion mask", source.name(), frame.index));
+      }
+      mask = std::move(*m);
+      out.masked_frames += mask.has_value();
+    }
+    StatusOr<TrackResult> tracked = tracker.Track(frame.color, mask ? &*mask : nullptr);
     if (!tracked.ok()) {
       return tracked.status().WithContext(fmt::format("{} frame {}", source.name(), frame.index));
     }
@@ -202,7 +213,8 @@ Status WriteTrackedSequence(const FrameSource& source, const SequenceTracking& t
       {"longest_loss_s", tracking.longest_loss_s},
       {"tracking_s", tracking.seconds},
       {"metric", tracking.metric},
-      {"altitude_samples", tracking.altitude_samples}};
+      {"altitude_samples", tracking.altitude_samples},
+      {"masked_frames", tracking.masked_frames}};
   nlohmann::json scale = {{"method", tracking.scale_method}};
   if (!tracking.scale_note.empty()) scale["note"] = tracking.scale_note;
   if (tracking.fit) {

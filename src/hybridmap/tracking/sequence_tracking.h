@@ -74,18 +74,24 @@ struct SequenceTracking {
   std::string scale_note;
   std::optional<AltitudeFit> fit;
   int altitude_samples = 0;  // frames with a pose and an altitude
+  int masked_frames = 0;     // frames tracked with an exclusion mask
   int first_tracked = -1;    // position of the first posed frame
   int tracked = 0, lost = 0;
   double longest_loss_s = 0;  // after the first pose
   double seconds = 0;         // tracking time, wall clock
 };
 
+/// A frame's exclusion mask (the people, 255), or nullopt for none.
+using ExclusionMasks = std::function<StatusOr<std::optional<Mask>>(const Frame&)>;
+
 /// Tracks every frame of `source` (colour only), then scales with `altitude` (may be null or
 /// empty: then not metric). `progress` (optional) after each frame: (done, total, elapsed s).
-StatusOr<SequenceTracking> TrackSequence(
-    const FrameSource& source, const std::vector<AltitudeSample>* altitude,
-    const SequenceTrackingOptions& options,
-    const std::function<void(int, int, double)>& progress = {});
+/// `exclude` (optional): where no feature may be, per frame (people walking through).
+StatusOr<SequenceTracking> TrackSequence(const FrameSource& source,
+                                         const std::vector<AltitudeSample>* altitude,
+                                         const SequenceTrackingOptions& options,
+                                         const std::function<void(int, int, double)>& progress = {},
+                                         const ExclusionMasks& exclude = {});
 
 /// Applies world_new = scale * rotation * world + translation to every pose.
 void TransformPoses(double scale, const Rigid3d& rotation_translation, SequenceTracking* tracking);
