@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "app_test_util.h"
 #include "hybridmap/io/gltf.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/octree_io.h"
@@ -20,26 +21,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
-
-Result RunHybridmap(const std::string& args) {
-  const std::string command = std::string(HYBRIDMAP_BINARY) + " " + args + " 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), out};
-}
+using testing::Result;
+using testing::RunHybridmap;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("hybridmap_run_app_test_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  return dir;
+  return testing::TempDir("hybridmap_run_app_test", name);
 }
 
 TEST(RunAppTest, EmbeddedDefaultWritesEveryOutput) {

@@ -5,13 +5,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "app_test_util.h"
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/io/trajectory_io.h"
 
@@ -20,26 +20,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
-
-Result RunHybridmap(const std::string& args) {
-  const std::string command = std::string(HYBRIDMAP_BINARY) + " " + args + " 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), pipe) != nullptr) out += buf.data();
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), out};
-}
+using testing::Result;
+using testing::RunHybridmap;
 
 fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("hybridmap_track_app_test_" + name + "_" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  return dir;
+  return testing::TempDir("hybridmap_track_app_test", name);
 }
 
 const std::string kRun = std::string(HYBRIDMAP_SOURCE_DIR) + "/data/hololens-000-run";

@@ -53,7 +53,6 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
   struct Args {
     std::string input = HYBRIDMAP_DEFAULT_INPUT;
     std::string output = "out/run";
-    std::string format = "auto";
     std::string preset;
     std::string config_file;
     std::vector<std::string> overrides;
@@ -61,7 +60,7 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
     int stride = -1;
     std::string depth;
     bool quiet = false;
-    UnposedInputOptions unposed;
+    InputArgs in;
     std::string poses = "input";
     TrackingArgs tracking;
     bool unscaled = false;
@@ -72,17 +71,7 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
                   "video file")
       ->capture_default_str();
   cmd->add_option("--output,-o", args->output, "output folder")->capture_default_str();
-  cmd->add_option("--format", args->format,
-                  "sequence layout: auto, hybridmap, tum, scannet, dvmvs, images, video")
-      ->capture_default_str();
-  cmd->add_option("--calib", args->unposed.calibration,
-                  "camera calibration of a folder of images or a video: a file (OpenCV, ROS or "
-                  "ORB-SLAM YAML) or a preset (tello)");
-  cmd->add_option("--timestamps", args->unposed.timestamps,
-                  "times of a folder's images ('t' or 'name t' per line)");
-  cmd->add_option("--fps", args->unposed.fps,
-                  "frame rate of a folder of images without --timestamps")
-      ->capture_default_str();
+  AddInputOptions(cmd, &args->in);
   cmd->add_option("--preset", args->preset, "a preset (listed below), applied first");
   cmd->add_option("--config,-c", args->config_file,
                   "YAML config file (keys listed below), applied after the preset");
@@ -124,13 +113,7 @@ void AddRunCommand(CLI::App& app, int* exit_code) {
           Fail(InvalidArgumentError("no --input given and no embedded default data was built in"));
       return;
     }
-    StatusOr<SequenceFormat> format = ParseSequenceFormat(args->format);
-    if (!format.ok()) {
-      *exit_code = Fail(format.status());
-      return;
-    }
-    StatusOr<std::unique_ptr<FrameSource>> source =
-        OpenSequence(args->input, *format, args->unposed);
+    StatusOr<std::unique_ptr<FrameSource>> source = OpenInput(args->input, args->in);
     if (!source.ok()) {
       *exit_code = Fail(source.status());
       return;

@@ -18,8 +18,8 @@ void AddTrackCommand(CLI::App& app, int* exit_code) {
       "odometry), give it metric scale and gravity from an altitude file, and write a posed "
       "sequence that `run` maps, with the trajectory (TUM) and the tracker's states");
   struct Args {
-    std::string input, output, format = "auto";
-    UnposedInputOptions unposed;
+    std::string input, output;
+    InputArgs in;
     TrackingArgs tracking;
     bool quiet = false;
   };
@@ -29,27 +29,11 @@ void AddTrackCommand(CLI::App& app, int* exit_code) {
       ->required();
   cmd->add_option("--output,-o", args->output, "the sequence folder to write (must not hold one)")
       ->required();
-  cmd->add_option("--format", args->format,
-                  "input layout: auto, hybridmap, tum, scannet, dvmvs, images, video")
-      ->capture_default_str();
-  cmd->add_option("--calib", args->unposed.calibration,
-                  "camera calibration of a video or a folder of images: a file (OpenCV, ROS or "
-                  "ORB-SLAM YAML) or a preset (tello)");
-  cmd->add_option("--timestamps", args->unposed.timestamps,
-                  "times of a folder's images ('t' or 'name t' per line)");
-  cmd->add_option("--fps", args->unposed.fps,
-                  "frame rate of a folder of images without --timestamps")
-      ->capture_default_str();
+  AddInputOptions(cmd, &args->in);
   AddTrackingOptions(cmd, &args->tracking, "");
   cmd->add_flag("--quiet,-q", args->quiet, "no progress output");
   cmd->callback([args, exit_code] {
-    StatusOr<SequenceFormat> format = ParseSequenceFormat(args->format);
-    if (!format.ok()) {
-      *exit_code = Fail(format.status());
-      return;
-    }
-    StatusOr<std::unique_ptr<FrameSource>> source =
-        OpenSequence(args->input, *format, args->unposed);
+    StatusOr<std::unique_ptr<FrameSource>> source = OpenInput(args->input, args->in);
     if (!source.ok()) {
       *exit_code = Fail(source.status());
       return;

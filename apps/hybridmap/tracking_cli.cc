@@ -16,6 +16,25 @@ namespace hybridmap {
 
 namespace fs = std::filesystem;
 
+void AddInputOptions(CLI::App* cmd, InputArgs* args) {
+  cmd->add_option("--format", args->format,
+                  "sequence layout: auto, hybridmap, tum, scannet, dvmvs, images, video")
+      ->capture_default_str();
+  cmd->add_option("--calib", args->unposed.calibration,
+                  "camera calibration of a folder of images or a video: a file (OpenCV, ROS or "
+                  "ORB-SLAM YAML) or a preset (tello)");
+  cmd->add_option("--timestamps", args->unposed.timestamps,
+                  "times of a folder's images ('t' or 'name t' per line)");
+  cmd->add_option("--fps", args->unposed.fps,
+                  "frame rate of a folder of images without --timestamps")
+      ->capture_default_str();
+}
+
+StatusOr<std::unique_ptr<FrameSource>> OpenInput(const std::string& input, const InputArgs& args) {
+  HM_ASSIGN_OR_RETURN(const SequenceFormat format, ParseSequenceFormat(args.format));
+  return OpenSequence(input, format, args.unposed);
+}
+
 void AddTrackingOptions(CLI::App* cmd, TrackingArgs* args, const std::string& prefix) {
   cmd->add_option("--altitude", args->altitude,
                   "altitude file for the metric scale (CSV or text 't height_m', or JSON); "

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,18 @@
 #include "hybridmap/tracking/sequence_tracking.h"
 
 namespace hybridmap {
+
+/// The input layout and what frames without poses need (a calibration, their times).
+struct InputArgs {
+  std::string format = "auto";
+  UnposedInputOptions unposed;
+};
+
+/// Adds --format, --calib, --timestamps and --fps.
+void AddInputOptions(CLI::App* cmd, InputArgs* args);
+
+/// Opens `input` as those options say.
+StatusOr<std::unique_ptr<FrameSource>> OpenInput(const std::string& input, const InputArgs& args);
 
 struct TrackingArgs {
   std::string altitude;     // file; empty: the input's altitude.csv when it has one

@@ -168,12 +168,6 @@ MonocularTracker::MonocularTracker(const PinholeCamera& camera, const TrackerOpt
 
 MonocularTracker::~MonocularTracker() = default;
 
-std::vector<Rigid3d> MonocularTracker::KeyframePoses() const {
-  std::vector<Rigid3d> out;
-  for (const Keyframe& k : state_->keyframes) out.push_back(k.world_from_camera);
-  return out;
-}
-
 namespace {
 
 // 255 where features may be: not on the people, nor within a margin of them (their outline

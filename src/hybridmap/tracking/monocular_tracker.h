@@ -172,9 +172,6 @@ class MonocularTracker {
   /// taken (people). InvalidArgument for an image or a mask not of the camera's size.
   StatusOr<TrackResult> Track(const ColorImage& image, const Mask* exclude = nullptr);
 
-  /// Every keyframe's pose after the latest bundle adjustment, oldest first.
-  std::vector<Rigid3d> KeyframePoses() const;
-
   const PinholeCamera& camera() const { return camera_; }
 
  private:

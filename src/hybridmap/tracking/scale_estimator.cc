@@ -38,6 +38,40 @@ StatusOr<double> PaperScale(const std::vector<Eigen::Vector3d>& positions,
 
 namespace {
 
+// h = x theta by iteratively reweighted least squares with Huber weights, and what the
+// uncertainty needs: X^T W X and the residuals' variance (from the weighted residuals, with a
+// floor of 5 mm, the sensor's resolution, so that exact data do not claim certainty).
+struct LinearFit {
+  Eigen::VectorXd theta;
+  Eigen::MatrixXd normal;
+  double sigma2 = 0;
+  double residual_rms = 0;
+};
+
+LinearFit HuberLinearFit(const Eigen::MatrixXd& x, const Eigen::VectorXd& h,
+                         const AltitudeFitOptions& options) {
+  LinearFit f;
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(h.size());
+  f.theta = Eigen::VectorXd::Zero(x.cols());
+  for (int it = 0; it < std::max(1, options.iterations); ++it) {
+    const Eigen::MatrixXd xw = w.asDiagonal() * x;
+    f.normal = x.transpose() * xw;
+    f.theta = f.normal.ldlt().solve(xw.transpose() * h);
+    const Eigen::VectorXd r = h - x * f.theta;
+    for (Eigen::Index i = 0; i < r.size(); ++i) {
+      const double a = std::abs(r(i));
+      w(i) = a <= options.huber_m ? 1.0 : options.huber_m / a;
+    }
+  }
+  const Eigen::VectorXd r = h - x * f.theta;
+  double weighted = 0;
+  for (Eigen::Index i = 0; i < r.size(); ++i) weighted += w(i) * r(i) * r(i);
+  f.sigma2 =
+      std::max(weighted / std::max(w.sum() - static_cast<double>(x.cols()), 1.0), 0.005 * 0.005);
+  f.residual_rms = std::sqrt(r.squaredNorm() / static_cast<double>(r.size()));
+  return f;
+}
+
 // When the camera has not moved in every direction (a training climb moves along one line, a
 // level flight in a plane), the full fit cannot tell the up axis from the noise across the
 // directions it did not move in; the paper's assumption then fills in: the up axis lies in
@@ -58,37 +92,19 @@ AltitudeFit SubspaceFit(const std::vector<Eigen::Vector3d>& positions,
   if (k == 3) return full;
   const Eigen::MatrixXd basis = eigen.eigenvectors().rightCols(k);  // 3 x k
   Eigen::MatrixXd x(n, k + 1);
-  Eigen::VectorXd h(n), w = Eigen::VectorXd::Ones(n);
+  Eigen::VectorXd h(n);
   for (size_t i = 0; i < n; ++i) {
     const auto r = static_cast<Eigen::Index>(i);
     x.row(r).head(k) = (basis.transpose() * (positions[i] - centre)).transpose();
     x(r, k) = 1.0;
     h(r) = altitudes_m[i];
   }
-  Eigen::VectorXd theta = Eigen::VectorXd::Zero(k + 1);
-  Eigen::MatrixXd normal;
-  for (int it = 0; it < std::max(1, options.iterations); ++it) {
-    const Eigen::MatrixXd xw = w.asDiagonal() * x;
-    normal = xw.transpose() * x;
-    theta = normal.ldlt().solve(xw.transpose() * h);
-    const Eigen::VectorXd r = h - x * theta;
-    for (Eigen::Index i = 0; i < r.size(); ++i) {
-      const double a = std::abs(r(i));
-      w(i) = a <= options.huber_m ? 1.0 : options.huber_m / a;
-    }
-  }
-  const Eigen::VectorXd r = h - x * theta;
-  double weighted = 0, sum2 = 0;
-  for (Eigen::Index i = 0; i < r.size(); ++i) {
-    weighted += w(i) * r(i) * r(i);
-    sum2 += r(i) * r(i);
-  }
-  const Eigen::VectorXd g = theta.head(k);
+  const LinearFit lf = HuberLinearFit(x, h, options);
+  const Eigen::VectorXd g = lf.theta.head(k);
   const double scale = g.norm();
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(normal);
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(lf.normal);
   if (scale <= 1e-12 || !lu.isInvertible()) return full;
-  const double sigma2 = std::max(weighted / std::max(w.sum() - (k + 1.0), 1.0), 0.005 * 0.005);
-  const Eigen::MatrixXd cov = sigma2 * lu.inverse().topLeftCorner(k, k);
+  const Eigen::MatrixXd cov = lf.sigma2 * lu.inverse().topLeftCorner(k, k);
   const Eigen::VectorXd along = g / scale;
   const double scale_sigma =
       std::sqrt(std::max(0.0, double(along.transpose() * cov * along))) / scale;
@@ -96,9 +112,9 @@ AltitudeFit SubspaceFit(const std::vector<Eigen::Vector3d>& positions,
   AltitudeFit fit = full;
   fit.scale = scale;
   fit.up = basis * along;
-  fit.floor_offset_m = theta(k) - scale * fit.up.dot(centre);
+  fit.floor_offset_m = lf.theta(k) - scale * fit.up.dot(centre);
   fit.scale_sigma = scale_sigma;
-  fit.residual_rms_m = std::sqrt(sum2 / n);
+  fit.residual_rms_m = lf.residual_rms;
   fit.determined = true;
   fit.up_assumed = true;
   fit.why = fmt::format(
@@ -128,39 +144,21 @@ StatusOr<AltitudeFit> FitAltitude(const std::vector<Eigen::Vector3d>& positions,
   for (const Eigen::Vector3d& p : positions) centre += p;
   centre /= static_cast<double>(n);
   Eigen::MatrixXd x(n, 4);
-  Eigen::VectorXd h(n), w = Eigen::VectorXd::Ones(n);
+  Eigen::VectorXd h(n);
   for (size_t i = 0; i < n; ++i) {
     x.row(static_cast<Eigen::Index>(i)) << (positions[i] - centre).transpose(), 1.0;
     h(static_cast<Eigen::Index>(i)) = altitudes_m[i];
   }
-  Eigen::Vector4d theta = Eigen::Vector4d::Zero();
-  Eigen::Matrix4d normal = Eigen::Matrix4d::Zero();
-  for (int it = 0; it < std::max(1, options.iterations); ++it) {
-    const Eigen::MatrixXd xw = w.asDiagonal() * x;
-    normal = x.transpose() * xw;
-    theta = normal.ldlt().solve(xw.transpose() * h);
-    const Eigen::VectorXd r = h - x * theta;
-    for (Eigen::Index i = 0; i < r.size(); ++i) {
-      const double a = std::abs(r(i));
-      w(i) = a <= options.huber_m ? 1.0 : options.huber_m / a;
-    }
-  }
-  const Eigen::VectorXd r = h - x * theta;
-  double weighted = 0, weights = 0, sum2 = 0;
-  for (Eigen::Index i = 0; i < r.size(); ++i) {
-    weighted += w(i) * r(i) * r(i);
-    weights += w(i);
-    sum2 += r(i) * r(i);
-  }
+  const LinearFit lf = HuberLinearFit(x, h, options);
   AltitudeFit fit;
   fit.samples = static_cast<int>(n);
-  fit.residual_rms_m = std::sqrt(sum2 / n);
-  const Eigen::Vector3d a = theta.head<3>();
+  fit.residual_rms_m = lf.residual_rms;
+  const Eigen::Vector3d a = lf.theta.head<3>();
   fit.scale = a.norm();
-  fit.floor_offset_m = theta(3) - a.dot(centre);
-  // The covariance of (a, b): sigma^2 (X^T W X)^-1, sigma^2 from the weighted residuals (with a
-  // floor of 5 mm, the sensor's resolution, so that exact data do not claim certainty).
-  const double sigma2 = std::max(weighted / std::max(weights - 4.0, 1.0), 0.005 * 0.005);
+  fit.floor_offset_m = lf.theta(3) - a.dot(centre);
+  // The covariance of (a, b): sigma^2 (X^T W X)^-1.
+  const Eigen::Matrix4d normal = lf.normal;
+  const double sigma2 = lf.sigma2;
   const Eigen::FullPivLU<Eigen::Matrix4d> lu(normal);
   if (fit.scale <= 1e-12 || !lu.isInvertible()) {
     fit.determined = false;
