@@ -5,6 +5,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -37,6 +38,10 @@ namespace {
 constexpr double kRadToDeg = 180.0 / M_PI;
 // Observations a bundle adjustment leaves with a larger error (pixels) are dropped.
 constexpr double kBaOutlierPx = 4.0;
+// With ba_thread, the bundle adjustment goes to its own thread only for a keyframe this many
+// frames or more after the last: keyframes closer together mean fast motion, where the frames
+// until the next keyframe need the adjusted map.
+constexpr int kMinFramesForBaThread = 3;
 // Relocalisation searches at most this many keyframes, the newest first.
 constexpr int kRelocalisationKeyframes = 40;
 
@@ -66,6 +71,16 @@ struct Keyframe {
   std::vector<int> descriptor_point;
   // The image pyramid, while in the local window: its points are found again from it.
   std::vector<cv::Mat> pyramid;
+};
+
+// A local bundle adjustment: prepared from the map on the tracking thread, solved on its own
+// copy (on the bundle adjustment's thread, or in place), applied back to the map.
+struct LocalBa {
+  BaProblem problem;
+  std::vector<int> keyframe_of;  // the problem's cameras' keyframes
+  std::vector<int> point_ids;    // the problem's points' map points
+  std::vector<double> errors;    // the observations' reprojection errors once solved
+  bool solved = false;
 };
 
 Eigen::Vector2d ToEigen(const cv::Point2f& p) { return {p.x, p.y}; }
@@ -158,6 +173,10 @@ struct MonocularTracker::State {
   int frames_since_keyframe = 0;
   int keyframe_tracked = 0;  // map points the last keyframe tracked
   int skipped = 0;           // frames skipped since the last pose
+  // The last keyframe's bundle adjustment while it is solved on its own thread, and that
+  // keyframe's pose when it was prepared.
+  std::future<LocalBa> pending_ba;
+  Rigid3d pending_ba_pose;
 };
 
 MonocularTracker::MonocularTracker(const PinholeCamera& camera, const TrackerOptions& options)
@@ -326,37 +345,36 @@ void DescribeKeyframe(const OrbFeatures& orb, const std::vector<FeatureTrack>& t
     orb.descriptors.row(rows[r]).copyTo(keyframe->descriptors.row(static_cast<int>(r)));
 }
 
-// Local bundle adjustment: the last `window` keyframes and the points they see move; the other
-// keyframes that see those points hold still, and with none of them the window's oldest two
-// (the gauge, scale included). Observations left with a large error are dropped, and the
-// points left with fewer than two observations marked bad.
-void LocalBundleAdjust(const PinholeCamera& camera, const TrackerOptions& options,
-                       std::vector<Keyframe>* keyframes, std::vector<MapPoint>* points) {
-  const int n = static_cast<int>(keyframes->size());
+// The last `window` keyframes and the points they see move; the other keyframes that see
+// those points hold still, and with none of them the window's oldest two (the gauge, scale
+// included).
+LocalBa PrepareLocalBa(const TrackerOptions& options, const std::vector<Keyframe>& keyframes,
+                       const std::vector<MapPoint>& points) {
+  LocalBa job;
+  BaProblem& problem = job.problem;
+  const int n = static_cast<int>(keyframes.size());
   const int first = std::max(0, n - options.local_keyframes);
-  std::vector<int> point_index(points->size(), -1);
-  BaProblem problem;
-  std::vector<int> point_ids;
+  std::vector<int> point_index(points.size(), -1);
   for (int k = first; k < n; ++k) {
-    for (const Observation& o : (*keyframes)[static_cast<size_t>(k)].observations) {
-      if ((*points)[static_cast<size_t>(o.point)].bad) continue;
+    for (const Observation& o : keyframes[static_cast<size_t>(k)].observations) {
+      if (points[static_cast<size_t>(o.point)].bad) continue;
       if (point_index[static_cast<size_t>(o.point)] < 0) {
-        point_index[static_cast<size_t>(o.point)] = static_cast<int>(point_ids.size());
-        point_ids.push_back(o.point);
-        problem.points.push_back((*points)[static_cast<size_t>(o.point)].position);
+        point_index[static_cast<size_t>(o.point)] = static_cast<int>(job.point_ids.size());
+        job.point_ids.push_back(o.point);
+        problem.points.push_back(points[static_cast<size_t>(o.point)].position);
       }
     }
   }
-  std::vector<int> camera_of(static_cast<size_t>(n), -1), keyframe_of;
+  std::vector<int> camera_of(static_cast<size_t>(n), -1);
   bool outside = false;
   for (int k = 0; k < n; ++k) {
-    const Keyframe& kf = (*keyframes)[static_cast<size_t>(k)];
+    const Keyframe& kf = keyframes[static_cast<size_t>(k)];
     for (const Observation& o : kf.observations) {
       const int p = point_index[static_cast<size_t>(o.point)];
       if (p < 0) continue;
       if (camera_of[static_cast<size_t>(k)] < 0) {
-        camera_of[static_cast<size_t>(k)] = static_cast<int>(keyframe_of.size());
-        keyframe_of.push_back(k);
+        camera_of[static_cast<size_t>(k)] = static_cast<int>(job.keyframe_of.size());
+        job.keyframe_of.push_back(k);
         problem.world_from_camera.push_back(kf.world_from_camera);
         problem.camera_fixed.push_back(k < first || k == 0);
         outside = outside || (k < first && k != 0);
@@ -372,36 +390,67 @@ void LocalBundleAdjust(const PinholeCamera& camera, const TrackerOptions& option
       }
     }
   }
-  if (problem.observations.empty() || options.ba_iterations == 0) return;
+  return job;
+}
+
+void SolveLocalBa(const PinholeCamera& camera, const TrackerOptions& options, LocalBa* job) {
+  if (job->problem.observations.empty() || options.ba_iterations == 0) return;
   BaOptions ba;
   ba.max_iterations = options.ba_iterations;
-  if (!BundleAdjust(camera, ba, &problem).ok()) return;
-  for (size_t c = 0; c < keyframe_of.size(); ++c) {
-    (*keyframes)[static_cast<size_t>(keyframe_of[c])].world_from_camera =
-        problem.world_from_camera[c];
+  if (!BundleAdjust(camera, ba, &job->problem).ok()) return;
+  job->errors = ReprojectionErrors(camera, job->problem);
+  job->solved = true;
+}
+
+// The solved poses and points into the map (which has not changed since the job was
+// prepared). Observations left with a large error are dropped, and the points left with fewer
+// than two observations marked bad.
+void ApplyLocalBa(const LocalBa& job, std::vector<Keyframe>* keyframes,
+                  std::vector<MapPoint>* points) {
+  if (!job.solved) return;
+  for (size_t c = 0; c < job.keyframe_of.size(); ++c) {
+    (*keyframes)[static_cast<size_t>(job.keyframe_of[c])].world_from_camera =
+        job.problem.world_from_camera[c];
   }
-  for (size_t i = 0; i < point_ids.size(); ++i)
-    (*points)[static_cast<size_t>(point_ids[i])].position = problem.points[i];
-  const std::vector<double> errors = ReprojectionErrors(camera, problem);
-  std::vector<int> kept(point_ids.size(), 0);
+  std::vector<int> point_index(points->size(), -1);
+  for (size_t i = 0; i < job.point_ids.size(); ++i) {
+    (*points)[static_cast<size_t>(job.point_ids[i])].position = job.problem.points[i];
+    point_index[static_cast<size_t>(job.point_ids[i])] = static_cast<int>(i);
+  }
+  std::vector<int> kept(job.point_ids.size(), 0);
   size_t e = 0;
-  for (int k = 0; k < n; ++k) {
-    if (camera_of[static_cast<size_t>(k)] < 0) continue;
+  for (int k : job.keyframe_of) {
     std::vector<Observation>& obs = (*keyframes)[static_cast<size_t>(k)].observations;
     size_t out = 0;
     for (size_t i = 0; i < obs.size(); ++i) {
       const int p = point_index[static_cast<size_t>(obs[i].point)];
       if (p >= 0) {
-        if (errors[e++] > kBaOutlierPx) continue;
+        if (job.errors[e++] > kBaOutlierPx) continue;
         ++kept[static_cast<size_t>(p)];
       }
       obs[out++] = obs[i];
     }
     obs.resize(out);
   }
-  for (size_t i = 0; i < point_ids.size(); ++i) {
-    if (kept[i] < 2) (*points)[static_cast<size_t>(point_ids[i])].bad = true;
+  for (size_t i = 0; i < job.point_ids.size(); ++i) {
+    if (kept[i] < 2) (*points)[static_cast<size_t>(job.point_ids[i])].bad = true;
   }
+}
+
+// The tracks whose map points a bundle adjustment found bad end.
+void DropBadTracks(const std::vector<MapPoint>& points, std::vector<FeatureTrack>* tracks) {
+  tracks->erase(std::remove_if(tracks->begin(), tracks->end(),
+                               [&](const FeatureTrack& t) {
+                                 return t.point >= 0 && points[static_cast<size_t>(t.point)].bad;
+                               }),
+                tracks->end());
+}
+
+void LocalBundleAdjust(const PinholeCamera& camera, const TrackerOptions& options,
+                       std::vector<Keyframe>* keyframes, std::vector<MapPoint>* points) {
+  LocalBa job = PrepareLocalBa(options, *keyframes, *points);
+  SolveLocalBa(camera, options, &job);
+  ApplyLocalBa(job, keyframes, points);
 }
 
 // Map points of the recent keyframes that no track follows any more, found again in this frame:
@@ -689,12 +738,7 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
       s.reference_grey.release();
       s.reference_allowed.release();
     }
-    s.tracks.erase(std::remove_if(s.tracks.begin(), s.tracks.end(),
-                                  [&](const FeatureTrack& t) {
-                                    return t.point >= 0 &&
-                                           s.points[static_cast<size_t>(t.point)].bad;
-                                  }),
-                   s.tracks.end());
+    DropBadTracks(s.points, &s.tracks);
     DescribeKeyframe(OrbFeatures(*s.orb, grey, allowed), s.tracks, s.points, &s.keyframes[1]);
     s.keyframes[1].pyramid = s.previous_pyramid;
     AddCorners(grey, allowed, options_, 1, &s.tracks);
@@ -874,11 +918,21 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
   if (need_keyframe) {
     // The keyframe: its observations, new points from the tracks the older keyframes saw, new
     // corners, then the local bundle adjustment.
+    // The last keyframe's bundle adjustment (ba_thread) comes in first; this frame, tracked
+    // against the map as it was before, moves with that keyframe.
+    Rigid3d keyframe_pose = pose;
+    if (s.pending_ba.valid()) {
+      const LocalBa job = s.pending_ba.get();
+      ApplyLocalBa(job, &s.keyframes, &s.points);
+      keyframe_pose =
+          s.keyframes.back().world_from_camera * s.pending_ba_pose.Inverse() * keyframe_pose;
+      DropBadTracks(s.points, &s.tracks);
+    }
     const int index = static_cast<int>(s.keyframes.size());
     const OrbFeatures orb(*s.orb, grey, allowed);
-    RecoverPoints(s.previous_pyramid, allowed, camera_, pose, s.keyframes, s.points, options_,
-                  &s.tracks);
-    s.keyframes.push_back(Keyframe{pose, {}, {}, {}, {}});
+    RecoverPoints(s.previous_pyramid, allowed, camera_, keyframe_pose, s.keyframes, s.points,
+                  options_, &s.tracks);
+    s.keyframes.push_back(Keyframe{keyframe_pose, {}, {}, {}, {}});
     for (FeatureTrack& t : s.tracks) {
       t.seen.emplace_back(index, t.pixel);
       if (t.point >= 0) {
@@ -887,23 +941,33 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
       }
       if (t.seen.size() < 2) continue;
       const auto& [oldest, at] = t.seen.front();
-      const std::optional<Eigen::Vector3d> x =
-          TriangulatePoint(camera_, s.keyframes[static_cast<size_t>(oldest)].world_from_camera,
-                           pose, ToEigen(at), ToEigen(t.pixel), options_.triangulation_error_px,
-                           options_.min_triangulation_parallax_deg);
+      const std::optional<Eigen::Vector3d> x = TriangulatePoint(
+          camera_, s.keyframes[static_cast<size_t>(oldest)].world_from_camera, keyframe_pose,
+          ToEigen(at), ToEigen(t.pixel), options_.triangulation_error_px,
+          options_.min_triangulation_parallax_deg);
       if (!x) continue;
       t.point = static_cast<int>(s.points.size());
       s.points.push_back({*x, false});
       for (const auto& [k, u] : t.seen)
         s.keyframes[static_cast<size_t>(k)].observations.push_back({t.point, ToEigen(u)});
     }
-    LocalBundleAdjust(camera_, options_, &s.keyframes, &s.points);
-    s.tracks.erase(std::remove_if(s.tracks.begin(), s.tracks.end(),
-                                  [&](const FeatureTrack& t) {
-                                    return t.point >= 0 &&
-                                           s.points[static_cast<size_t>(t.point)].bad;
-                                  }),
-                   s.tracks.end());
+    if (options_.ba_thread && index >= options_.local_keyframes &&
+        s.frames_since_keyframe >= kMinFramesForBaThread) {
+      // Solved while the next frames are tracked; applied at the next keyframe, whatever the
+      // timing, so that a run repeats. Not while the map is young (its first window of
+      // keyframes), nor when keyframes come close together (fast motion, as the HoloLens
+      // keyframes).
+      s.pending_ba_pose = keyframe_pose;
+      s.pending_ba = std::async(std::launch::async,
+                                [camera = camera_, options = options_,
+                                 job = PrepareLocalBa(options_, s.keyframes, s.points)]() mutable {
+                                  SolveLocalBa(camera, options, &job);
+                                  return std::move(job);
+                                });
+    } else {
+      LocalBundleAdjust(camera_, options_, &s.keyframes, &s.points);
+      DropBadTracks(s.points, &s.tracks);
+    }
     DescribeKeyframe(orb, s.tracks, s.points, &s.keyframes.back());
     s.keyframes.back().pyramid = s.previous_pyramid;
     if (index >= options_.local_keyframes)

@@ -18,11 +18,13 @@
 ///   number of frames. At a keyframe the tracks without a point are triangulated against the
 ///   oldest keyframe that saw them (parallax, depth and reprojection checks), new corners fill
 ///   the empty cells, and a sliding-window bundle adjustment (Ceres) refines the recent
-///   keyframes and their points.
+///   keyframes and their points (inline, or with `ba_thread` on its own thread while the next
+///   frames are tracked, the result applied at the next keyframe).
 /// - Loss (too few inliers) and relocalisation: ORB descriptors of the keyframes' points are
 ///   matched against the frame's and solved by PnP-RANSAC. The state and a quality figure come
 ///   with every pose.
-/// Not thread-safe: one caller, one frame at a time, in time order.
+/// Not thread-safe: one caller, one frame at a time, in time order. With `ba_thread`, uses one
+/// more thread for the bundle adjustment.
 
 #include <memory>
 #include <string>
@@ -75,6 +77,13 @@ struct TrackerOptions {
   /// The keyframes the local bundle adjustment moves, and its iterations.
   int local_keyframes = 12;
   int ba_iterations = 8;
+  /// The local bundle adjustment on its own thread: solved while the next frames are tracked
+  /// against the map as it was, applied at the next keyframe (so that a run repeats whatever
+  /// the timing); not for the map's first window nor for keyframes less than 3 frames apart.
+  /// About 15 % faster a frame at 30 fps, but the frames in between use points not yet
+  /// adjusted, which makes some flights fail where the inline adjustment does not
+  /// (docs/benchmarks.md "Tracking"). False: on the tracking thread, at its keyframe.
+  bool ba_thread = false;
   /// Frames that fail (blur, an occlusion) are skipped, up to this many in a row, and the
   /// next one is tracked from the last good one; then tracking is lost.
   int max_skipped_frames = 3;
@@ -129,6 +138,9 @@ struct TrackerOptions {
       config::Range{2, 100});
     v("ba_iterations", ba_iterations, "iterations of the local bundle adjustment",
       config::Range{0, 100});
+    v("ba_thread", ba_thread,
+      "the local bundle adjustment on its own thread, applied at the next keyframe (faster, "
+      "less robust)");
     v("max_skipped_frames", max_skipped_frames,
       "failed frames skipped in a row (tracked from the last good one) before tracking is lost",
       config::Range{0, 100});

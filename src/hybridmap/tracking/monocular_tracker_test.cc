@@ -99,6 +99,33 @@ TEST(MonocularTracker, TracksASyntheticDroneFlight) {
   EXPECT_LT(e->ate_sim3_percent_of_path, 1.0);
 }
 
+// The bundle adjustment on its own thread comes in at the next keyframe whatever the timing:
+// two runs give the same poses, and as good as with the adjustment inline.
+TEST(MonocularTracker, TheBundleAdjustmentsThreadKeepsARunRepeatable) {
+  const testing::SimFlight& flight = testing::TestFlight();
+  ASSERT_FALSE(flight.dir.empty()) << "the flight did not render";
+  auto source = OpenSequence(flight.dir);
+  ASSERT_TRUE(source.ok());
+  TrackerOptions threaded, inline_ba;
+  threaded.ba_thread = true;
+  inline_ba.ba_thread = false;
+  const Tracked a = TrackAll(**source, threaded), b = TrackAll(**source, threaded);
+  const Tracked c = TrackAll(**source, inline_ba);
+  ASSERT_EQ(a.estimate.size(), b.estimate.size());
+  ASSERT_GT(a.estimate.size(), 100u);
+  for (size_t i = 0; i < a.estimate.size(); ++i) {
+    EXPECT_EQ(a.estimate[i].pose.translation(), b.estimate[i].pose.translation()) << i;
+    EXPECT_EQ(a.estimate[i].pose.rotation().coeffs(), b.estimate[i].pose.rotation().coeffs()) << i;
+  }
+  StatusOr<TrajectoryEval> ea = EvaluateTrajectory(a.estimate, a.truth);
+  StatusOr<TrajectoryEval> ec = EvaluateTrajectory(c.estimate, c.truth);
+  ASSERT_TRUE(ea.ok() && ec.ok());
+  std::printf("sim drone: ATE Sim(3) %.2f %% with the thread, %.2f %% inline\n",
+              ea->ate_sim3_percent_of_path, ec->ate_sim3_percent_of_path);
+  EXPECT_LT(ea->ate_sim3_percent_of_path, 1.0);
+  EXPECT_LT(ec->ate_sim3_percent_of_path, 1.0);
+}
+
 TEST(MonocularTracker, NoFeatureIsTakenWhereTheExclusionMaskIs) {
   auto source = OpenSequence(fs::path(HYBRIDMAP_SOURCE_DIR) / "data" / "hololens-000-run");
   ASSERT_TRUE(source.ok());

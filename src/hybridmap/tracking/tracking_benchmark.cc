@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -62,12 +63,16 @@ const Frames& SimFlight() {
   return frames;
 }
 
-// A whole sequence through a new tracker per iteration.
-void TrackAll(benchmark::State& state, const Frames& frames) {
+// A whole sequence through a new tracker per iteration, OpenCV on the tracking thread alone:
+// one core, and with `ba_thread` the bundle adjustment on the second.
+void TrackAll(benchmark::State& state, const Frames& frames, bool ba_thread) {
+  cv::setNumThreads(1);
+  TrackerOptions options;
+  options.ba_thread = ba_thread;
   int tracked = 0;
   double seconds = 0;
   for (auto _ : state) {
-    MonocularTracker tracker(frames.camera);
+    MonocularTracker tracker(frames.camera, options);
     tracked = 0;
     const auto start = std::chrono::steady_clock::now();
     for (const ColorImage& image : frames.images) {
@@ -107,8 +112,10 @@ void OrbSlamFeatures(benchmark::State& state, const Frames& frames) {
   state.counters["ms_per_frame"] = 1000.0 * seconds / static_cast<double>(state.iterations());
 }
 
-void BM_TrackHoloLensRun(benchmark::State& state) { TrackAll(state, HoloLensRun()); }
-void BM_TrackSimFlight(benchmark::State& state) { TrackAll(state, SimFlight()); }
+void BM_TrackHoloLensRun(benchmark::State& state) { TrackAll(state, HoloLensRun(), false); }
+void BM_TrackSimFlight(benchmark::State& state) { TrackAll(state, SimFlight(), false); }
+void BM_TrackHoloLensRunBaThread(benchmark::State& state) { TrackAll(state, HoloLensRun(), true); }
+void BM_TrackSimFlightBaThread(benchmark::State& state) { TrackAll(state, SimFlight(), true); }
 void BM_PeerOrbSlamFeaturesHoloLensRun(benchmark::State& state) {
   OrbSlamFeatures(state, HoloLensRun());
 }
@@ -117,6 +124,8 @@ void BM_PeerOrbSlamFeaturesSimFlight(benchmark::State& state) {
 }
 BENCHMARK(BM_TrackHoloLensRun)->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_TrackSimFlight)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_TrackHoloLensRunBaThread)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_TrackSimFlightBaThread)->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_PeerOrbSlamFeaturesHoloLensRun)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PeerOrbSlamFeaturesSimFlight)->Unit(benchmark::kMillisecond);
 
