@@ -2,6 +2,7 @@
 /// People as keypoints: 2D detections in an image and world-space 3D skeletons.
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "hybridmap/core/keypoint_set.h"
@@ -50,6 +51,9 @@ struct Skeleton {
   int track_id = -1;
   Placement placement = Placement::kUnknown;
   double unseen_s = 0.0;
+  /// The detection in this frame's image it was placed from (pixels, the detector's 2D
+  /// keypoints and scores); none for a tracker's prediction of an unseen person.
+  std::optional<Skeleton2d> image;
 };
 
 }  // namespace hybridmap::people

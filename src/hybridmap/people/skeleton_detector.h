@@ -12,7 +12,8 @@
 ///              - the floor (world z up, z = 0 the floor): the person stands there, found by an
 ///                ankle in view or else by the usual heights of the hips and shoulders, the
 ///                body in the vertical plane facing the camera (PlaceOnFloor);
-///              otherwise `world` stays empty. With the floor known, the knees, ankles, elbows
+///              otherwise `world` stays empty (the callers list the person as unplaced:
+///              skeletons.jsonl's "unplaced"). With the floor known, the knees, ankles, elbows
 ///              and wrists that the image does not show hang below the seen hips and
 ///              shoulders of an upright person (CompleteUpright).
 ///   "movenet_blazepose"  MoveNet MultiPose, then BlazePose GHUM full on the crop of each person

@@ -331,6 +331,7 @@ std::vector<Skeleton> SkeletonTracker::Unseen(double timestamp_s, double max_uns
     const Eigen::Vector3d shift = Predict(track, timestamp_s) - track.last_root;
     for (Eigen::Vector3d& p : s.points_world) p += shift;
     s.unseen_s = unseen_s;
+    s.image.reset();  // not seen in this frame
     out.push_back(std::move(s));
   }
   return out;
@@ -357,6 +358,7 @@ std::vector<Skeleton> TrackPeople(std::vector<DetectedPerson> found, double time
   std::vector<Skeleton> tracked, mask_only;
   for (DetectedPerson& p : found) {
     if (!p.world.has_value()) continue;
+    p.world->image = std::move(p.image);
     (p.mask_only ? mask_only : tracked).push_back(std::move(*p.world));
   }
   tracker->Update(timestamp_s, &tracked, camera_centre);

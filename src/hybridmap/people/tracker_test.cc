@@ -194,6 +194,32 @@ DetectedPerson Found(const Eigen::Vector3d& root, bool mask_only) {
   return p;
 }
 
+// Each published person keeps the 2D detection it was placed from; a prediction has none.
+TEST(SkeletonTrackerTest, PublishedPeopleKeepTheirImageKeypoints) {
+  SkeletonTracker tracker;
+  std::vector<DetectedPerson> found = {Found({0, 0, 0.9}, false), Found({2, 0, 0.9}, false)};
+  for (size_t i = 0; i < found.size(); ++i) {
+    found[i].image.points_px.assign(17, Eigen::Vector2d(100.0 * (i + 1), 50.0));
+    found[i].image.scores.assign(17, 0.8f);
+    found[i].image.score = 0.7f;
+  }
+  std::vector<Skeleton> to_mask;
+  std::vector<Skeleton> published =
+      TrackPeople(found, 0.0, Eigen::Vector3d(0, -3, 1.5), 1.0, &tracker, &to_mask);
+  ASSERT_EQ(published.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    ASSERT_TRUE(published[i].image.has_value());
+    EXPECT_EQ(published[i].image->points_px[0].x(), 100.0 * (i + 1));
+    EXPECT_EQ(published[i].image->score, 0.7f);
+  }
+  found.pop_back();  // the second person is not seen next
+  TrackPeople(found, 0.1, Eigen::Vector3d(0, -3, 1.5), 1.0, &tracker, &to_mask);
+  ASSERT_EQ(to_mask.size(), 2u);
+  EXPECT_TRUE(to_mask[0].image.has_value());
+  EXPECT_GT(to_mask[1].unseen_s, 0.0);
+  EXPECT_FALSE(to_mask[1].image.has_value());
+}
+
 TEST(SkeletonTrackerTest, TrackPeopleMasksMoreThanItPublishes) {
   SkeletonTracker tracker;
   std::vector<DetectedPerson> found = {Found({0, 0, 0.9}, false), Found({2, 0, 0.9}, false)};

@@ -211,6 +211,18 @@ void FramePipeline::TrackAndFit(const Frame& frame, std::vector<people::Detected
   ScopedTimer t(timings_, "tracking");
   out->detected = true;
   out->detections = found;
+  const size_t unplaced = static_cast<size_t>(std::count_if(
+      found.begin(), found.end(),
+      [](const people::DetectedPerson& p) { return !p.world.has_value() && !p.mask_only; }));
+  if (unplaced > 0 && stats_.unplaced == 0) {
+    HM_LOG_WARN(
+        "frame {}: {} people seen in the image cannot be placed in the world: the frame has no "
+        "depth and its floor is not known (give depth, or set people.floor_known=true for "
+        "gravity-aligned poses, z = 0 the floor); they go to skeletons.jsonl's \"unplaced\", "
+        "untracked",
+        frame.index, unplaced);
+  }
+  stats_.unplaced += unplaced;
   // The people to mask only when masking (no copies and no predictions otherwise).
   out->skeletons = people::TrackPeople(
       std::move(found), frame.timestamp_s, frame.world_from_camera.translation(),

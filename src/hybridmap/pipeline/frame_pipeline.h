@@ -71,8 +71,11 @@ struct PipelineStats {
   size_t occupied_veto_pixels = 0;                 // mask pixels its veto removed
   size_t detection_frames = 0;                     // frames people were detected in
   size_t skeletons = 0;                            // published skeletons, summed over frames
-  int tracks = 0;                                  // tracks started
-  size_t bodies = 0;                               // skeletons a body was fitted to
+  /// People seen in the image but not placed in the world (no depth, the floor not known),
+  /// summed over frames: in skeletons.jsonl's "unplaced", neither tracked nor published.
+  size_t unplaced = 0;
+  int tracks = 0;     // tracks started
+  size_t bodies = 0;  // skeletons a body was fitted to
   /// Skeletons refused a body as implausible, per people::Implausibility (0 stays 0).
   std::array<size_t, people::kImplausibilityCount> bodies_rejected{};
   size_t without_depth() const;  // not fused for want of depth (every reason but the maps')

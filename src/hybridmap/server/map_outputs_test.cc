@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/server/skeleton_output.h"
 
 namespace hybridmap {
 namespace {
@@ -34,6 +35,47 @@ int CountColour(const ColorImage& image, Rgb8 c) {
   int n = 0;
   for (size_t i = 0; i < image.size(); ++i) n += image.data()[i] == c;
   return n;
+}
+
+// A skeletons.jsonl line: each person's 3D keypoints and the 2D detection it was placed
+// from; the people seen but not placed under "unplaced", the mask-only ones nowhere.
+TEST(MapOutputsTest, SkeletonsLineHasImageKeypointsAndTheUnplacedPeople) {
+  people::Skeleton2d seen;
+  seen.points_px.assign(17, Eigen::Vector2d(320.5, 100.25));
+  seen.scores.assign(17, 0.5f);
+  seen.box_px = {300, 90, 340, 400};
+  seen.score = 0.75f;
+  people::Skeleton placed = Person(1, 2, 4);
+  placed.placement = people::Placement::kDepth;
+  placed.image = seen;
+  people::DetectedPerson unplaced, mask_only;
+  unplaced.image = seen;
+  unplaced.image.points_px.assign(17, Eigen::Vector2d(10, 20));
+  mask_only.image = seen;
+  mask_only.mask_only = true;
+  Frame frame;
+  frame.index = 7;
+  frame.timestamp_s = 0.25;
+  const nlohmann::json line = SkeletonsLine(frame, {placed}, {}, {unplaced, mask_only});
+  EXPECT_EQ(line["frame"], 7);
+  ASSERT_EQ(line["people"].size(), 1u);
+  const nlohmann::json& p = line["people"][0];
+  EXPECT_EQ(p["track_id"], 4);
+  EXPECT_EQ(p["placement"], "depth");
+  EXPECT_EQ(p["keypoints"].size(), 17u);
+  EXPECT_EQ(p["image"]["keypoint_set"], "coco17");
+  ASSERT_EQ(p["image"]["keypoints"].size(), 17u);
+  EXPECT_EQ(p["image"]["keypoints"][3][0], 320.5);
+  EXPECT_EQ(p["image"]["keypoints"][3][1], 100.25);
+  EXPECT_EQ(p["image"]["keypoints"][3][2], 0.5);
+  EXPECT_EQ(p["image"]["box"][3], 400.0);
+  EXPECT_EQ(p["image"]["score"], 0.75);
+  ASSERT_EQ(line["unplaced"].size(), 1u);
+  EXPECT_EQ(line["unplaced"][0]["keypoints"][0][0], 10.0);
+  // Nobody unplaced: no "unplaced" key; a person without a detection: no "image".
+  const nlohmann::json plain = SkeletonsLine(frame, {Person(0, 0, 1)}, {});
+  EXPECT_FALSE(plain.contains("unplaced"));
+  EXPECT_FALSE(plain["people"][0].contains("image"));
 }
 
 TEST(MapOutputsTest, PeopleHistoryKeepsPathsPerTrackAndSource) {

@@ -160,7 +160,8 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
             {frame->timestamp_s, frame->world_from_camera.translation(), out->detections});
       }
       people_history.Add(frame->timestamp_s, out->skeletons, 0, out->bodies);
-      skeletons_file << SkeletonsLine(*frame, out->skeletons, out->bodies).dump() << "\n";
+      skeletons_file << SkeletonsLine(*frame, out->skeletons, out->bodies, out->detections).dump()
+                     << "\n";
     }
     if (config.people.write_masks && out->mask.has_value()) {
       HM_RETURN_IF_ERROR(WriteMaskPng(
@@ -181,6 +182,7 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
   result.free_space_pixels = counts.free_space_pixels;
   result.occupied_veto_pixels = counts.occupied_veto_pixels;
   result.skeletons = counts.skeletons;
+  result.unplaced = counts.unplaced;
   result.tracks = counts.tracks;
   result.bodies = counts.bodies;
   result.bodies_rejected = counts.bodies_rejected;
@@ -231,6 +233,7 @@ StatusOr<RunResult> RunPass(const FrameSource& source, const RunConfig& config,
   metrics["occupied_veto_pixels"] = result.occupied_veto_pixels;
   metrics["people_detector"] = config.people.detector;
   metrics["skeletons"] = result.skeletons;
+  metrics["unplaced_people"] = result.unplaced;
   metrics["tracks"] = result.tracks;
   if (parts.fitter) {
     metrics["bodies"] = result.bodies;

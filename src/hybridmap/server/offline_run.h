@@ -64,6 +64,7 @@ struct RunResult {
   size_t occupied_veto_pixels = 0;
   /// Skeletons detected (summed over frames) and tracks started.
   size_t skeletons = 0;
+  size_t unplaced = 0;  // people seen in 2D only, summed over frames
   int tracks = 0;
   /// Skeletons a body was fitted to (people.fit_bodies).
   size_t bodies = 0;

@@ -152,7 +152,8 @@ void Session::WorkerLoop() {
         sink_->people.Add(queued.frame.timestamp_s, out->skeletons, static_cast<int>(id()),
                           out->bodies);
       }
-      nlohmann::json line = SkeletonsLine(queued.frame, out->skeletons, out->bodies);
+      nlohmann::json line =
+          SkeletonsLine(queued.frame, out->skeletons, out->bodies, out->detections);
       line["session"] = id();
       WriteSkeletonsLine(line);
     }
@@ -200,7 +201,7 @@ void Session::SkeletonLoop() {
             ? FitBodies(*setup_.parts.fitter, skeletons, setup_.pipeline.people.floor_known,
                         frame->index)
             : std::vector<std::optional<people::BodyPose>>();
-    nlohmann::json line = SkeletonsLine(*frame, skeletons, bodies);
+    nlohmann::json line = SkeletonsLine(*frame, skeletons, bodies, *found);
     line["session"] = id();
     skeleton_frames_++;
     std::lock_guard<std::mutex> lock(latest_mutex_);

@@ -1,7 +1,10 @@
 #pragma once
 /// The people of one frame as JSON, as skeletons.jsonl lines and the Skeletons channel carry
-/// them: [{"track_id", "keypoint_set", "keypoints": [[x, y, z, score], ...], "body": {...}}]
-/// (world, metres). "body" (with body fitting on; absent for a person who could not be fitted):
+/// them: [{"track_id", "keypoint_set", "keypoints": [[x, y, z, score], ...], "placement",
+/// "image": {...}, "body": {...}}] (world, metres). "image" (for a person seen in this frame):
+/// the detection it was placed from, {"keypoint_set", "keypoints": [[u, v, score], ...] (pixels
+/// of the colour image), "box": [min_x, min_y, max_x, max_y], "score"}. "body" (with body fitting
+/// on; absent for a person who could not be fitted):
 /// {"root": [x, y, z], "shape": s, "torso_stretch_m": t, "rotations": [[w, x, y, z], ...]}, the
 /// pose parameters of people/body_fitting.h: one rotation per model joint in the model's order
 /// (BodyModelJson lists them), each relative to its parent, the root's world_from_model.
@@ -66,6 +69,19 @@ nlohmann::json NotFusedJson(const std::array<Count, kNotFusedCount>& counts) {
   return j;
 }
 
+/// A detection in the image: {"keypoint_set", "keypoints": [[u, v, score], ...], "box", "score"}.
+inline nlohmann::json ImageSkeletonJson(const people::Skeleton2d& s) {
+  nlohmann::json points = nlohmann::json::array();
+  for (size_t k = 0; k < s.points_px.size(); ++k) {
+    points.push_back(
+        {s.points_px[k].x(), s.points_px[k].y(), k < s.scores.size() ? s.scores[k] : 1.0f});
+  }
+  return {{"keypoint_set", std::string(people::GetKeypointSet(s.keypoint_set).name)},
+          {"keypoints", points},
+          {"box", {s.box_px.min_x, s.box_px.min_y, s.box_px.max_x, s.box_px.max_y}},
+          {"score", s.score}};
+}
+
 /// `bodies` is empty or parallel to `skeletons`.
 inline nlohmann::json SkeletonsJson(
     const std::vector<people::Skeleton>& skeletons,
@@ -84,20 +100,35 @@ inline nlohmann::json SkeletonsJson(
         {"keypoints", points}};
     if (s.placement != people::Placement::kUnknown)
       person["placement"] = people::PlacementName(s.placement);
+    if (s.image) person["image"] = ImageSkeletonJson(*s.image);
     if (i < bodies.size() && bodies[i]) person["body"] = BodyPoseJson(*bodies[i]);
     list.push_back(std::move(person));
   }
   return list;
 }
 
+/// The frame's detections that could not be placed in the world (no depth, the floor not
+/// known), as ImageSkeletonJson each: seen, but not tracked nor published in 3D.
+inline nlohmann::json UnplacedJson(const std::vector<people::DetectedPerson>& detections) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const people::DetectedPerson& p : detections) {
+    if (!p.world && !p.mask_only) list.push_back(ImageSkeletonJson(p.image));
+  }
+  return list;
+}
+
 /// One skeletons.jsonl line: {"frame", "timestamp_s", "people": SkeletonsJson} (`serve` adds
-/// "session").
+/// "session"), and "unplaced": UnplacedJson when `detections` holds people not placed.
 inline nlohmann::json SkeletonsLine(const Frame& frame,
                                     const std::vector<people::Skeleton>& skeletons,
-                                    const std::vector<std::optional<people::BodyPose>>& bodies) {
-  return {{"frame", frame.index},
-          {"timestamp_s", frame.timestamp_s},
-          {"people", SkeletonsJson(skeletons, bodies)}};
+                                    const std::vector<std::optional<people::BodyPose>>& bodies,
+                                    const std::vector<people::DetectedPerson>& detections = {}) {
+  nlohmann::json line = {{"frame", frame.index},
+                         {"timestamp_s", frame.timestamp_s},
+                         {"people", SkeletonsJson(skeletons, bodies)}};
+  nlohmann::json unplaced = UnplacedJson(detections);
+  if (!unplaced.empty()) line["unplaced"] = std::move(unplaced);
+  return line;
 }
 
 }  // namespace hybridmap
