@@ -216,10 +216,10 @@ void FramePipeline::TrackAndFit(const Frame& frame, std::vector<people::Detected
       [](const people::DetectedPerson& p) { return !p.world.has_value() && !p.mask_only; }));
   if (unplaced > 0 && stats_.unplaced == 0) {
     HM_LOG_WARN(
-        "frame {}: {} people seen in the image cannot be placed in the world: the frame has no "
-        "depth and its floor is not known (give depth, or set people.floor_known=true for "
-        "gravity-aligned poses, z = 0 the floor); they go to skeletons.jsonl's \"unplaced\", "
-        "untracked",
+        "frame {}: {} people seen in the image cannot be placed in the world: no depth places "
+        "them (the frame has none, or people.detection.use_depth is off) and the floor is not "
+        "known (set people.floor_known=true for gravity-aligned poses, z = 0 the floor); they "
+        "go to skeletons.jsonl's \"unplaced\", untracked",
         frame.index, unplaced);
   }
   stats_.unplaced += unplaced;
