@@ -42,6 +42,9 @@ constexpr double kBaOutlierPx = 4.0;
 // frames or more after the last: keyframes closer together mean fast motion, where the frames
 // until the next keyframe need the adjusted map.
 constexpr int kMinFramesForBaThread = 3;
+// A relocalised pose turned further than this (degrees) from the keyframe it matched is a
+// chance fit.
+constexpr double kMaxRelocalisationTurnDeg = 45.0;
 // Relocalisation searches at most this many keyframes, the newest first.
 constexpr int kRelocalisationKeyframes = 40;
 
@@ -280,69 +283,35 @@ void FollowTracks(const std::vector<cv::Mat>& previous, const std::vector<cv::Ma
   tracks->resize(kept);
 }
 
-// ORB features of a frame, in cells for searches around a pixel.
-struct OrbFeatures {
-  static constexpr int kCell = 16;
-  std::vector<cv::KeyPoint> keypoints;
+// ORB descriptors at given places (keypoints of `grey`'s full resolution, upright, ORB's
+// patch): where the tracks are at a keyframe, and at the corners of a lost frame, found by the
+// tracker's own detector so that the two sides find the same places. Keypoints too near the
+// border are dropped (ORB's compute); `class_id` stays with each.
+cv::Mat DescribeAt(cv::ORB& orb, const cv::Mat& grey, std::vector<cv::KeyPoint>* keypoints) {
+  for (cv::KeyPoint& k : *keypoints) {
+    k.size = 31.0f;
+    k.angle = 0.0f;
+    k.octave = 0;
+  }
   cv::Mat descriptors;
-  int columns = 0, rows = 0;
-  std::vector<std::vector<int>> cells;
+  orb.compute(grey, *keypoints, descriptors);
+  return descriptors;
+}
 
-  OrbFeatures(cv::ORB& orb, const cv::Mat& grey, const cv::Mat& allowed) {
-    orb.detectAndCompute(grey, allowed, keypoints, descriptors);
-    columns = grey.cols / kCell + 1;
-    rows = grey.rows / kCell + 1;
-    cells.resize(static_cast<size_t>(columns * rows));
-    for (size_t i = 0; i < keypoints.size(); ++i) {
-      const int cx = std::clamp(static_cast<int>(keypoints[i].pt.x) / kCell, 0, columns - 1);
-      const int cy = std::clamp(static_cast<int>(keypoints[i].pt.y) / kCell, 0, rows - 1);
-      cells[static_cast<size_t>(cy * columns + cx)].push_back(static_cast<int>(i));
-    }
-  }
-  // Calls f(index) for each feature within `radius` of u.
-  template <typename F>
-  void Near(const Eigen::Vector2d& u, double radius, F&& f) const {
-    const int x0 = static_cast<int>(std::floor((u.x() - radius) / kCell));
-    const int x1 = static_cast<int>(std::floor((u.x() + radius) / kCell));
-    const int y0 = static_cast<int>(std::floor((u.y() - radius) / kCell));
-    const int y1 = static_cast<int>(std::floor((u.y() + radius) / kCell));
-    for (int cy = std::max(0, y0); cy <= std::min(rows - 1, y1); ++cy) {
-      for (int cx = std::max(0, x0); cx <= std::min(columns - 1, x1); ++cx) {
-        for (const int i : cells[static_cast<size_t>(cy * columns + cx)]) {
-          const cv::Point2f& q = keypoints[static_cast<size_t>(i)].pt;
-          if ((Eigen::Vector2d(q.x, q.y) - u).norm() <= radius) f(i);
-        }
-      }
-    }
-  }
-};
-
-// The keyframe's descriptors for relocalisation and for finding its points again: each track
-// with a map point takes the ORB feature nearest to it (within 2 pixels).
-void DescribeKeyframe(const OrbFeatures& orb, const std::vector<FeatureTrack>& tracks,
+// The keyframe's descriptors for relocalisation: one at each track with a map point.
+void DescribeKeyframe(cv::ORB& orb, const cv::Mat& grey, const std::vector<FeatureTrack>& tracks,
                       const std::vector<MapPoint>& points, Keyframe* keyframe) {
-  std::vector<int> rows;
-  keyframe->descriptor_point.clear();
+  std::vector<cv::KeyPoint> keypoints;
   for (const FeatureTrack& t : tracks) {
     if (t.point < 0 || points[static_cast<size_t>(t.point)].bad) continue;
-    int best = -1;
-    double best_d = 1e9;
-    const Eigen::Vector2d u = ToEigen(t.pixel);
-    orb.Near(u, 2.0, [&](int i) {
-      const double d = (ToEigen(orb.keypoints[static_cast<size_t>(i)].pt) - u).norm();
-      if (d < best_d) {
-        best_d = d;
-        best = i;
-      }
-    });
-    if (best < 0) continue;
-    rows.push_back(best);
-    keyframe->descriptor_point.push_back(t.point);
+    cv::KeyPoint k;
+    k.pt = t.pixel;
+    k.class_id = t.point;
+    keypoints.push_back(k);
   }
-  keyframe->descriptors =
-      cv::Mat(static_cast<int>(rows.size()), orb.descriptors.cols, orb.descriptors.type());
-  for (size_t r = 0; r < rows.size(); ++r)
-    orb.descriptors.row(rows[r]).copyTo(keyframe->descriptors.row(static_cast<int>(r)));
+  keyframe->descriptors = DescribeAt(orb, grey, &keypoints);
+  keyframe->descriptor_point.clear();
+  for (const cv::KeyPoint& k : keypoints) keyframe->descriptor_point.push_back(k.class_id);
 }
 
 // The last `window` keyframes and the points they see move; the other keyframes that see
@@ -733,13 +702,12 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
     {
       std::vector<FeatureTrack> at_reference = s.tracks;
       for (FeatureTrack& t : at_reference) t.pixel = t.seen.front().second;
-      const OrbFeatures reference_orb(*s.orb, s.reference_grey, s.reference_allowed);
-      DescribeKeyframe(reference_orb, at_reference, s.points, &s.keyframes[0]);
+      DescribeKeyframe(*s.orb, s.reference_grey, at_reference, s.points, &s.keyframes[0]);
       s.reference_grey.release();
       s.reference_allowed.release();
     }
     DropBadTracks(s.points, &s.tracks);
-    DescribeKeyframe(OrbFeatures(*s.orb, grey, allowed), s.tracks, s.points, &s.keyframes[1]);
+    DescribeKeyframe(*s.orb, grey, s.tracks, s.points, &s.keyframes[1]);
     s.keyframes[1].pyramid = s.previous_pyramid;
     AddCorners(grey, allowed, options_, 1, &s.tracks);
     s.state = TrackingState::kTracking;
@@ -807,8 +775,13 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
     // Relocalisation: the frame's ORB features matched to the keyframes' points.
     object.clear();
     pixels.clear();
-    cv::Mat descriptors;
-    s.orb->detectAndCompute(grey, allowed, orb_keypoints, descriptors);
+    // The frame's corners, by the tracks' own detector, described as the keyframes' are.
+    std::vector<cv::Point2f> corners;
+    cv::goodFeaturesToTrack(grey, corners, options_.relocalisation_features,
+                            options_.corner_quality, options_.min_feature_distance_px, allowed, 3,
+                            false);
+    for (const cv::Point2f& c : corners) orb_keypoints.emplace_back(c, 31.0f);
+    const cv::Mat descriptors = DescribeAt(*s.orb, grey, &orb_keypoints);
     const int newest = static_cast<int>(s.keyframes.size()) - 1;
     for (int k = newest; k >= 0 && k > newest - kRelocalisationKeyframes && !solved; --k) {
       const Keyframe& kf = s.keyframes[static_cast<size_t>(k)];
@@ -836,6 +809,24 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
                                   static_cast<float>(2.0 * options_.ransac_threshold_px), 0.999,
                                   inlier_index, cv::SOLVEPNP_AP3P) &&
                inlier_index.rows >= options_.min_relocalisation_inliers;
+      // The frame looks like this keyframe: a pose far from it (further than its points' median
+      // depth, or turned more than 45 degrees) is a chance fit of a few matches.
+      if (solved) {
+        const Rigid3d candidate = FromRvecTvec(rvec, tvec);
+        std::vector<double> depths;
+        const Rigid3d keyframe_from_world = kf.world_from_camera.Inverse();
+        for (const cv::Point3d& x : object) {
+          const double z = (keyframe_from_world * Eigen::Vector3d(x.x, x.y, x.z)).z();
+          if (z > 0) depths.push_back(z);
+        }
+        std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+        const double reach = depths.empty() ? 0.0 : depths[depths.size() / 2];
+        solved =
+            candidate.translation().allFinite() &&
+            (candidate.translation() - kf.world_from_camera.translation()).norm() <= reach &&
+            candidate.rotation().angularDistance(kf.world_from_camera.rotation()) * kRadToDeg <=
+                kMaxRelocalisationTurnDeg;
+      }
     }
     if (!solved) return mark_lost();
   }
@@ -929,7 +920,6 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
       DropBadTracks(s.points, &s.tracks);
     }
     const int index = static_cast<int>(s.keyframes.size());
-    const OrbFeatures orb(*s.orb, grey, allowed);
     RecoverPoints(s.previous_pyramid, allowed, camera_, keyframe_pose, s.keyframes, s.points,
                   options_, &s.tracks);
     s.keyframes.push_back(Keyframe{keyframe_pose, {}, {}, {}, {}});
@@ -968,7 +958,7 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
       LocalBundleAdjust(camera_, options_, &s.keyframes, &s.points);
       DropBadTracks(s.points, &s.tracks);
     }
-    DescribeKeyframe(orb, s.tracks, s.points, &s.keyframes.back());
+    DescribeKeyframe(*s.orb, grey, s.tracks, s.points, &s.keyframes.back());
     s.keyframes.back().pyramid = s.previous_pyramid;
     if (index >= options_.local_keyframes)
       s.keyframes[static_cast<size_t>(index - options_.local_keyframes)].pyramid.clear();

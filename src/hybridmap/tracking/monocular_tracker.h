@@ -90,9 +90,10 @@ struct TrackerOptions {
   /// A pose further than this (degrees) from the motion model's prediction is a wrong solution
   /// and its frame is skipped.
   double max_rotation_jump_deg = 30.0;
-  /// Relocalisation: ORB features of a lost frame, and the inliers that accept a pose.
+  /// Relocalisation: corners of a lost frame (described by ORB, as the keyframes' tracks are),
+  /// and the inliers that accept a pose.
   int relocalisation_features = 1000;
-  int min_relocalisation_inliers = 40;
+  int min_relocalisation_inliers = 20;
 
   template <typename V>
   void Visit(V& v) {
@@ -147,7 +148,7 @@ struct TrackerOptions {
     v("max_rotation_jump_deg", max_rotation_jump_deg,
       "a pose this far (degrees) from the motion model's is wrong: its frame is skipped",
       config::Range{1.0, 180.0});
-    v("relocalisation_features", relocalisation_features, "ORB features of a lost frame",
+    v("relocalisation_features", relocalisation_features, "corners of a lost frame",
       config::Range{100, 20000});
     v("min_relocalisation_inliers", min_relocalisation_inliers,
       "PnP inliers that accept a relocalisation", config::Range{6, 10000});

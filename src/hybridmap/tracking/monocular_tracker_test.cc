@@ -126,6 +126,50 @@ TEST(MonocularTracker, TheBundleAdjustmentsThreadKeepsARunRepeatable) {
   EXPECT_LT(ec->ate_sim3_percent_of_path, 1.0);
 }
 
+// Blank frames lose the camera; the next real frames are relocalised against the keyframes
+// and their poses agree with the rest of the trajectory.
+TEST(MonocularTracker, RelocalisesAfterTheCameraIsLost) {
+  auto source = OpenSequence(fs::path(HYBRIDMAP_SOURCE_DIR) / "data" / "hololens-000-run");
+  ASSERT_TRUE(source.ok());
+  const Frame first = *(*source)->Read(0);
+  MonocularTracker tracker(first.color_camera);
+  Trajectory estimate, truth;
+  bool lost = false, relocalised = false;
+  const ColorImage blank(first.color.width(), first.color.height(), Rgb8{90, 90, 90});
+  for (int i = 0; i < 50; ++i) {
+    if (i == 30) {
+      for (int k = 0; k < 6; ++k) {
+        StatusOr<TrackResult> r = tracker.Track(blank);
+        ASSERT_TRUE(r.ok());
+        lost = lost || r->state == TrackingState::kLost;
+      }
+    }
+    const Frame frame = *(*source)->Read(i);
+    StatusOr<TrackResult> r = tracker.Track(frame.color);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    if (i >= 30 && r->state == TrackingState::kRelocalised) relocalised = true;
+    if (std::getenv("HM_TRACK_DEBUG") && i >= 28) {
+      const Eigen::Vector3d c = r->world_from_camera.translation();
+      std::fprintf(stderr, "frame %d %s inliers %d pose %.3f %.3f %.3f truth %.3f %.3f %.3f\n", i,
+                   std::string(TrackingStateName(r->state)).c_str(), r->inliers, c.x(), c.y(),
+                   c.z(), frame.world_from_camera.translation().x(),
+                   frame.world_from_camera.translation().y(),
+                   frame.world_from_camera.translation().z());
+    }
+    if (!r->has_pose) continue;
+    estimate.push_back({frame.timestamp_s, r->world_from_camera});
+    truth.push_back({frame.timestamp_s, frame.world_from_camera});
+  }
+  EXPECT_TRUE(lost);
+  EXPECT_TRUE(relocalised);
+  StatusOr<TrajectoryEval> e = EvaluateTrajectory(estimate, truth);
+  ASSERT_TRUE(e.ok()) << e.status().ToString();
+  std::printf("relocalised: %zu poses, ATE Sim(3) %.2f %% of the path\n", e->matched,
+              e->ate_sim3_percent_of_path);
+  EXPECT_GE(e->matched, 40u);
+  EXPECT_LT(e->ate_sim3_percent_of_path, 2.0);
+}
+
 TEST(MonocularTracker, NoFeatureIsTakenWhereTheExclusionMaskIs) {
   auto source = OpenSequence(fs::path(HYBRIDMAP_SOURCE_DIR) / "data" / "hololens-000-run");
   ASSERT_TRUE(source.ok());
