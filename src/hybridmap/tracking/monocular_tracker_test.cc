@@ -148,14 +148,6 @@ TEST(MonocularTracker, RelocalisesAfterTheCameraIsLost) {
     StatusOr<TrackResult> r = tracker.Track(frame.color);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
     if (i >= 30 && r->state == TrackingState::kRelocalised) relocalised = true;
-    if (std::getenv("HM_TRACK_DEBUG") && i >= 28) {
-      const Eigen::Vector3d c = r->world_from_camera.translation();
-      std::fprintf(stderr, "frame %d %s inliers %d pose %.3f %.3f %.3f truth %.3f %.3f %.3f\n", i,
-                   std::string(TrackingStateName(r->state)).c_str(), r->inliers, c.x(), c.y(),
-                   c.z(), frame.world_from_camera.translation().x(),
-                   frame.world_from_camera.translation().y(),
-                   frame.world_from_camera.translation().z());
-    }
     if (!r->has_pose) continue;
     estimate.push_back({frame.timestamp_s, r->world_from_camera});
     truth.push_back({frame.timestamp_s, frame.world_from_camera});
