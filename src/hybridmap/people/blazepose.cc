@@ -21,8 +21,12 @@ constexpr int kBodyKeypoints = 33;
 // BlazePose-33 indices of the foot points used to stand the person on the floor.
 constexpr int kFootPoints[] = {29, 30, 31, 32};  // heels, foot indices (toes)
 constexpr double kFootHeightM = 0.02;
+// Foot points this close to the image border (fraction of its height) are not taken as seen.
+constexpr double kFootBorderFraction = 0.03;
 // Plausible range of the body-size correction that the floor may apply.
 constexpr double kMinScale = 0.7, kMaxScale = 1.5;
+// The uncertainty of a scale measured by the depth image (the log's standard deviation).
+constexpr double kDepthSigma = 0.03;
 // Heights above the floor of an upright adult's (1.7 m) mid-hip (COCO/BlazePose hips, a few
 // centimetres above the femoral heads) and mid-shoulder, standing or walking (m).
 constexpr double kMidHipHeightM = 0.98, kMidShoulderHeightM = 1.40;
@@ -149,7 +153,8 @@ StatusOr<BlazePoseResult> BlazePose::Run(const ColorImage& image, const PersonRo
 std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const PersonRoi& roi,
                                             const PinholeCamera& camera,
                                             const Rigid3d& world_from_camera, bool floor_known,
-                                            const DepthImage* depth, double min_score) {
+                                            const DepthImage* depth, double min_score,
+                                            const PlacementOptions& options) {
   const int n = static_cast<int>(pose.metric.size());
   if (n != kBodyKeypoints || static_cast<int>(pose.image.points_px.size()) != n) {
     return std::nullopt;
@@ -187,9 +192,8 @@ std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const P
   const Eigen::Vector3d c = world_from_camera.translation();
   // Scale the person about the camera centre (which keeps every projection): BlazePose's
   // metric bodies are too small, and so too near. The depth image measures this person, so it
-  // is preferred; the floor relies on the model's feet.
-  double scale = 0.0;
-  Placement how = Placement::kModelSize;
+  // is preferred alone; without it the other evidence is fused.
+  std::vector<ScaleEvidence> evidence;
   if (depth != nullptr) {
     std::vector<double> ratios;
     for (int k : {11, 12, 23, 24}) {  // shoulders, hips
@@ -203,54 +207,100 @@ std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const P
     if (!ratios.empty()) {
       std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
       const double lambda = ratios[ratios.size() / 2];
-      if (lambda > kMinScale && lambda < kMaxScale) scale = lambda, how = Placement::kDepth;
+      if (lambda > kMinScale && lambda < kMaxScale) {
+        evidence.push_back({Placement::kDepth, lambda, kDepthSigma});
+      }
     }
   }
   // The floor holds the feet only where the model saw them: confident and inside the image
   // (feet it guesses outside the image put the person anywhere).
-  auto seen = [&](int k) {
+  auto seen = [&](int k, double margin = 0.0) {
     const Eigen::Vector2d& p = pose.image.points_px[k];
-    return pose.image.scores[k] >= min_score && p.x() >= 0.0 && p.y() >= 0.0 &&
-           p.x() <= camera.width - 1.0 && p.y() <= camera.height - 1.0;
+    return pose.image.scores[k] >= min_score && p.x() >= margin && p.y() >= margin &&
+           p.x() <= camera.width - 1.0 - margin && p.y() <= camera.height - 1.0 - margin;
   };
+  // A foot point at the image border may be one the model guessed beyond it.
+  const double foot_margin = kFootBorderFraction * camera.height;
   bool foot_seen = false;
-  for (int k : kFootPoints) foot_seen = foot_seen || seen(k);
-  // Height above the camera of keypoint k of the body at scale 1.
+  for (int k : kFootPoints) foot_seen = foot_seen || seen(k, foot_margin);
+  const bool legs_seen = seen(25) || seen(26) || seen(27) || seen(28);  // knees, ankles
+  // The posture, in the world's orientation (up is +z with the floor known).
+  Posture posture = Posture::kUnknown;
+  PostureGeometry geometry;
+  if (floor_known) {
+    std::vector<Eigen::Vector3d> oriented(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) oriented[static_cast<size_t>(k)] = r_wc * a[k];
+    posture = PostureOf(KeypointSetId::kBlazePose33, oriented, Eigen::Vector3d::UnitZ(), &geometry);
+  }
+  // Height above the camera of keypoint k of the body at scale 1, and the tangent of the
+  // angle below level of its ray (how much a pixel moves the point where the ray meets a
+  // height: the log distance changes by the ray's angular error over it).
   auto drop = [&](int k) { return (r_wc * (a[k] + t)).z(); };
-  if (scale == 0.0 && floor_known && foot_seen) {
+  auto slope = [&](int k) {
+    const Eigen::Vector3d ray = (r_wc * (a[k] + t)).normalized();
+    return -ray.z() / std::max(1e-6, std::hypot(ray.x(), ray.y()));
+  };
+  // The angular noise of a keypoint: a share of the person's height in the image (the crop's
+  // side is about 1.25 of it).
+  const double pixel_rad = options.keypoint_sigma * (roi.side_px / 1.25) / camera.fx;
+  if (evidence.empty() && floor_known && foot_seen && FeetCarryBody(geometry)) {
     // The lowest foot point on the floor.
     int lowest = kFootPoints[0];
     for (int k : kFootPoints) {
       if (drop(k) < drop(lowest)) lowest = k;
     }
-    if (drop(lowest) < -1e-6) {
-      const double lambda = (kFootHeightM - c.z()) / drop(lowest);
-      if (lambda > kMinScale && lambda < kMaxScale) scale = lambda, how = Placement::kFeet;
+    const double height = c.z() - kFootHeightM;  // of the camera above the foot point
+    if (drop(lowest) < -1e-6 && height > 0.05 && slope(lowest) > 1e-3) {
+      const double lambda = -height / drop(lowest);
+      const double sigma =
+          std::hypot(pixel_rad / slope(lowest), options.foot_height_sigma_m / height);
+      if (lambda > kMinScale && lambda < kMaxScale) {
+        evidence.push_back({Placement::kFeet, lambda, sigma});
+      }
     }
   }
-  if (scale == 0.0 && floor_known) {
-    // Feet out of sight: an upright adult's mid-hip and mid-shoulder stand at about known
-    // heights; the scale that best puts them there (least squares over lambda, where
-    // lambda * drop = height - camera height; keypoints near the camera's height say little
-    // and weigh little).
-    double num = 0.0, den = 0.0;
+  if ((evidence.empty() || evidence.front().source != Placement::kDepth) && floor_known &&
+      (posture == Posture::kStanding || (!legs_seen && geometry.torso_tilt_deg < 30.0))) {
+    // An upright adult's mid-hip and mid-shoulder stand at about known heights: each asks
+    // for the scale lambda with lambda * drop = height - camera height, uncertain by the
+    // height's spread over its distance below (or above) the camera and by the keypoint's
+    // angular noise over its ray's slope; the two are fused by their weights.
+    const double height_sigma =
+        legs_seen ? options.body_height_sigma_m : options.unseen_legs_height_sigma_m;
+    std::vector<ScaleEvidence> parts;
     for (const auto& [k0, k1, height] :
          {std::tuple{23, 24, kMidHipHeightM}, std::tuple{11, 12, kMidShoulderHeightM}}) {
       if (!seen(k0) || !seen(k1)) continue;
       const double d = 0.5 * (drop(k0) + drop(k1));
-      num += d * (height - c.z());
-      den += d * d;
+      const double below = height - c.z();  // of the keypoint, below the camera when < 0
+      const double slope_k = 0.5 * std::abs(slope(k0) + slope(k1));
+      if (std::abs(d) < 1e-3 || std::abs(below) < 1e-3 || slope_k < 1e-3) continue;
+      const double lambda = below / d;
+      if (!(lambda > kMinScale && lambda < kMaxScale)) continue;
+      parts.push_back({Placement::kBodyHeights, lambda,
+                       std::hypot(height_sigma / std::abs(below), pixel_rad / slope_k)});
     }
-    if (den > 1e-6) {
-      const double lambda = num / den;
-      if (lambda > kMinScale && lambda < kMaxScale) scale = lambda, how = Placement::kBodyHeights;
-    }
+    if (!parts.empty()) evidence.push_back(FuseScales(parts).AsEvidence());
   }
-  if (scale == 0.0) scale = 1.0;
+  FusedScale fused;
+  if (!evidence.empty() && evidence.front().source == Placement::kDepth) {
+    fused = {evidence.front().scale, 0.0, Placement::kDepth};  // measured
+  } else {
+    evidence.push_back({Placement::kModelSize, options.model_scale, options.model_sigma});
+    fused = FuseScales(evidence, options.fuse);
+  }
+  const double scale = fused.scale;
+  const Placement how = fused.source;
   Skeleton s;
   s.keypoint_set = KeypointSetId::kBlazePose33;
   s.scores = pose.image.scores;
   s.placement = how;
+  s.distance_sigma = fused.sigma;
+  s.posture = posture;
+  const double root_distance = (0.5 * (a[23] + a[24]) + t).norm();  // at scale 1
+  for (const ScaleEvidence& e : evidence) {
+    s.evidence.push_back({e.source, e.scale * root_distance, e.sigma});
+  }
   for (int k = 0; k < n; ++k) {
     Eigen::Vector3d p = scale * (a[k] + t);  // camera frame
     // With depth: a seen keypoint whose own depth agrees with the body's goes halfway onto its

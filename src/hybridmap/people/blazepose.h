@@ -15,6 +15,7 @@
 #include "hybridmap/core/image.h"
 #include "hybridmap/core/transform.h"
 #include "hybridmap/people/onnx_model.h"
+#include "hybridmap/people/placement.h"
 #include "hybridmap/people/skeleton.h"
 
 namespace hybridmap::people {
@@ -75,7 +76,8 @@ class BlazePose {
 std::optional<Skeleton> PlaceMetricSkeleton(const BlazePoseResult& pose, const PersonRoi& roi,
                                             const PinholeCamera& camera,
                                             const Rigid3d& world_from_camera, bool floor_known,
-                                            const DepthImage* depth, double min_score);
+                                            const DepthImage* depth, double min_score,
+                                            const PlacementOptions& options = {});
 
 /// How far a torso joint lies behind the body surface seen at its pixel (m), a head keypoint
 /// (the face's points are near its surface) and a limb joint.

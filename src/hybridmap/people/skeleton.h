@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/people/posture.h"
 
 namespace hybridmap::people {
 
@@ -32,13 +33,24 @@ struct Skeleton2d {
 
 /// How a world skeleton's distance from the camera was found: measured (the depth image, the
 /// feet on the floor) or guessed from priors (the usual heights of an adult's hips and
-/// shoulders, the pose model's own metric size). Unknown (other sources: the ground truth, a
-/// remote detector's own 3D) counts as measured.
-enum class Placement { kUnknown, kDepth, kFeet, kBodyHeights, kModelSize };
+/// shoulders, the pose model's own metric size), or the body size its track learned, or the
+/// static map behind the person. Unknown (other sources: the ground truth, a remote detector's
+/// own 3D) counts as measured.
+enum class Placement { kUnknown, kDepth, kFeet, kBodyHeights, kModelSize, kTrackSize, kMapBound };
 inline bool IsGuessed(Placement p) {
   return p == Placement::kBodyHeights || p == Placement::kModelSize;
 }
+/// "unknown", "depth", "feet", "body_heights", "model_size", "track_size", "map_bound".
 const char* PlacementName(Placement p);
+
+/// One piece of evidence on a person's distance from the camera: the distance of the root
+/// (the mid-hip) that it asks for (m) and its uncertainty (the standard deviation of the log
+/// of that distance: 0.1 is about 10 %).
+struct DistanceEvidence {
+  Placement source = Placement::kUnknown;
+  double distance_m = 0.0;
+  double sigma = 0.0;
+};
 
 /// One person in the world: keypoints in metres in the world frame, a confidence in [0, 1]
 /// each (0 = not observed; the point is then a guess), a track id that is stable across
@@ -50,6 +62,13 @@ struct Skeleton {
   std::vector<float> scores;
   int track_id = -1;
   Placement placement = Placement::kUnknown;
+  /// The uncertainty of the distance from the camera (standard deviation of its log; 0 = not
+  /// given, counted as measured), and the evidence it was fused from (placement is the one
+  /// that weighed most), where the placement says.
+  double distance_sigma = 0.0;
+  std::vector<DistanceEvidence> evidence;
+  /// The posture estimated from the 3D keypoints, where the placement knew up.
+  Posture posture = Posture::kUnknown;
   double unseen_s = 0.0;
   /// The detection in this frame's image it was placed from (pixels, the detector's 2D
   /// keypoints and scores); none for a tracker's prediction of an unseen person.

@@ -21,6 +21,10 @@ constexpr double kMidHipHeightM = 0.98, kMidShoulderHeightM = 1.40;
 constexpr double kMinSlope = 0.15;
 // Keypoints this close to the image border (fraction of its height) are not taken as seen.
 constexpr double kBorderFraction = 0.01;
+// Ankles need more: MoveNet puts the ankles of a person whose feet are below the image on
+// its bottom rows, with the scores of seen ankles (on sim flights, true ankles 50-170 px
+// below a 480 px image were reported 10-20 px above its border).
+constexpr double kFootBorderFraction = 0.05;
 // How far a hip or shoulder may stand from its usual height for the body to count as upright.
 constexpr double kUprightToleranceM = 0.3;
 // A keypoint's own depth farther than this from its body's is not its own (m).
@@ -28,8 +32,9 @@ constexpr double kOwnDepthBandM = 0.35;
 
 // Keypoint k reaches min_score away from the image border (where a model puts a body part that
 // is outside the image).
-bool Seen(const Skeleton2d& person, const PinholeCamera& camera, int k, double min_score) {
-  const double margin = kBorderFraction * camera.height;
+bool Seen(const Skeleton2d& person, const PinholeCamera& camera, int k, double min_score,
+          double border_fraction = kBorderFraction) {
+  const double margin = border_fraction * camera.height;
   const Eigen::Vector2d& p = person.points_px[k];
   return person.scores[k] >= min_score && p.x() >= margin && p.y() >= margin &&
          p.x() <= camera.width - 1.0 - margin && p.y() <= camera.height - 1.0 - margin;
@@ -122,7 +127,8 @@ class MoveNetDetector final : public SkeletonDetector {
         use_depth_(options.use_depth),
         blazepose_max_people_(options.blazepose_max_people),
         blazepose_min_presence_(options.blazepose_min_presence),
-        proposals_max_people_(options.proposals_max_people) {}
+        proposals_max_people_(options.proposals_max_people),
+        placement_(options.placement) {}
 
   StatusOr<std::vector<DetectedPerson>> Detect(const DetectorFrame& frame) const override {
     if (frame.color == nullptr) return InvalidArgumentError("DetectorFrame without colour");
@@ -142,8 +148,9 @@ class MoveNetDetector final : public SkeletonDetector {
           ++lifted;
           HM_ASSIGN_OR_RETURN(BlazePoseResult pose, blazepose_->Run(*frame.color, *roi));
           if (pose.presence >= blazepose_min_presence_) {
-            d.world = PlaceMetricSkeleton(pose, *roi, frame.camera, frame.world_from_camera,
-                                          frame.floor_known, depth, min_keypoint_score_);
+            d.world =
+                PlaceMetricSkeleton(pose, *roi, frame.camera, frame.world_from_camera,
+                                    frame.floor_known, depth, min_keypoint_score_, placement_);
           }
         }
       }
@@ -183,7 +190,7 @@ class MoveNetDetector final : public SkeletonDetector {
       if (Repeats(coco, *out, min_keypoint_score_)) continue;
       DetectedPerson d;
       d.world = PlaceMetricSkeleton(pose, roi, frame.camera, frame.world_from_camera,
-                                    frame.floor_known, depth, min_keypoint_score_);
+                                    frame.floor_known, depth, min_keypoint_score_, placement_);
       if (!d.world) {
         d.world = PlaceCoco17(coco, frame.camera, frame.world_from_camera, depth, frame.floor_known,
                               min_keypoint_score_);
@@ -204,6 +211,7 @@ class MoveNetDetector final : public SkeletonDetector {
   int blazepose_max_people_;
   double blazepose_min_presence_;
   int proposals_max_people_;
+  PlacementOptions placement_;
 };
 
 }  // namespace
@@ -213,6 +221,7 @@ Status SkeletonDetectorOptions::Validate() const {
     return InvalidArgumentError("type: unknown skeleton detector '" + type +
                                 "' (known: movenet, movenet_blazepose, ground_truth)");
   }
+  HM_RETURN_IF_ERROR(placement.Validate());
   if (type == "ground_truth" && ground_truth_file.empty()) {
     return InvalidArgumentError("type ground_truth needs ground_truth_file (a skeletons.json)");
   }
@@ -312,21 +321,27 @@ std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCame
     if (t <= 0.0) return std::nullopt;
     return c + t * ray;
   };
-  std::optional<Eigen::Vector3d> foot;
-  Placement how = Placement::kFeet;
+  // The ankles seen at least `border_fraction` of the height inside the image: their mid-point
+  // at the ankles' height (empty without a seen ankle; `ahead` false when the ray does not
+  // reach the floor ahead of the camera).
   const int la = coco17::kLeftAnkle, ra = coco17::kRightAnkle;
-  if (seen(la) || seen(ra)) {
+  bool ahead = true;
+  auto ankles = [&](double border_fraction) -> std::optional<Eigen::Vector3d> {
+    const bool l = Seen(person, camera, la, min_score, border_fraction);
+    const bool r = Seen(person, camera, ra, min_score, border_fraction);
+    if (!l && !r) return std::nullopt;
     const Eigen::Vector2d px =
-        seen(la) && seen(ra) ? Eigen::Vector2d(0.5 * (person.points_px[la] + person.points_px[ra]))
-                             : person.points_px[seen(la) ? la : ra];
-    // The ray must reach the ankles' height ahead of the camera.
-    if (c.z() <= kAnkleHeightM) return std::nullopt;
-    foot = reach(px, kAnkleHeightM);
-    if (!foot) return std::nullopt;
-  } else {
-    // Feet out of sight: an upright adult's mid-hip and mid-shoulder stand at about known
-    // heights. Each seen pair gives a point on the vertical axis; a ray nearly level with its
-    // height says little, so each weighs by its squared slope.
+        l && r ? Eigen::Vector2d(0.5 * (person.points_px[la] + person.points_px[ra]))
+               : person.points_px[l ? la : ra];
+    std::optional<Eigen::Vector3d> p;
+    if (c.z() > kAnkleHeightM) p = reach(px, kAnkleHeightM);
+    if (!p) ahead = false;
+    return p;
+  };
+  // Feet out of sight: an upright adult's mid-hip and mid-shoulder stand at about known
+  // heights. Each seen pair gives a point on the vertical axis; a ray nearly level with its
+  // height says little, so each weighs by its squared slope.
+  auto heights = [&]() -> std::optional<Eigen::Vector3d> {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double weight = 0.0;
     for (const auto& [k0, k1, height] :
@@ -342,8 +357,21 @@ std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCame
       weight += w;
     }
     if (weight <= 0.0) return std::nullopt;  // nothing of known height in view
-    foot = sum / weight;
+    return Eigen::Vector3d(sum / weight);
+  };
+  // Ankles well inside the image first; then the heights; then ankles at the border (where the
+  // model may have put feet it did not see).
+  Placement how = Placement::kFeet;
+  std::optional<Eigen::Vector3d> foot = ankles(kFootBorderFraction);
+  if (!ahead) return std::nullopt;
+  if (!foot) {
+    foot = heights();
     how = Placement::kBodyHeights;
+  }
+  if (!foot) {
+    foot = ankles(kBorderFraction);
+    how = Placement::kFeet;
+    if (!foot) return std::nullopt;
   }
   Eigen::Vector3d normal(foot->x() - c.x(), foot->y() - c.y(), 0.0);  // horizontal, to the person
   if (normal.norm() > kMaxFloorDistanceM) return std::nullopt;
@@ -472,6 +500,10 @@ const char* PlacementName(Placement p) {
       return "body_heights";
     case Placement::kModelSize:
       return "model_size";
+    case Placement::kTrackSize:
+      return "track_size";
+    case Placement::kMapBound:
+      return "map_bound";
     case Placement::kUnknown:
       break;
   }

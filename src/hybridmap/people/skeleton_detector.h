@@ -95,6 +95,8 @@ struct SkeletonDetectorOptions {
   double min_keypoint_score = 0.3;
   /// Place people with the frame's depth image when it has one (false: the floor only).
   bool use_depth = true;
+  /// How people are placed without a depth image (placement.h).
+  PlacementOptions placement;
   MoveNetOptions movenet;
   /// MoveNet people scoring at least this but below movenet.min_person_score are returned as
   /// `mask_only` (>= movenet.min_person_score: none).
@@ -126,6 +128,7 @@ struct SkeletonDetectorOptions {
     v("threads", threads, "ONNX Runtime intra-op threads per model (1-16)");
     v("min_keypoint_score", min_keypoint_score, "keypoints below do not place the person (0-1)");
     v("use_depth", use_depth, "place people with the frame's depth image (false: floor only)");
+    v("placement", placement, "placement without a depth image");
     v("movenet", movenet, "MoveNet MultiPose");
     v("mask_min_person_score", mask_min_person_score,
       "people scoring from this to movenet.min_person_score are for masks only (0-1)");

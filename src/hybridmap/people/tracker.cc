@@ -12,6 +12,16 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// The distance uncertainty of a skeleton measured by depth (or of an unknown source), and of
+// one guessed without a figure (sd of the log).
+constexpr double kMeasuredSigma = 0.03;
+constexpr double kGuessedSigma = 0.2;
+
+// A skeleton's distance uncertainty: its own, else by its placement (0: measured).
+double DistanceSigma(const Skeleton& s) {
+  if (s.distance_sigma > 0.0) return s.distance_sigma;
+  return IsGuessed(s.placement) ? kGuessedSigma : 0.0;
+}
 
 // Indices of the two hips (or of a single mid-hip keypoint twice) in each keypoint set.
 std::pair<int, int> Hips(KeypointSetId set) {
@@ -112,6 +122,11 @@ Status SkeletonTrackerOptions::Validate() const {
   if (!(signature_smoothing > 0.0 && signature_smoothing <= 1.0)) {
     return InvalidArgumentError("signature_smoothing must be in (0, 1], got " +
                                 std::to_string(signature_smoothing));
+  }
+  if (!(learn_max_sigma >= 0.0) || !(size_sigma_floor > 0.0)) {
+    return InvalidArgumentError("learn_max_sigma must be >= 0 and size_sigma_floor > 0, got " +
+                                std::to_string(learn_max_sigma) + " and " +
+                                std::to_string(size_sigma_floor));
   }
   if (rescale_min_frames < 1) {
     return InvalidArgumentError("rescale_min_frames must be >= 1, got " +
@@ -218,13 +233,37 @@ std::optional<double> SkeletonTracker::SizeRatio(const Track& track,
   return ratio;
 }
 
-void SkeletonTracker::AddToMeasured(const BodySignature& measured, Track* track) {
+void SkeletonTracker::AddToMeasured(const BodySignature& measured, double sigma,
+                                    Track* track) const {
+  if (sigma > options_.learn_max_sigma) return;
+  const double w = 1.0 / std::pow(std::max(sigma, kMeasuredSigma), 2);
+  bool any = false;
   for (int k = 0; k < kSignatureBones; ++k) {
     if (!std::isfinite(measured[k])) continue;
-    const int count = ++track->measured_count[k];
-    track->measured[k] =
-        count == 1 ? measured[k] : track->measured[k] + (measured[k] - track->measured[k]) / count;
+    ++track->measured_count[k];
+    track->measured_weight[k] += w;
+    track->measured[k] = track->measured_count[k] == 1
+                             ? measured[k]
+                             : track->measured[k] + (measured[k] - track->measured[k]) * w /
+                                                        track->measured_weight[k];
+    any = true;
   }
+  if (any) track->size_weight += w;
+}
+
+std::optional<SkeletonTracker::SizeFusion> SkeletonTracker::FuseSize(const Track& track,
+                                                                     const BodySignature& signature,
+                                                                     double sigma) const {
+  if (!(sigma > 0.0) || !options_.rescale_guessed) return std::nullopt;
+  const std::optional<double> ratio = SizeRatio(track, signature);
+  if (!ratio || !(track.size_weight > 0.0)) return std::nullopt;
+  SizeFusion f;
+  f.ratio = *ratio;
+  f.track_sigma = std::max(options_.size_sigma_floor, 1.0 / std::sqrt(track.size_weight));
+  const double wt = 1.0 / (f.track_sigma * f.track_sigma), ws = 1.0 / (sigma * sigma);
+  f.scale = std::exp(wt / (wt + ws) * std::log(*ratio));
+  f.sigma = 1.0 / std::sqrt(wt + ws);
+  return f;
 }
 
 void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeletons,
@@ -243,22 +282,23 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
   std::vector<std::vector<double>> cost(n, std::vector<double>(tracks_.size(), kInf));
   for (size_t s = 0; s < n; ++s) {
     if (!roots[s]) continue;
-    const bool guessed = IsGuessed((*skeletons)[s].placement) && options_.rescale_guessed &&
-                         camera_centre.has_value();
+    const double sigma = camera_centre.has_value() ? DistanceSigma((*skeletons)[s]) : 0.0;
     for (size_t t = 0; t < tracks_.size(); ++t) {
       const Track& track = tracks_[t];
       const double unseen_s = timestamp_s - track.last_seen_s;
-      // A guessed distance is compared as the track's measured size would put it.
+      // An uncertain distance is compared as the fusion with the track's size would put it.
       Eigen::Vector3d root = *roots[s];
       BodySignature signature = signatures[s];
-      if (guessed) {
-        if (const std::optional<double> ratio = SizeRatio(track, signature)) {
-          root = *camera_centre + *ratio * (root - *camera_centre);
-          for (double& bone : signature) bone *= *ratio;
-        }
+      if (const std::optional<SizeFusion> f = FuseSize(track, signature, sigma)) {
+        root = *camera_centre + f->scale * (root - *camera_centre);
+        for (double& bone : signature) bone *= f->scale;
       }
       const double d = (root - Predict(track, timestamp_s)).norm();
-      const double gate = options_.max_match_distance_m + options_.gate_growth_mps * unseen_s;
+      // The gate also widens by the skeleton's own distance uncertainty (two sigmas of its
+      // distance from the camera): placed without depth, a person jitters along the ray.
+      const double along = camera_centre ? 2.0 * sigma * (root - *camera_centre).norm() : 0.0;
+      const double gate =
+          options_.max_match_distance_m + options_.gate_growth_mps * unseen_s + along;
       if (!(d <= gate)) continue;
       // In gates: the root distance over the track's gate plus the weighted signature
       // difference over the base gate, less what the pair is worth.
@@ -286,7 +326,7 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
       track.signature.fill(kNaN);
       track.measured.fill(kNaN);
       AddToSignature(signatures[s], &track);
-      if (!IsGuessed(skeleton.placement)) AddToMeasured(signatures[s], &track);
+      AddToMeasured(signatures[s], DistanceSigma(skeleton), &track);
       skeleton.track_id = track.id;
       track.last = skeleton;
       track.last_root = *roots[s];
@@ -295,14 +335,24 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
     }
     HM_CHECK(static_cast<size_t>(t) < old_tracks);
     Track& track = tracks_[static_cast<size_t>(t)];
-    if (IsGuessed(skeleton.placement) && options_.rescale_guessed && camera_centre) {
-      if (const std::optional<double> ratio = SizeRatio(track, signatures[s])) {
-        for (Eigen::Vector3d& p : skeleton.points_world)
-          p = *camera_centre + *ratio * (p - *camera_centre);
-        roots[s] = SkeletonRoot(skeleton);
-        signatures[s] = MeasureBodySignature(skeleton, options_.signature_min_score);
-      }
+    // The track's size learned so far moves the skeleton; then the skeleton's own size, as
+    // placed, teaches the track.
+    const double own_sigma = DistanceSigma(skeleton);
+    const BodySignature own_signature = signatures[s];
+    const std::optional<SizeFusion> fusion =
+        camera_centre ? FuseSize(track, signatures[s], own_sigma) : std::nullopt;
+    if (fusion) {
+      const double root_distance = (*roots[s] - *camera_centre).norm();
+      for (Eigen::Vector3d& p : skeleton.points_world)
+        p = *camera_centre + fusion->scale * (p - *camera_centre);
+      skeleton.evidence.push_back(
+          {Placement::kTrackSize, fusion->ratio * root_distance, fusion->track_sigma});
+      if (fusion->track_sigma < own_sigma) skeleton.placement = Placement::kTrackSize;
+      skeleton.distance_sigma = fusion->sigma;
+      roots[s] = SkeletonRoot(skeleton);
+      signatures[s] = MeasureBodySignature(skeleton, options_.signature_min_score);
     }
+    AddToMeasured(own_signature, own_sigma, &track);
     const double dt = timestamp_s - track.last_seen_s;
     const Eigen::Vector3d predicted = Predict(track, timestamp_s);
     if (dt > 1e-6) {
@@ -315,7 +365,6 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
         options_.position_smoothing * *roots[s] + (1.0 - options_.position_smoothing) * predicted;
     track.last_seen_s = timestamp_s;
     AddToSignature(signatures[s], &track);
-    if (!IsGuessed(skeleton.placement)) AddToMeasured(signatures[s], &track);
     skeleton.track_id = track.id;
     track.last = skeleton;
     track.last_root = *roots[s];

@@ -22,12 +22,18 @@
 ///   the most worth, so it does not swap two people only to give both skeletons a track when
 ///   one fell outside its own track's gate (that one starts a new track instead), and a long
 ///   unseen track, with its wide gate, does not pull a person away from their own track.
-/// - Size: each track also keeps the bone lengths measured only from skeletons whose distance
-///   was measured (the depth image or the feet on the floor). A matched skeleton whose distance
-///   was guessed (the usual hip and shoulder heights, the model's metric size: the person's
-///   feet out of view and no depth) is scaled about the camera centre to that size
-///   (`rescale_guessed`): a person seen whole before keeps their size when they come close.
-///   Such a skeleton is also associated at the distance each track's size gives it.
+/// - Size: each track also keeps the bone lengths of the body, learned from the skeletons whose
+///   distance was measured (the depth image: weight 1 / kMeasuredSigma^2) or placed with a
+///   small enough uncertainty (Skeleton::distance_sigma at most `learn_max_sigma`: weight
+///   1 / sigma^2), a weighted mean; its uncertainty is 1 / sqrt(the weights' sum), no smaller
+///   than `size_sigma_floor`. A matched skeleton whose distance is uncertain (distance_sigma >
+///   0, or a guessed placement without one: kGuessedSigma) is scaled about the camera centre
+///   towards that size, by the fused scale exp(w log(ratio)) with w = (1 / sigma_track^2) /
+///   (1 / sigma_track^2 + 1 / sigma_skeleton^2) (`rescale_guessed`): a person seen whole before
+///   keeps their size when they come close, sit down or are cut by the image border. Its
+///   distance_sigma becomes the fused one, its evidence gains "track_size", and its placement
+///   becomes kTrackSize where the track weighed more. Such a skeleton is also associated at the
+///   distance the fused scale gives it.
 /// - Unmatched skeletons start new tracks; tracks unseen for longer than `max_missed_s` are
 ///   dropped.
 ///
@@ -66,12 +72,16 @@ struct SkeletonTrackerOptions {
   double signature_smoothing = 0.1;
   /// Keypoints scored below this do not measure bones.
   double signature_min_score = 0.3;
-  /// A skeleton whose distance was guessed (Placement kBodyHeights, kModelSize) is scaled about
-  /// the camera centre to its track's body size measured in earlier frames placed by the depth
-  /// or the feet (when Update is given the camera centre) ...
+  /// A skeleton whose distance is uncertain is scaled about the camera centre towards its
+  /// track's body size learned in earlier frames (when Update is given the camera centre) ...
   bool rescale_guessed = true;
-  /// ... once each bone used has been measured in at least this many such frames.
+  /// ... once each bone used has been learned from at least this many frames.
   int rescale_min_frames = 3;
+  /// Skeletons placed with a larger distance_sigma do not teach the track its size.
+  double learn_max_sigma = 0.12;
+  /// The track's size is never taken as more certain than this (sd of the log): the pose
+  /// model's bone lengths wander from frame to frame together.
+  double size_sigma_floor = 0.08;
 
   template <typename V>
   void Visit(V& v) {
@@ -89,9 +99,12 @@ struct SkeletonTrackerOptions {
     v("signature_min_score", signature_min_score,
       "keypoints scored below this do not measure bone lengths (0-1)");
     v("rescale_guessed", rescale_guessed,
-      "scale guessed placements to the track's body size measured with depth or feet");
+      "scale uncertain placements towards the track's learned body size");
     v("rescale_min_frames", rescale_min_frames,
-      "measured frames a bone needs before it sets a guessed skeleton's scale");
+      "learned frames a bone needs before it sets an uncertain skeleton's scale");
+    v("learn_max_sigma", learn_max_sigma,
+      "skeletons placed less certainly do not teach the track its body size (sd of log)");
+    v("size_sigma_floor", size_sigma_floor, "least uncertainty of a track's body size");
   }
   Status Validate() const;
 };
@@ -144,9 +157,12 @@ class SkeletonTracker {
     double last_seen_s = 0.0;
     BodySignature signature;
     std::array<int, kSignatureBones> signature_count{};
-    // The same from measured placements only (the body's true size), a running mean.
+    // The same from measured or certain placements only (the body's true size), a weighted
+    // mean, and the weights' sum over the skeletons that taught it.
     BodySignature measured;
     std::array<int, kSignatureBones> measured_count{};
+    std::array<double, kSignatureBones> measured_weight{};
+    double size_weight = 0.0;
     // The last skeleton matched, and its own root (the track's root is smoothed).
     Skeleton last;
     Eigen::Vector3d last_root = Eigen::Vector3d::Zero();
@@ -156,7 +172,16 @@ class SkeletonTracker {
   std::optional<double> SizeRatio(const Track& track, const BodySignature& signature) const;
   Eigen::Vector3d Predict(const Track& track, double timestamp_s) const;
   void AddToSignature(const BodySignature& measured, Track* track) const;
-  static void AddToMeasured(const BodySignature& measured, Track* track);
+  // Teaches the track its size from a skeleton of this distance uncertainty (no-op when it
+  // is too uncertain).
+  void AddToMeasured(const BodySignature& measured, double sigma, Track* track) const;
+  // The scale (about the camera centre) that fuses a skeleton of distance uncertainty `sigma`
+  // with the track's size, and the fused uncertainty; empty without a size to fuse.
+  struct SizeFusion {
+    double scale = 1.0, ratio = 1.0, sigma = 0.0, track_sigma = 0.0;
+  };
+  std::optional<SizeFusion> FuseSize(const Track& track, const BodySignature& signature,
+                                     double sigma) const;
 
   SkeletonTrackerOptions options_;
   std::vector<Track> tracks_;

@@ -451,9 +451,10 @@ TEST(SkeletonTrackerTest, PeopleOfDifferentSizesSideBySideAreNotSwapped) {
 }
 
 TEST(SkeletonTrackerTest, AGuessedPlacementTakesTheSizeMeasuredEarlier) {
-  // A person walks towards the camera: placed with the feet while far, then too close to see
-  // the feet, placed by the usual heights 30 % too far (the same pixels, scaled about the
-  // camera centre). The tracker scales those back to the size it measured.
+  // A person walks towards the camera: placed with the depth while far, then placed by the
+  // usual heights 30 % too far (the same pixels, scaled about the camera centre). The tracker
+  // fuses those with the size it measured: a guess (kGuessedSigma 0.2) against the track's
+  // size (size_sigma_floor 0.08) keeps exp(w log(1.3)) with w = 0.2^-2 / (0.2^-2 + 0.08^-2).
   const Eigen::Vector3d camera(0.0, -4.0, 1.2);
   const auto walker = [](double t) { return Eigen::Vector3d(0.0, -1.0 - 0.5 * t, 0.95); };
   const auto scaled = [&](Skeleton s, double factor) {
@@ -466,7 +467,7 @@ TEST(SkeletonTrackerTest, AGuessedPlacementTakesTheSizeMeasuredEarlier) {
     SkeletonTracker tracker(options);
     for (int i = 0; i < 5; ++i) {
       std::vector<Skeleton> far = {Body(walker(0.1 * i), 1.75)};
-      far[0].placement = Placement::kFeet;
+      far[0].placement = Placement::kDepth;
       tracker.Update(0.1 * i, &far, camera);
       // Measured placements are never moved.
       EXPECT_LT((far[0].points_world[0] - Body(walker(0.1 * i), 1.75).points_world[0]).norm(),
@@ -484,18 +485,64 @@ TEST(SkeletonTrackerTest, AGuessedPlacementTakesTheSizeMeasuredEarlier) {
     if (rescale) {
       EXPECT_EQ(close[0].track_id, 0);
     }
+    const double w = (1 / 0.04) / (1 / 0.04 + 1 / 0.0064);
+    const Skeleton expected = scaled(truth, std::exp(w * std::log(1.3)));
     double error = 0.0, error_no_centre = 0.0;
     for (int k = 0; k < coco17::kCount; ++k) {
-      error = std::max(error, (close[0].points_world[k] - truth.points_world[k]).norm());
+      error = std::max(error, (close[0].points_world[k] - expected.points_world[k]).norm());
       error_no_centre =
           std::max(error_no_centre, (no_centre[0].points_world[k] - truth.points_world[k]).norm());
     }
     EXPECT_GT(error_no_centre, 0.5);
     if (rescale) {
       EXPECT_LT(error, 1e-6);
+      EXPECT_EQ(close[0].placement, Placement::kTrackSize);
+      ASSERT_EQ(close[0].evidence.size(), 1u);
+      EXPECT_EQ(close[0].evidence[0].source, Placement::kTrackSize);
+      EXPECT_NEAR(close[0].distance_sigma, 1 / std::sqrt(1 / 0.04 + 1 / 0.0064), 1e-9);
     } else {
-      EXPECT_GT(error, 0.5);
+      EXPECT_GT((close[0].points_world[0] - truth.points_world[0]).norm(), 0.5);
     }
+  }
+}
+
+TEST(SkeletonTrackerTest, AnUncertainPlacementMovesMoreThanACertainOne) {
+  // The same 20 % error, placed with two uncertainties: the fusion with the track's size moves
+  // the less certain skeleton further towards it, and a skeleton placed too uncertainly
+  // teaches the track nothing.
+  const Eigen::Vector3d camera(0.0, -4.0, 1.2);
+  const auto walker = [](double t) { return Eigen::Vector3d(0.0, -1.0 - 0.5 * t, 0.95); };
+  auto run = [&](double sigma) {
+    SkeletonTracker tracker;
+    for (int i = 0; i < 5; ++i) {
+      std::vector<Skeleton> far = {Body(walker(0.1 * i), 1.75)};
+      far[0].placement = Placement::kDepth;
+      tracker.Update(0.1 * i, &far, camera);
+    }
+    Skeleton s = Body(walker(0.5), 1.75);
+    for (Eigen::Vector3d& p : s.points_world) p = camera + 1.2 * (p - camera);
+    s.placement = Placement::kFeet;
+    s.distance_sigma = sigma;
+    std::vector<Skeleton> frame = {s};
+    tracker.Update(0.5, &frame, camera);
+    return (frame[0].points_world[coco17::kLeftHip] - camera).norm() /
+           (Body(walker(0.5), 1.75).points_world[coco17::kLeftHip] - camera).norm();
+  };
+  const double certain = run(0.04), uncertain = run(0.3);
+  EXPECT_GT(certain, 1.12);    // w = 0.2: 1.2^0.8 = 1.157
+  EXPECT_LT(uncertain, 1.03);  // w = 0.93: 1.2^0.07 = 1.013
+  EXPECT_NEAR(certain, std::pow(1.2, 1.0 - (1 / 0.0064) / (1 / 0.0064 + 1 / 0.0016)), 1e-6);
+
+  // A track taught only by uncertain placements has no size to fuse.
+  SkeletonTracker tracker;
+  for (int i = 0; i < 6; ++i) {
+    std::vector<Skeleton> frame = {Body(walker(0.1 * i), 1.75)};
+    frame[0].placement = Placement::kModelSize;
+    frame[0].distance_sigma = 0.2;  // above learn_max_sigma
+    const Skeleton before = frame[0];
+    tracker.Update(0.1 * i, &frame, camera);
+    EXPECT_LT((frame[0].points_world[0] - before.points_world[0]).norm(), 1e-12);
+    EXPECT_TRUE(frame[0].evidence.empty());
   }
 }
 
@@ -516,6 +563,9 @@ TEST(SkeletonTrackerTest, OptionsAreValidated) {
   options = {};
   options.position_smoothing = 0.0;
   EXPECT_NE(options.Validate().message().find("position_smoothing"), std::string::npos);
+  options = {};
+  options.size_sigma_floor = 0.0;
+  EXPECT_NE(options.Validate().message().find("size_sigma_floor"), std::string::npos);
   options = {};
   options.rescale_min_frames = 0;
   EXPECT_NE(options.Validate().message().find("rescale_min_frames"), std::string::npos);

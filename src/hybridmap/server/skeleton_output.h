@@ -1,10 +1,14 @@
 #pragma once
 /// The people of one frame as JSON, as skeletons.jsonl lines and the Skeletons channel carry
 /// them: [{"track_id", "keypoint_set", "keypoints": [[x, y, z, score], ...], "placement",
-/// "image": {...}, "body": {...}}] (world, metres). "image" (for a person seen in this frame):
-/// the detection it was placed from, {"keypoint_set", "keypoints": [[u, v, score], ...] (pixels
-/// of the colour image), "box": [min_x, min_y, max_x, max_y], "score"}. "body" (with body fitting
-/// on; absent for a person who could not be fitted):
+/// "distance_sigma", "evidence": [...], "posture", "image": {...}, "body": {...}}] (world,
+/// metres). "placement": what set the distance from the camera (people::PlacementName);
+/// "distance_sigma": its uncertainty (the standard deviation of its log; absent when measured
+/// by depth); "evidence": each piece fused, {"source", "distance_m" (of the mid-hip),
+/// "sigma"}; "posture": standing, sitting, bending or crouching, where estimated. "image" (for a
+/// person seen in this frame): the detection it was placed from, {"keypoint_set", "keypoints": [[u,
+/// v, score], ...] (pixels of the colour image), "box": [min_x, min_y, max_x, max_y], "score"}.
+/// "body" (with body fitting on; absent for a person who could not be fitted):
 /// {"root": [x, y, z], "shape": s, "torso_stretch_m": t, "rotations": [[w, x, y, z], ...]}, the
 /// pose parameters of people/body_fitting.h: one rotation per model joint in the model's order
 /// (BodyModelJson lists them), each relative to its parent, the root's world_from_model.
@@ -100,6 +104,17 @@ inline nlohmann::json SkeletonsJson(
         {"keypoints", points}};
     if (s.placement != people::Placement::kUnknown)
       person["placement"] = people::PlacementName(s.placement);
+    if (s.distance_sigma > 0.0) person["distance_sigma"] = s.distance_sigma;
+    if (!s.evidence.empty()) {
+      nlohmann::json evidence = nlohmann::json::array();
+      for (const people::DistanceEvidence& e : s.evidence) {
+        evidence.push_back({{"source", people::PlacementName(e.source)},
+                            {"distance_m", e.distance_m},
+                            {"sigma", e.sigma}});
+      }
+      person["evidence"] = std::move(evidence);
+    }
+    if (s.posture != people::Posture::kUnknown) person["posture"] = people::PostureName(s.posture);
     if (s.image) person["image"] = ImageSkeletonJson(*s.image);
     if (i < bodies.size() && bodies[i]) person["body"] = BodyPoseJson(*bodies[i]);
     list.push_back(std::move(person));
