@@ -1,5 +1,6 @@
 hybridmap_module(sim
-  SOURCES texture.cc room.cc bvh.cc body.cc camera_path.cc scene_renderer.cc simulator.cc
+  SOURCES texture.cc room.cc bvh.cc body.cc activity_plan.cc camera_path.cc scene_renderer.cc
+    simulator.cc
   DEPS hybridmap::io hybridmap::core)
 
 hybridmap_test(sim_test

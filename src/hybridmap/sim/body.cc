@@ -218,6 +218,28 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
     max_y = std::max(max_y, p.y());
   }
   height_m_ = max_y - min_y;
+  rest_min_y_ = min_y;
+  auto bone = [&](const char* name) { return model.JointIndex(name); };
+  bones_.hips = bone("Hips");
+  bones_.lower_back = bone("LowerBack");
+  bones_.spine = bone("Spine");
+  bones_.spine1 = bone("Spine1");
+  bones_.neck = bone("Neck");
+  bones_.neck1 = bone("Neck1");
+  bones_.head = bone("Head");
+  bones_.hip_joint = {bone("LHipJoint"), bone("RHipJoint")};
+  bones_.up_leg = {bone("LeftUpLeg"), bone("RightUpLeg")};
+  bones_.leg = {bone("LeftLeg"), bone("RightLeg")};
+  bones_.foot = {bone("LeftFoot"), bone("RightFoot")};
+  bones_.clavicle = {bone("LeftShoulder"), bone("RightShoulder")};
+  bones_.arm = {bone("LeftArm"), bone("RightArm")};
+  bones_.fore_arm = {bone("LeftForeArm"), bone("RightForeArm")};
+  bones_.hand = {bone("LeftHand"), bone("RightHand")};
+  if (HasActivityRig()) {
+    ankle_mid_rest_ = 0.5 * (head_rest_[static_cast<size_t>(bones_.foot[0])] +
+                             head_rest_[static_cast<size_t>(bones_.foot[1])]);
+    CalibrateSit();
+  }
 
   // Face keypoints on the rest mesh.
   const auto& rv = model.mesh_vertices;
@@ -326,13 +348,14 @@ Person::Person(const BodyModel& model, const BodyShape& shape, const Appearance&
   }
 }
 
-void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double yaw_rad,
-                  PosedBody* out) const {
+void Person::WalkDeltas(double clip_time_s, std::vector<Eigen::Quaterniond>* delta_out,
+                        Eigen::Vector3d* sway_out) const {
   const BodyModel& model = *model_;
   const size_t nb = model.joints.size();
-  std::vector<Eigen::Quaterniond> delta(nb, Eigen::Quaterniond::Identity());
-  std::vector<Eigen::Vector3d> head(nb);
-  Eigen::Vector3d sway = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Quaterniond>& delta = *delta_out;
+  delta.assign(nb, Eigen::Quaterniond::Identity());
+  Eigen::Vector3d& sway = *sway_out;
+  sway = Eigen::Vector3d::Zero();
   if (walk_.clip != nullptr && walk_.last > walk_.first) {
     const BvhClip& clip = *walk_.clip;
     const int len = walk_.last - walk_.first;
@@ -356,13 +379,28 @@ void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double ya
       }
     }
   }
+}
+
+std::vector<Eigen::Vector3d> Person::ForwardKinematics(const std::vector<Eigen::Quaterniond>& delta,
+                                                       const Eigen::Vector3d& root) const {
+  const BodyModel& model = *model_;
+  const size_t nb = model.joints.size();
+  std::vector<Eigen::Vector3d> head(nb);
   for (size_t b = 0; b < nb; ++b) {
     const int p = model.joints[b].parent;
-    head[b] = p < 0 ? head_rest_[b] + sway
+    head[b] = p < 0 ? head_rest_[b] + root
                     : head[static_cast<size_t>(p)] +
                           delta[static_cast<size_t>(p)] *
                               (head_rest_[b] - head_rest_[static_cast<size_t>(p)]);
   }
+  return head;
+}
+
+void Person::Skin(const std::vector<Eigen::Quaterniond>& delta,
+                  const std::vector<Eigen::Vector3d>& head, std::vector<Eigen::Vector3f>* posed_out,
+                  float* min_y_out) const {
+  const BodyModel& model = *model_;
+  const size_t nb = model.joints.size();
   std::vector<Eigen::Matrix3f> rot_f(nb);
   std::vector<Eigen::Vector3f> trans_f(nb);
   for (size_t b = 0; b < nb; ++b) {
@@ -371,7 +409,8 @@ void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double ya
     trans_f[b] = (head[b] - r * head_rest_[b]).cast<float>();
   }
   // Skin in the OBJ frame.
-  std::vector<Eigen::Vector3f> posed(rest_.size());
+  std::vector<Eigen::Vector3f>& posed = *posed_out;
+  posed.resize(rest_.size());
   float min_y = 1e9f;
   for (size_t i = 0; i < rest_.size(); ++i) {
     const SkinInfluence& inf = model.influences[i];
@@ -384,10 +423,18 @@ void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double ya
     posed[i] = p;
     min_y = std::min(min_y, p.y());
   }
+  *min_y_out = min_y;
+}
+
+void Person::Place(const std::vector<Eigen::Vector3f>& posed,
+                   const std::vector<Eigen::Vector3d>& head,
+                   const std::vector<Eigen::Quaterniond>& delta, const Eigen::Vector2d& position,
+                   double yaw_rad, double offset_y, PosedBody* out) const {
+  const BodyModel& model = *model_;
   // To the world: yaw about +z, feet on the floor.
   const Eigen::Matrix3d world_from_obj =
       Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() * ObjToWorld();
-  const Eigen::Vector3d offset(position.x(), position.y(), -static_cast<double>(min_y));
+  const Eigen::Vector3d offset(position.x(), position.y(), offset_y);
   const Eigen::Matrix3f wf = world_from_obj.cast<float>();
   const Eigen::Vector3f of = offset.cast<float>();
   out->vertices.resize(posed.size());
@@ -437,6 +484,517 @@ void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double ya
                  smpl[5],
                  smpl[7],
                  smpl[8]};
+}
+
+void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double yaw_rad,
+                  PosedBody* out) const {
+  std::vector<Eigen::Quaterniond> delta;
+  Eigen::Vector3d sway;
+  WalkDeltas(clip_time_s, &delta, &sway);
+  const std::vector<Eigen::Vector3d> head = ForwardKinematics(delta, sway);
+  std::vector<Eigen::Vector3f> posed;
+  float min_y = 0.0f;
+  Skin(delta, head, &posed, &min_y);
+  Place(posed, head, delta, position, yaw_rad, -static_cast<double>(min_y), out);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Procedural poses. OBJ frame: x left, y up, z forward; the floor at rest_min_y_; the point
+// between the feet at x = z = 0.
+
+namespace {
+
+// The rotation that takes the frame (a0, p0) to (a1, p1): a the bone direction, p the pole (the
+// direction the bone's middle joint sticks out), each pole made orthogonal to its bone.
+Eigen::Quaterniond FromFrames(const Eigen::Vector3d& a0, const Eigen::Vector3d& p0,
+                              const Eigen::Vector3d& a1, const Eigen::Vector3d& p1) {
+  const Eigen::Vector3d u0 = a0.normalized(), u1 = a1.normalized();
+  Eigen::Vector3d v0 = p0 - p0.dot(u0) * u0, v1 = p1 - p1.dot(u1) * u1;
+  if (v0.norm() < 1e-6 || v1.norm() < 1e-6) return Eigen::Quaterniond::FromTwoVectors(u0, u1);
+  v0.normalize();
+  v1.normalize();
+  Eigen::Matrix3d m0, m1;
+  m0 << u0, v0, u0.cross(v0);
+  m1 << u1, v1, u1.cross(v1);
+  return Eigen::Quaterniond(m1 * m0.transpose()).normalized();
+}
+
+// Two-bone inverse kinematics from `root` towards `target` with bone lengths l1, l2, the middle
+// joint on the side of `pole`. Returns the middle and end joints; the end stops short of a target
+// out of reach.
+struct TwoBone {
+  Eigen::Vector3d middle, end, pole;
+};
+TwoBone SolveTwoBone(const Eigen::Vector3d& root, const Eigen::Vector3d& target, double l1,
+                     double l2, const Eigen::Vector3d& pole) {
+  Eigen::Vector3d d = target - root;
+  double dist = d.norm();
+  const Eigen::Vector3d u = dist > 1e-9 ? Eigen::Vector3d(d / dist) : Eigen::Vector3d(0, -1, 0);
+  dist = std::clamp(dist, std::abs(l1 - l2) + 1e-4, l1 + l2 - 1e-6);
+  const double cos_a = std::clamp((l1 * l1 + dist * dist - l2 * l2) / (2 * l1 * dist), -1.0, 1.0);
+  const double sin_a = std::sqrt(1 - cos_a * cos_a);
+  Eigen::Vector3d v = pole - pole.dot(u) * u;
+  if (v.norm() < 1e-9) v = u.unitOrthogonal();
+  v.normalize();
+  return {root + l1 * (cos_a * u + sin_a * v), root + dist * u, v};
+}
+
+// How far the seated buttocks sink into the seat's top (a cushion gives).
+constexpr double kSeatSink_m = 0.025;
+
+double SmoothStep(double x) {
+  x = std::clamp(x, 0.0, 1.0);
+  return x * x * (3 - 2 * x);
+}
+
+Eigen::Quaterniond Euler(double yaw, double pitch, double roll) {
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ());
+}
+
+}  // namespace
+
+const char* ActivityKindName(ActivityKind kind) {
+  switch (kind) {
+    case ActivityKind::kStand:
+      return "stand";
+    case ActivityKind::kSit:
+      return "sit";
+    case ActivityKind::kBend:
+      return "bend";
+    case ActivityKind::kCrouch:
+      return "crouch";
+    case ActivityKind::kGesture:
+      return "gesture";
+  }
+  return "stand";
+}
+
+const char* GestureName(Gesture gesture) {
+  switch (gesture) {
+    case Gesture::kWaveRight:
+      return "wave_right";
+    case Gesture::kWaveLeft:
+      return "wave_left";
+    case Gesture::kPointRight:
+      return "point_right";
+    case Gesture::kPointLeft:
+      return "point_left";
+    case Gesture::kArmsUp:
+      return "arms_up";
+    case Gesture::kLookAround:
+      return "look_around";
+  }
+  return "wave_right";
+}
+
+/// The parameters of a procedural pose (OBJ frame), blended linearly between two poses.
+struct Person::PoseParams {
+  Eigen::Vector3d pelvis = Eigen::Vector3d::Zero();       // the root bone's head
+  double pelvis_pitch = 0, pelvis_yaw = 0;                // rad; pitch > 0 tilts forward
+  double spine_pitch = 0, spine_yaw = 0, spine_roll = 0;  // over LowerBack, Spine, Spine1
+  double neck_pitch = 0, head_pitch = 0, head_yaw = 0;    // yaw > 0 turns left
+  std::array<Eigen::Vector3d, 2> ankle, knee_pole, hand, elbow_pole;
+  std::array<double, 2> clavicle_raise{0, 0};
+
+  static PoseParams Lerp(const PoseParams& a, const PoseParams& b, double w) {
+    auto mix = [w](const auto& x, const auto& y) { return (1 - w) * x + w * y; };
+    PoseParams p;
+    p.pelvis = mix(a.pelvis, b.pelvis);
+    p.pelvis_pitch = mix(a.pelvis_pitch, b.pelvis_pitch);
+    p.pelvis_yaw = mix(a.pelvis_yaw, b.pelvis_yaw);
+    p.spine_pitch = mix(a.spine_pitch, b.spine_pitch);
+    p.spine_yaw = mix(a.spine_yaw, b.spine_yaw);
+    p.spine_roll = mix(a.spine_roll, b.spine_roll);
+    p.neck_pitch = mix(a.neck_pitch, b.neck_pitch);
+    p.head_pitch = mix(a.head_pitch, b.head_pitch);
+    p.head_yaw = mix(a.head_yaw, b.head_yaw);
+    for (int i = 0; i < 2; ++i) {
+      p.ankle[i] = mix(a.ankle[i], b.ankle[i]);
+      p.knee_pole[i] = mix(a.knee_pole[i], b.knee_pole[i]);
+      p.hand[i] = mix(a.hand[i], b.hand[i]);
+      p.elbow_pole[i] = mix(a.elbow_pole[i], b.elbow_pole[i]);
+      p.clavicle_raise[i] = mix(a.clavicle_raise[i], b.clavicle_raise[i]);
+    }
+    return p;
+  }
+};
+
+bool Person::HasActivityRig() const {
+  const Bones& b = bones_;
+  if (b.hips != 0 || b.lower_back < 0 || b.spine < 0 || b.spine1 < 0 || b.neck < 0 || b.neck1 < 0 ||
+      b.head < 0)
+    return false;
+  for (int i = 0; i < 2; ++i) {
+    if (b.hip_joint[i] < 0 || b.up_leg[i] < 0 || b.leg[i] < 0 || b.foot[i] < 0 ||
+        b.clavicle[i] < 0 || b.arm[i] < 0 || b.fore_arm[i] < 0 || b.hand[i] < 0)
+      return false;
+  }
+  return true;
+}
+
+void Person::ParamsToDeltas(const PoseParams& p, std::vector<Eigen::Quaterniond>* delta_out,
+                            std::vector<Eigen::Vector3d>* head_out) const {
+  const BodyModel& model = *model_;
+  const Bones& r = bones_;
+  const size_t nb = model.joints.size();
+  std::vector<Eigen::Quaterniond>& delta = *delta_out;
+  delta.assign(nb, Eigen::Quaterniond::Identity());
+  std::vector<Eigen::Vector3d> head(nb);
+  auto rest = [&](int b) { return head_rest_[static_cast<size_t>(b)]; };
+  auto length = [&](int from, int to) { return (rest(to) - rest(from)).norm(); };
+  for (size_t b = 0; b < nb; ++b) {
+    const int parent = model.joints[b].parent;
+    const int bi = static_cast<int>(b);
+    head[b] = parent < 0 ? p.pelvis
+                         : head[static_cast<size_t>(parent)] +
+                               delta[static_cast<size_t>(parent)] *
+                                   (head_rest_[b] - head_rest_[static_cast<size_t>(parent)]);
+    const Eigen::Quaterniond follow =
+        parent < 0 ? Eigen::Quaterniond::Identity() : delta[static_cast<size_t>(parent)];
+    if (bi == r.hips) {
+      delta[b] = Euler(p.pelvis_yaw, p.pelvis_pitch, 0.0);
+    } else if (bi == r.lower_back || bi == r.spine || bi == r.spine1) {
+      const double share = bi == r.lower_back ? 0.4 : bi == r.spine ? 0.35 : 0.25;
+      delta[b] = follow * Euler(share * p.spine_yaw, share * p.spine_pitch, share * p.spine_roll);
+    } else if (bi == r.neck || bi == r.neck1) {
+      delta[b] = follow * Euler(0.0, 0.5 * p.neck_pitch, 0.0);
+    } else if (bi == r.head) {
+      delta[b] = follow * Euler(p.head_yaw, p.head_pitch, 0.0);
+    } else if (bi == r.leg[0] || bi == r.leg[1] || bi == r.fore_arm[0] || bi == r.fore_arm[1]) {
+      // Set with the thigh or the upper arm.
+    } else if (bi == r.foot[0] || bi == r.foot[1]) {
+      delta[b] = Eigen::Quaterniond::Identity();  // flat on the floor, as at rest
+    } else {
+      delta[b] = follow;
+      for (int i = 0; i < 2; ++i) {
+        const double side = i == 0 ? 1.0 : -1.0;  // the body's left is +x
+        if (bi == r.clavicle[i]) {
+          delta[b] =
+              follow * Eigen::AngleAxisd(side * p.clavicle_raise[i], Eigen::Vector3d::UnitZ());
+        } else if (bi == r.up_leg[i]) {
+          const TwoBone ik = SolveTwoBone(head[b], p.ankle[i], length(r.up_leg[i], r.leg[i]),
+                                          length(r.leg[i], r.foot[i]), p.knee_pole[i]);
+          const Eigen::Vector3d pole0 = Eigen::Vector3d::UnitZ();  // knees point forward
+          delta[b] =
+              FromFrames(rest(r.leg[i]) - rest(r.up_leg[i]), pole0, ik.middle - head[b], ik.pole);
+          delta[static_cast<size_t>(r.leg[i])] =
+              FromFrames(rest(r.foot[i]) - rest(r.leg[i]), pole0, ik.end - ik.middle, ik.pole);
+        } else if (bi == r.arm[i]) {
+          const TwoBone ik = SolveTwoBone(head[b], p.hand[i], length(r.arm[i], r.fore_arm[i]),
+                                          length(r.fore_arm[i], r.hand[i]), p.elbow_pole[i]);
+          const Eigen::Vector3d pole0 = -Eigen::Vector3d::UnitZ();  // elbows point back
+          delta[b] =
+              FromFrames(rest(r.fore_arm[i]) - rest(r.arm[i]), pole0, ik.middle - head[b], ik.pole);
+          delta[static_cast<size_t>(r.fore_arm[i])] =
+              FromFrames(rest(r.hand[i]) - rest(r.fore_arm[i]), pole0, ik.end - ik.middle, ik.pole);
+        }
+      }
+    }
+  }
+  if (head_out != nullptr) *head_out = std::move(head);
+}
+
+Person::PoseParams Person::StandParams(const ActivityPose& a) const {
+  const Bones& r = bones_;
+  const Eigen::Vector3d centre(ankle_mid_rest_.x(), 0.0, ankle_mid_rest_.z());
+  auto wave = [&](double period_s, double offset) {
+    return std::sin(2 * M_PI * a.time_s / period_s + a.phase + offset);
+  };
+  PoseParams p;
+  p.pelvis = head_rest_[static_cast<size_t>(r.hips)] - centre;
+  p.spine_yaw = 0.05 * wave(6.1, 0.0);
+  p.spine_pitch = 0.02 * wave(4.3, 0.5);
+  p.head_yaw = 0.3 * wave(7.3, 1.0);
+  p.head_pitch = 0.05 * wave(5.1, 2.0);
+  std::vector<Eigen::Quaterniond> delta;
+  std::vector<Eigen::Vector3d> head;
+  for (int i = 0; i < 2; ++i) {
+    p.ankle[i] = head_rest_[static_cast<size_t>(r.foot[i])] - centre;
+    p.knee_pole[i] = Eigen::Vector3d::UnitZ();
+    p.hand[i] = Eigen::Vector3d::Zero();
+    p.elbow_pole[i] = Eigen::Vector3d(i == 0 ? 0.3 : -0.3, 0.0, -1.0);
+  }
+  ParamsToDeltas(p, &delta, &head);
+  for (int i = 0; i < 2; ++i) {
+    const double side = i == 0 ? 1.0 : -1.0;
+    const double reach =
+        (head_rest_[static_cast<size_t>(r.hand[i])] -
+         head_rest_[static_cast<size_t>(r.fore_arm[i])])
+            .norm() +
+        (head_rest_[static_cast<size_t>(r.fore_arm[i])] - head_rest_[static_cast<size_t>(r.arm[i])])
+            .norm();
+    p.hand[i] = head[static_cast<size_t>(r.arm[i])] +
+                Eigen::Vector3d(side * 0.07, -0.95 * reach, 0.05 + 0.02 * wave(3.7, i));
+  }
+  return p;
+}
+
+Person::PoseParams Person::ActivityParams(const ActivityPose& a) const {
+  const Bones& r = bones_;
+  PoseParams p = StandParams(a);
+  auto wave = [&](double period_s, double offset) {
+    return std::sin(2 * M_PI * a.time_s / period_s + a.phase + offset);
+  };
+  auto rest = [&](int b) { return head_rest_[static_cast<size_t>(b)]; };
+  std::array<double, 2> reach{};
+  for (int i = 0; i < 2; ++i) {
+    reach[i] = (rest(r.hand[i]) - rest(r.fore_arm[i])).norm() +
+               (rest(r.fore_arm[i]) - rest(r.arm[i])).norm();
+  }
+  const double floor_y = rest_min_y_;
+  std::vector<Eigen::Quaterniond> delta;
+  std::vector<Eigen::Vector3d> head;
+  auto shoulders = [&]() {
+    ParamsToDeltas(p, &delta, &head);
+    return std::array<Eigen::Vector3d, 2>{head[static_cast<size_t>(r.arm[0])],
+                                          head[static_cast<size_t>(r.arm[1])]};
+  };
+  switch (a.kind) {
+    case ActivityKind::kStand:
+      break;
+    case ActivityKind::kSit: {
+      double knees_z = 0.0;
+      p = SitParams(a.seat_height_m, &knees_z);
+      p.spine_pitch = 0.15 + 0.05 * wave(5.3, 0.0);
+      p.spine_yaw = 0.08 * wave(6.7, 1.0);
+      p.head_yaw = 0.45 * wave(8.1, 2.0);
+      p.head_pitch = 0.05 + 0.05 * wave(4.9, 3.0);
+      shoulders();  // and the knees
+      for (int i = 0; i < 2; ++i) {
+        const double side = i == 0 ? 1.0 : -1.0;
+        const Eigen::Vector3d knee = head[static_cast<size_t>(r.leg[i])];
+        p.hand[i] = knee + Eigen::Vector3d(-side * 0.02, 0.11, -0.16 + 0.03 * wave(5.9, i));
+        p.elbow_pole[i] = Eigen::Vector3d(side * 0.4, -0.2, -1.0);
+      }
+      // Now and then the right hand comes up, as in talking.
+      const double talk = std::pow(std::max(0.0, wave(9.7, 4.0)), 2);
+      p.hand[1] += talk * Eigen::Vector3d(-0.1, 0.22, 0.12);
+      break;
+    }
+    case ActivityKind::kBend: {
+      const double tilt = std::clamp(a.bend_rad, 0.0, 1.7);
+      // Shares that give the pelvis-to-neck line the tilt.
+      p.pelvis_pitch = 0.56 * tilt;
+      p.spine_pitch = 0.69 * tilt;
+      p.pelvis.z() -= 0.17 * std::sin(tilt);
+      p.pelvis.y() -= 0.03 + 0.04 * std::sin(tilt);
+      p.neck_pitch = -0.15 * tilt;
+      p.head_pitch = -0.35 * tilt;
+      p.head_yaw = 0.25 * wave(6.3, 1.0);
+      const auto s = shoulders();
+      for (int i = 0; i < 2; ++i) {
+        const double side = i == 0 ? 1.0 : -1.0;
+        if (a.reach) {
+          p.hand[i] = Eigen::Vector3d(side * 0.13, floor_y + 0.1, 0.38 + 0.04 * wave(2.9, i));
+        } else {
+          p.hand[i] =
+              s[i] + Eigen::Vector3d(side * 0.04, -0.93 * reach[i], 0.07 + 0.04 * wave(2.3, i));
+        }
+        p.elbow_pole[i] = Eigen::Vector3d(side * 0.4, 0.6, -1.0);
+      }
+      break;
+    }
+    case ActivityKind::kCrouch: {
+      p.pelvis.y() = floor_y + std::clamp(a.crouch_height, 0.15, 0.5) * height_m_;
+      p.pelvis.z() -= 0.17;
+      p.pelvis_pitch = 0.3;
+      p.spine_pitch = 0.35 + 0.04 * wave(4.1, 0.0);
+      p.neck_pitch = -0.2;
+      p.head_pitch = -0.45;
+      p.head_yaw = 0.3 * wave(6.9, 1.0);
+      for (int i = 0; i < 2; ++i) {
+        const double side = i == 0 ? 1.0 : -1.0;
+        p.ankle[i] += Eigen::Vector3d(side * 0.06, 0.0, 0.0);  // the feet a little apart
+        p.knee_pole[i] = Eigen::Vector3d(side * 0.45, 0.2, 1.0);
+      }
+      shoulders();
+      for (int i = 0; i < 2; ++i) {
+        const double side = i == 0 ? 1.0 : -1.0;
+        // The hands between the knees, busy with something on the floor.
+        p.hand[i] = Eigen::Vector3d(side * 0.11, floor_y + 0.14 + 0.03 * wave(1.9, i),
+                                    0.3 + 0.05 * wave(2.7, i));
+        p.elbow_pole[i] = Eigen::Vector3d(side * 1.0, 0.2, -0.4);
+      }
+      break;
+    }
+    case ActivityKind::kGesture: {
+      const auto s = shoulders();
+      auto arm_up_wave = [&](int i) {
+        const double side = i == 0 ? 1.0 : -1.0;
+        p.clavicle_raise[i] = 0.25;
+        p.hand[i] = s[i] + Eigen::Vector3d(side * (0.2 + 0.12 * wave(0.9, 0.0)), 0.42, 0.1);
+        p.elbow_pole[i] = Eigen::Vector3d(side * 1.0, -0.6, 0.0);
+      };
+      auto point = [&](int i) {
+        const double side = i == 0 ? 1.0 : -1.0;
+        const double yaw = side * (0.5 + 0.15 * wave(3.1, 0.0));
+        const Eigen::Vector3d dir =
+            Eigen::Vector3d(std::sin(yaw), 0.15, std::cos(yaw)).normalized();
+        p.hand[i] = s[i] + 0.97 * reach[i] * dir;
+        p.elbow_pole[i] = Eigen::Vector3d(0.0, -1.0, 0.0);
+        p.head_yaw = 0.8 * yaw;
+        p.spine_yaw = 0.2 * yaw;
+      };
+      switch (a.gesture) {
+        case Gesture::kWaveRight:
+          arm_up_wave(1);
+          break;
+        case Gesture::kWaveLeft:
+          arm_up_wave(0);
+          break;
+        case Gesture::kPointRight:
+          point(1);
+          break;
+        case Gesture::kPointLeft:
+          point(0);
+          break;
+        case Gesture::kArmsUp:
+          for (int i = 0; i < 2; ++i) {
+            const double side = i == 0 ? 1.0 : -1.0;
+            p.clavicle_raise[i] = 0.3;
+            p.hand[i] =
+                s[i] + Eigen::Vector3d(side * (0.16 + 0.1 * wave(1.1, 0.0)), 0.92 * reach[i], 0.06);
+            p.elbow_pole[i] = Eigen::Vector3d(side * 1.0, 0.0, 0.0);
+          }
+          break;
+        case Gesture::kLookAround:
+          p.head_yaw = 0.9 * wave(4.7, 0.0);
+          p.spine_yaw = 0.3 * wave(4.7, 0.0);
+          p.head_pitch = 0.1 * wave(3.3, 1.0);
+          break;
+      }
+      break;
+    }
+  }
+  return p;
+}
+
+Person::PoseParams Person::SitParams(double seat_height_m, double* knees_z) const {
+  const Bones& r = bones_;
+  auto rest = [&](int b) { return head_rest_[static_cast<size_t>(b)]; };
+  PoseParams p = StandParams(ActivityPose{});
+  p.spine_yaw = p.spine_pitch = p.head_yaw = p.head_pitch = 0.0;
+  p.pelvis_pitch = -0.12;  // rolled back a little
+  p.pelvis = Eigen::Vector3d(rest(r.hips).x() - ankle_mid_rest_.x(),
+                             rest_min_y_ + seat_height_m + sit_clearance_m_ - kSeatSink_m, 0.0);
+  const Eigen::Quaterniond pelvis_rotation = Euler(0.0, p.pelvis_pitch, 0.0);
+  double ankle_z = 0.0, knee_z = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    const double side = i == 0 ? 1.0 : -1.0;
+    const Eigen::Vector3d hip = p.pelvis + pelvis_rotation * (rest(r.up_leg[i]) - rest(r.hips));
+    const double l1 = (rest(r.leg[i]) - rest(r.up_leg[i])).norm();
+    const double l2 = (rest(r.foot[i]) - rest(r.leg[i])).norm();
+    const double ankle_y = rest(r.foot[i]).y();
+    // The thigh as level as the seat allows, the shin a little forward of vertical.
+    const double ahead = 0.1;
+    const double pitch = std::asin(
+        std::clamp((ankle_y + std::sqrt(l2 * l2 - ahead * ahead) - hip.y()) / l1, -0.3, 0.45));
+    const Eigen::Vector3d knee =
+        hip + l1 * Eigen::Vector3d(side * 0.08, std::sin(pitch), std::cos(pitch)).normalized();
+    const double drop = knee.y() - ankle_y;
+    const Eigen::Vector3d ankle =
+        drop >= l2 ? Eigen::Vector3d(knee - Eigen::Vector3d(0, l2, 0))
+                   : Eigen::Vector3d(knee + Eigen::Vector3d(side * 0.02, -drop,
+                                                            std::sqrt(l2 * l2 - drop * drop)));
+    p.ankle[i] = ankle;
+    p.knee_pole[i] = knee - 0.5 * (hip + ankle);
+    ankle_z += 0.5 * ankle.z();
+    knee_z += 0.5 * knee.z();
+  }
+  // The point between the feet at the origin.
+  p.pelvis.z() -= ankle_z;
+  for (int i = 0; i < 2; ++i) p.ankle[i].z() -= ankle_z;
+  *knees_z = knee_z - ankle_z;
+  return p;
+}
+
+void Person::CalibrateSit() {
+  const BodyModel& model = *model_;
+  // How far the seated pelvis is above the underside of the buttocks and thighs.
+  double knees_z = 0.0;
+  const PoseParams sit = SitParams(0.45, &knees_z);
+  std::vector<Eigen::Quaterniond> delta;
+  std::vector<Eigen::Vector3d> head;
+  ParamsToDeltas(sit, &delta, &head);
+  std::vector<Eigen::Vector3f> posed;
+  float lowest_any = 0.0f;
+  Skin(delta, head, &posed, &lowest_any);
+  double lowest = 1e9;
+  for (size_t i = 0; i < posed.size(); ++i) {
+    const int j = model.influences[i].joint[0];
+    const bool seat_part = j == bones_.hips || j == bones_.hip_joint[0] ||
+                           j == bones_.hip_joint[1] || j == bones_.up_leg[0] ||
+                           j == bones_.up_leg[1];
+    // The buttocks: around and behind the pelvis (the thighs may slope down to the knees).
+    if (seat_part && posed[i].z() < sit.pelvis.z() + 0.1) {
+      lowest = std::min(lowest, double{posed[i].y()});
+    }
+  }
+  if (lowest < 1e8) sit_clearance_m_ = sit.pelvis.y() - lowest;
+}
+
+SitLayout Person::SitLayoutFor(double seat_height_m) const {
+  SitLayout layout;
+  if (!HasActivityRig()) return layout;
+  double knees_z = 0.0;
+  const PoseParams p = SitParams(seat_height_m, &knees_z);
+  layout.stance_ahead_m = -p.pelvis.z();
+  layout.edge_ahead_m = knees_z - p.pelvis.z() - 0.08;  // the calves' thickness behind the knees
+  return layout;
+}
+
+void Person::Pose(double clip_time_s, const Eigen::Vector2d& position, double yaw_rad,
+                  const ActivityPose& activity, PosedBody* out) const {
+  const double walk_weight = std::clamp(activity.walk_weight, 0.0, 1.0);
+  if (walk_weight >= 1.0 || !HasActivityRig()) {
+    Pose(clip_time_s, position, yaw_rad, out);
+    return;
+  }
+  const Bones& r = bones_;
+  const double w = SmoothStep(activity.weight);
+  PoseParams p = PoseParams::Lerp(StandParams(activity), ActivityParams(activity), w);
+  if (activity.kind == ActivityKind::kSit || activity.kind == ActivityKind::kCrouch) {
+    // People lean forward to sit down, to stand up, to crouch.
+    const double lean = std::sin(M_PI * w);
+    p.spine_pitch += 0.35 * lean;
+    p.pelvis_pitch += 0.2 * lean;
+  }
+  std::vector<Eigen::Quaterniond> delta;
+  ParamsToDeltas(p, &delta);
+  Eigen::Vector3d root = p.pelvis - head_rest_[static_cast<size_t>(r.hips)];
+  std::vector<Eigen::Vector3d> head;
+  if (walk_weight > 0.0) {
+    std::vector<Eigen::Quaterniond> walk_delta;
+    Eigen::Vector3d sway;
+    WalkDeltas(clip_time_s, &walk_delta, &sway);
+    for (size_t b = 0; b < delta.size(); ++b) {
+      delta[b] = walk_delta[b].slerp(1.0 - walk_weight, delta[b]);
+    }
+    root = walk_weight * sway + (1.0 - walk_weight) * root;
+    head = ForwardKinematics(delta, root);
+    // Keep the point between the feet where the blend of the two poses puts it.
+    const std::vector<Eigen::Vector3d> walk_head = ForwardKinematics(walk_delta, sway);
+    auto feet = [&](const std::vector<Eigen::Vector3d>& h) {
+      return Eigen::Vector3d(
+          0.5 * (h[static_cast<size_t>(r.foot[0])] + h[static_cast<size_t>(r.foot[1])]));
+    };
+    const Eigen::Vector3d want =
+        walk_weight * feet(walk_head) + (1.0 - walk_weight) * 0.5 * (p.ankle[0] + p.ankle[1]);
+    Eigen::Vector3d shift = want - feet(head);
+    shift.y() = 0.0;
+    for (auto& h : head) h += shift;
+  } else {
+    head = ForwardKinematics(delta, root);
+  }
+  std::vector<Eigen::Vector3f> posed;
+  float min_y = 0.0f;
+  Skin(delta, head, &posed, &min_y);
+  // The procedural poses keep the soles at their rest height (above it on a high seat); a blend
+  // with the walking clip stands on its lowest point, as the clip does.
+  const double floor_y = walk_weight > 0.0 ? static_cast<double>(min_y) : rest_min_y_;
+  Place(posed, head, delta, position, yaw_rad, -floor_y, out);
 }
 
 }  // namespace hybridmap::sim

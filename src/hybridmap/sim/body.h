@@ -3,8 +3,10 @@
 /// skinned by linear blend skinning on its 31-bone `cmu_mb` rig and animated by CMU BVH clips
 /// (data/cmu-mocap) retargeted by bone name (each rig bone takes the global rotation of its BVH
 /// joint, corrected by the minimal rotation between the two rest bone directions), walking along
-/// a floor path. Clothing, skin and hair colours per triangle. Ground-truth keypoints in the
-/// SMPL-24 and COCO-17 sets. World frame: z up, z = 0 the floor, metres.
+/// a floor path. Besides walking, procedural poses on the same rig (ActivityPose): standing,
+/// sitting, bending over, crouching and gesturing, blended from the walking clip. Clothing, skin
+/// and hair colours per triangle. Ground-truth keypoints in the SMPL-24 and COCO-17 sets. World
+/// frame: z up, z = 0 the floor, metres.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -71,6 +73,50 @@ struct PosedBody {
   std::array<Eigen::Vector3d, kCoco17Count> coco17;
 };
 
+/// What a person does when not walking: a procedural pose of the rig (legs and arms placed by
+/// two-bone inverse kinematics, the feet flat on the floor where the pose allows).
+enum class ActivityKind { kStand, kSit, kBend, kCrouch, kGesture };
+/// The gestures of ActivityKind::kGesture.
+enum class Gesture { kWaveRight, kWaveLeft, kPointRight, kPointLeft, kArmsUp, kLookAround };
+inline constexpr int kGestureCount = 6;
+/// "stand", "sit", "bend", "crouch", "gesture"; "wave_right", ..., "look_around".
+const char* ActivityKindName(ActivityKind kind);
+const char* GestureName(Gesture gesture);
+
+/// A pose between the walking clip, standing still and an activity. The activity's pose is
+/// reached from standing by blending its parameters (pelvis, torso angles, feet and hand
+/// targets), so the feet stay planted; standing is reached from the walking clip by slerping
+/// every bone's rotation. `position` of Person::Pose is then the point between the feet.
+struct ActivityPose {
+  ActivityKind kind = ActivityKind::kStand;
+  /// 0 = standing still, 1 = the activity's full pose.
+  double weight = 1.0;
+  /// Share of the walking clip's pose (frozen at the clip time): 1 = walking, 0 = procedural.
+  double walk_weight = 0.0;
+  /// Seconds since the activity began: drives the idle motion (head, torso, arms) and gestures.
+  double time_s = 0.0;
+  /// Per-person phase of the idle motion (rad).
+  double phase = 0.0;
+  /// kSit: height of the seat's top above the floor (m).
+  double seat_height_m = 0.45;
+  /// kBend: forward tilt of the torso (pelvis to neck) from the vertical (rad).
+  double bend_rad = 1.2;
+  /// kBend: the hands reach down in front of the feet instead of hanging.
+  bool reach = false;
+  /// kCrouch: height of the pelvis above the floor as a share of the standing height.
+  double crouch_height = 0.28;
+  Gesture gesture = Gesture::kWaveRight;
+};
+
+/// Where a seated person sits (Person::SitLayoutFor): horizontal distances along the facing
+/// direction from the seated pelvis (SMPL pelvis) to the stance point (`position` of
+/// Person::Pose: the feet) and to the seat's front edge, the farthest forward the edge may be
+/// for the calves to clear it.
+struct SitLayout {
+  double stance_ahead_m = 0.5;
+  double edge_ahead_m = 0.35;
+};
+
 /// A body of one shape and appearance, retargeted to one clip.
 class Person {
  public:
@@ -81,6 +127,13 @@ class Person {
   /// `position_world` (x, y) and facing `yaw_rad` (0 = +x, counter-clockwise about +z).
   void Pose(double clip_time_s, const Eigen::Vector2d& position_world, double yaw_rad,
             PosedBody* out) const;
+  /// The body in `activity` (blended with the walking clip at `clip_time_s` by its walk_weight)
+  /// standing at `position_world` (for walk_weight 0: the point between the feet) and facing
+  /// `yaw_rad`. With walk_weight = 1 it is exactly the walking Pose above.
+  void Pose(double clip_time_s, const Eigen::Vector2d& position_world, double yaw_rad,
+            const ActivityPose& activity, PosedBody* out) const;
+  /// The layout of this body seated on a seat of height `seat_height_m` (m).
+  SitLayout SitLayoutFor(double seat_height_m) const;
 
   /// Albedo (linear 0..1 RGB) per triangle of BodyModel::triangles.
   const std::vector<Eigen::Vector3f>& triangle_albedo() const { return triangle_albedo_; }
@@ -99,6 +152,34 @@ class Person {
   // Face keypoints: render-vertex indices of nose, left/right eye fronts, left/right ears.
   std::array<int, 5> face_vertex_{};
   double height_m_ = 0.0;
+
+  // The procedural poses (body.cc): bone indices by role (index 0 left, 1 right).
+  struct PoseParams;
+  struct Bones {
+    int hips = -1, lower_back = -1, spine = -1, spine1 = -1, neck = -1, neck1 = -1, head = -1;
+    std::array<int, 2> hip_joint{-1, -1}, up_leg{-1, -1}, leg{-1, -1}, foot{-1, -1},
+        clavicle{-1, -1}, arm{-1, -1}, fore_arm{-1, -1}, hand{-1, -1};
+  };
+  bool HasActivityRig() const;
+  void WalkDeltas(double clip_time_s, std::vector<Eigen::Quaterniond>* delta,
+                  Eigen::Vector3d* sway) const;
+  std::vector<Eigen::Vector3d> ForwardKinematics(const std::vector<Eigen::Quaterniond>& delta,
+                                                 const Eigen::Vector3d& root) const;
+  PoseParams StandParams(const ActivityPose& a) const;
+  PoseParams ActivityParams(const ActivityPose& a) const;
+  PoseParams SitParams(double seat_height_m, double* knees_z) const;
+  void CalibrateSit();
+  void ParamsToDeltas(const PoseParams& p, std::vector<Eigen::Quaterniond>* delta,
+                      std::vector<Eigen::Vector3d>* head = nullptr) const;
+  void Skin(const std::vector<Eigen::Quaterniond>& delta, const std::vector<Eigen::Vector3d>& head,
+            std::vector<Eigen::Vector3f>* posed, float* min_y) const;
+  void Place(const std::vector<Eigen::Vector3f>& posed, const std::vector<Eigen::Vector3d>& head,
+             const std::vector<Eigen::Quaterniond>& delta, const Eigen::Vector2d& position,
+             double yaw_rad, double offset_y, PosedBody* out) const;
+  Bones bones_;
+  Eigen::Vector3d ankle_mid_rest_ = Eigen::Vector3d::Zero();  // rest, OBJ frame
+  double rest_min_y_ = 0.0;       // the rest soles' height (the floor of the OBJ frame)
+  double sit_clearance_m_ = 0.1;  // seated: pelvis above the underside of the buttocks
 };
 
 }  // namespace hybridmap::sim

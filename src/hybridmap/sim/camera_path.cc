@@ -54,7 +54,9 @@ StatusOr<TrajectoryKind> ParseTrajectoryKind(std::string_view name) {
 }
 
 std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int frames, double fps,
-                                    const PeopleAt& people, std::mt19937_64& rng) {
+                                    const PeopleAt& people, std::mt19937_64& rng,
+                                    const PeopleAt& avoid) {
+  const PeopleAt& keep_from = avoid ? avoid : people;
   std::vector<Rigid3d> poses;
   poses.reserve(static_cast<size_t>(std::max(frames, 0)));
   const double duration = frames / fps + 1.0;
@@ -65,8 +67,8 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
   // inside the room, again until no person is that close (a push away from one person can
   // bring it close to another, or the walls push it back).
   auto avoid_people = [&](double t, Eigen::Vector3d p) {
-    if (!people) return p;
-    const std::vector<Eigen::Vector2d> where = people(t);
+    if (!keep_from) return p;
+    const std::vector<Eigen::Vector2d> where = keep_from(t);
     for (int pass = 0; pass < 20; ++pass) {
       bool moved = false;
       for (const Eigen::Vector2d& q : where) {

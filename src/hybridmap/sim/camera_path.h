@@ -28,8 +28,10 @@ using ::hybridmap::LookAt;
 using PeopleAt = std::function<std::vector<Eigen::Vector2d>(double t_s)>;
 
 /// Poses of `frames` frames at `fps` through `room`. `people` (may be empty) lets the drone fly
-/// towards people.
+/// towards people; the camera keeps 1.2 m (horizontally) from where `avoid` puts them (empty:
+/// `people`), so that a path planned around some people's whereabouts can avoid others'.
 std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int frames, double fps,
-                                    const PeopleAt& people, std::mt19937_64& rng);
+                                    const PeopleAt& people, std::mt19937_64& rng,
+                                    const PeopleAt& avoid = {});
 
 }  // namespace hybridmap::sim

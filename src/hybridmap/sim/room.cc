@@ -361,11 +361,18 @@ Room GenerateRoom(const RoomOptions& options, std::mt19937_64& rng) {
         const Eigen::Vector3f c = 0.5f * (lo + hi);
         AddBox({c.x() - 0.12f, c.y() - 0.12f, hi.z()},
                {c.x() + 0.12f, c.y() + 0.12f, hi.z() + 0.2f}, card, true, &room);
+      } else if (ext.z() >= 0.35f && ext.z() <= 0.55f) {
+        room.furniture.back().seat_height_m = ext.z();  // a box to sit on
       }
     } else {  // sofa: seat, back, two arms
       const int fabric = AddMaterial(&room, MaterialKind::kFabric, RandomColor(rng, 40, 200),
                                      RandomColor(rng, 40, 200), 0.25f, rng);
-      const float back = 0.2f, arm = 0.18f, seat = 0.45f;
+      const float back = kSofaBack_m, arm = kSofaArm_m, seat = 0.45f;
+      room.furniture.back().seat_height_m = seat;
+      room.furniture.back().seat_front = back_side == 0   ? Eigen::Vector2d(0, 1)
+                                         : back_side == 2 ? Eigen::Vector2d(0, -1)
+                                         : back_side == 3 ? Eigen::Vector2d(1, 0)
+                                                          : Eigen::Vector2d(-1, 0);
       AddBox(lo, {hi.x(), hi.y(), seat}, fabric, true, &room);
       switch (back_side) {
         case 0:

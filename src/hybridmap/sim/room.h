@@ -34,11 +34,19 @@ struct RoomOptions {
   Status Validate() const;
 };
 
+/// A sofa's backrest depth and armrest width (m); its seat is the rest of the footprint.
+inline constexpr float kSofaBack_m = 0.2f;
+inline constexpr float kSofaArm_m = 0.18f;
+
 /// An axis-aligned box footprint on the floor (world x, y; metres) with its height.
 struct Footprint {
   Eigen::Vector2d min, max;
   double height_m = 0.0;
   std::string kind;
+  /// Height of the top a person can sit on (m; a sofa's seat, a box of seat height); 0 = none.
+  double seat_height_m = 0.0;
+  /// The unit direction (x, y) a seated person faces (a sofa's front); zero = any side.
+  Eigen::Vector2d seat_front = Eigen::Vector2d::Zero();
 };
 
 /// The static scene. `mesh` has per-vertex colours (the materials' mean look, for the PLY

@@ -10,6 +10,7 @@
 
 #include "hybridmap/core/render.h"
 #include "hybridmap/io/sequence.h"
+#include "hybridmap/sim/activity_plan.h"
 #include "hybridmap/sim/camera_path.h"
 #include "hybridmap/sim/room.h"
 #include "hybridmap/sim/simulator.h"
@@ -121,6 +122,83 @@ TEST(RoomTest, OptionsValidate) {
   s.people = 0;
   s.trajectory = "car";
   EXPECT_NE(s.Validate().message().find("car"), std::string::npos);
+}
+
+TEST(ActivityPlanTest, ParsesTheActivitiesOption) {
+  EXPECT_TRUE(ParseActivities("walk")->empty());
+  EXPECT_EQ(ParseActivities("mixed")->size(), 5u);
+  const auto some = ParseActivities("walk, sit,bend ,sit");
+  ASSERT_TRUE(some.ok());
+  EXPECT_EQ(*some, (std::vector<ActivityKind>{ActivityKind::kSit, ActivityKind::kBend}));
+  EXPECT_NE(ParseActivities("walk,dance").status().message().find("'dance'"), std::string::npos);
+  EXPECT_FALSE(ParseActivities("").ok());
+  SimOptions o;
+  o.people = 0;
+  EXPECT_TRUE(o.Validate().ok());
+  EXPECT_FALSE(o.PlansActivities());
+  o.activities = "crouch";
+  EXPECT_TRUE(o.Validate().ok());
+  EXPECT_TRUE(o.PlansActivities());
+  o.activities = "jump";
+  EXPECT_NE(o.Validate().message().find("activities"), std::string::npos);
+  o.activities = "walk";
+  o.near_camera_stops = 2;
+  EXPECT_TRUE(o.PlansActivities());
+  o.near_camera_stops = -1;
+  EXPECT_NE(o.Validate().message().find("near_camera_stops"), std::string::npos);
+  o.near_camera_stops = 0;
+  o.activity_interval_s = 0.1;
+  EXPECT_NE(o.Validate().message().find("activity_interval_s"), std::string::npos);
+  o.activity_interval_s = 6;
+  o.activity_duration_s = 0;
+  EXPECT_NE(o.Validate().message().find("activity_duration_s"), std::string::npos);
+  EXPECT_STREQ(ActivityLabel(ActivityKind::kSit), "sitting");
+  EXPECT_STREQ(ActivityLabel(ActivityKind::kGesture), "standing");
+}
+
+TEST(ActivityPlanTest, FloorPathsWalkAndCut) {
+  const FloorPath path({{0, 0}, {2, 0}, {2, 1}});
+  EXPECT_DOUBLE_EQ(path.length(), 3.0);
+  EXPECT_LT((path.At(2.5) - Eigen::Vector2d(2, 0.5)).norm(), 1e-12);
+  EXPECT_LT((path.At(-1) - Eigen::Vector2d(0, 0)).norm(), 1e-12);
+  EXPECT_NEAR(path.Yaw(1.0), 0.0, 1e-12);
+  EXPECT_NEAR(path.Yaw(2.7), M_PI / 2, 1e-12);
+  EXPECT_NEAR(path.Yaw(2.0), M_PI / 4, 1e-9);  // smoothed round the corner
+  const FloorPath cut = path.Prefix(2.5);
+  EXPECT_DOUBLE_EQ(cut.length(), 2.5);
+  EXPECT_EQ(cut.points.size(), 3u);
+}
+
+TEST(ActivityPlanTest, SofasOfferSeatsFacingAwayFromTheirBacks) {
+  int sofas = 0;
+  for (int seed = 1; seed <= 10; ++seed) {
+    RoomOptions options;
+    std::mt19937_64 rng(seed);
+    const Room room = GenerateRoom(options, rng);
+    for (const SeatSlot& slot : FindSeatSlots(room)) {
+      const Footprint& f = room.furniture[static_cast<size_t>(slot.furniture)];
+      ASSERT_GT(f.seat_height_m, 0.3);
+      EXPECT_DOUBLE_EQ(slot.height_m, f.seat_height_m);
+      // The edge is on the footprint's boundary, the front points out of it.
+      const Eigen::Vector2d out = slot.edge + 0.05 * slot.front, in = slot.edge - 0.05 * slot.front;
+      EXPECT_TRUE(in.x() > f.min.x() && in.x() < f.max.x() && in.y() > f.min.y() &&
+                  in.y() < f.max.y());
+      EXPECT_FALSE(out.x() > f.min.x() && out.x() < f.max.x() && out.y() > f.min.y() &&
+                   out.y() < f.max.y());
+      if (f.kind == "sofa") {
+        ++sofas;
+        // Sofas stand against a wall: the front faces into the room.
+        const Eigen::Vector2d centre = 0.5 * (f.min + f.max);
+        const Eigen::Vector2d room_centre(room.width_m / 2, room.depth_m / 2);
+        EXPECT_GT(slot.front.dot(room_centre - centre), 0.0);
+        EXPECT_NEAR(slot.depth_m, std::min(f.max.x() - f.min.x(), f.max.y() - f.min.y()) - 0.2,
+                    1e-6);
+      } else {
+        EXPECT_EQ(f.kind, "box");
+      }
+    }
+  }
+  EXPECT_GE(sofas, 10);  // two or three slots a sofa, most rooms have one
 }
 
 TEST(TrajectoryTest, DroneTakesOffTrainsAndFliesInTheRoom) {

@@ -15,6 +15,7 @@
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/io/ply.h"
 #include "hybridmap/io/sequence_writer.h"
+#include "hybridmap/sim/activity_plan.h"
 #include "hybridmap/sim/camera_path.h"
 #include "hybridmap/sim/scene_renderer.h"
 #include "hybridmap/sim/texture.h"
@@ -34,6 +35,43 @@ std::string FrameName(int i, const char* suffix) {
 
 nlohmann::json RgbJson(Rgb8 c) { return {c.r, c.g, c.b}; }
 
+nlohmann::json XyJson(const Eigen::Vector2d& p) {
+  return {std::round(p.x() * 1e6) / 1e6, std::round(p.y() * 1e6) / 1e6};
+}
+
+nlohmann::json ActionJson(const PlannedAction& a) {
+  auto r = [](double v) { return std::round(v * 1e6) / 1e6; };
+  nlohmann::json j = {{"kind", ActivityKindName(a.pose.kind)},
+                      {"activity", ActivityLabel(a.pose.kind)},
+                      {"start_s", r(a.t0)},
+                      {"hold_start_s", r(a.t_active)},
+                      {"hold_end_s", r(a.t_release)},
+                      {"end_s", r(a.t1)},
+                      {"position_xy_m", XyJson(a.position)},
+                      {"yaw_rad", r(a.yaw_hold)},
+                      {"near_camera", a.near_camera}};
+  switch (a.pose.kind) {
+    case ActivityKind::kSit:
+      j["seat"] = {{"furniture", a.seat_furniture},
+                   {"height_m", r(a.pose.seat_height_m)},
+                   {"pelvis_xy_m", XyJson(a.seat_pelvis)}};
+      break;
+    case ActivityKind::kBend:
+      j["bend_deg"] = r(a.pose.bend_rad * 180.0 / M_PI);
+      j["reach"] = a.pose.reach;
+      break;
+    case ActivityKind::kCrouch:
+      j["pelvis_height_share"] = r(a.pose.crouch_height);
+      break;
+    case ActivityKind::kGesture:
+      j["gesture"] = GestureName(a.pose.gesture);
+      break;
+    case ActivityKind::kStand:
+      break;
+  }
+  return j;
+}
+
 }  // namespace
 
 /// A person's walk: a floor polyline traversed at constant speed.
@@ -42,6 +80,9 @@ struct Simulator::Track {
   std::vector<double> s;  // arc length at each point
   double speed_mps = 1.0;
   double clip_offset_s = 0.0;
+  /// With activity plans (SimOptions::PlansActivities) the person follows `plan` instead.
+  bool planned = false;
+  ActivityPlan plan;
 
   Eigen::Vector2d At(double d) const {
     if (points.size() == 1) return points[0];
@@ -74,6 +115,18 @@ Status SimOptions::Validate() const {
     return fail("frames", std::to_string(frames), "it must be in [1, 1000000]");
   if (!(fps > 0 && fps <= 1000)) return fail("fps", std::to_string(fps), "it must be in (0, 1000]");
   HM_RETURN_IF_ERROR(ParseTrajectoryKind(trajectory).status());
+  HM_RETURN_IF_ERROR(ParseActivities(activities).status());
+  if (!(activity_interval_s >= 0.5 && activity_interval_s <= 600)) {
+    return fail("activity_interval_s", std::to_string(activity_interval_s),
+                "it must be in [0.5, 600]");
+  }
+  if (!(activity_duration_s >= 0.5 && activity_duration_s <= 600)) {
+    return fail("activity_duration_s", std::to_string(activity_duration_s),
+                "it must be in [0.5, 600]");
+  }
+  if (near_camera_stops < 0 || near_camera_stops > 1000) {
+    return fail("near_camera_stops", std::to_string(near_camera_stops), "it must be in [0, 1000]");
+  }
   if (width < 16 || height < 16 || width > 8192 || height > 8192) {
     return fail("width x height", std::to_string(width) + "x" + std::to_string(height),
                 "both must be in [16, 8192]");
@@ -102,6 +155,11 @@ Status SimOptions::Validate() const {
   }
   HM_RETURN_IF_ERROR(room.Validate());
   return Camera().Validate().WithContext("sim camera");
+}
+
+bool SimOptions::PlansActivities() const {
+  const auto kinds = ParseActivities(activities);
+  return near_camera_stops > 0 || !kinds.ok() || !kinds->empty();
 }
 
 PinholeCamera SimOptions::Camera() const {
@@ -178,9 +236,13 @@ StatusOr<std::unique_ptr<Simulator>> Simulator::Create(const SimOptions& options
   }
   HM_ASSIGN_OR_RETURN(const TrajectoryKind kind, ParseTrajectoryKind(options.trajectory));
   const Simulator* self = sim.get();
-  sim->poses_ = MakeTrajectory(
-      kind, sim->room_, options.frames, options.fps, [self](double t) { return self->PeopleAt(t); },
-      camera_rng);
+  if (!options.PlansActivities() || options.people == 0) {
+    sim->poses_ = MakeTrajectory(
+        kind, sim->room_, options.frames, options.fps,
+        [self](double t) { return self->PeopleAt(t); }, camera_rng);
+  } else {
+    HM_RETURN_IF_ERROR(sim->PlanActivities(kind, duration, camera_rng));
+  }
   if (options.threads > 1) sim->pool_ = std::make_unique<ThreadPool>(options.threads);
   sim->renderer_ = std::unique_ptr<RendererHolder>(
       new RendererHolder{SceneRenderer(sim->room_, sim->camera_, sim->pool_.get()), {}});
@@ -190,12 +252,130 @@ StatusOr<std::unique_ptr<Simulator>> Simulator::Create(const SimOptions& options
 std::vector<Eigen::Vector2d> Simulator::PeopleAt(double t) const {
   std::vector<Eigen::Vector2d> out;
   for (const auto& track : tracks_) {
+    if (track->planned) {
+      out.push_back(track->plan.At(t).position);
+      continue;
+    }
     Eigen::Vector2d p;
     double yaw;
     track->State(t, &p, &yaw);
     out.push_back(p);
   }
   return out;
+}
+
+Status Simulator::PlanActivities(TrajectoryKind kind, double duration_s,
+                                 std::mt19937_64& camera_rng) {
+  const SimOptions& options = options_;
+  HM_ASSIGN_OR_RETURN(std::vector<ActivityKind> kinds, ParseActivities(options.activities));
+  ActivityPlannerOptions planner_options;
+  planner_options.kinds = kinds;
+  planner_options.interval_s = options.activity_interval_s;
+  planner_options.duration_s = options.activity_duration_s;
+  planner_options.horizon_s = duration_s;
+  ActivityPlanner planner(room_, planner_options);
+  const FloorGrid& grid = planner.stop_grid();
+  // Each person's own stream, apart from the walkers' (people_rng): their looks, clips and
+  // starts are those of the walking-only simulator.
+  std::vector<std::mt19937_64> rngs;
+  for (size_t k = 0; k < tracks_.size(); ++k) {
+    rngs.emplace_back(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 101 + k);
+    Track& track = *tracks_[k];
+    track.plan = planner.Plan(static_cast<int>(k), *persons_[k], track.points.front(),
+                              track.speed_mps, track.clip_offset_s, rngs.back());
+    track.planned = true;
+  }
+  const Simulator* self = this;
+  auto final_people = [self](double t) { return self->PeopleAt(t); };
+  if (options.near_camera_stops == 0) {
+    poses_ = MakeTrajectory(kind, room_, options.frames, options.fps, final_people, camera_rng);
+    return Status::Ok();
+  }
+  // Stops in front of the camera: the camera's path is planned around the people's first
+  // plans (the same draws twice), the stops are placed in its view, and the camera then keeps
+  // clear of the people's final whereabouts.
+  std::vector<ActivityPlan> first;
+  for (const auto& track : tracks_) first.push_back(track->plan);
+  auto first_people = [first](double t) {
+    std::vector<Eigen::Vector2d> out;
+    for (const ActivityPlan& plan : first) out.push_back(plan.At(t).position);
+    return out;
+  };
+  std::mt19937_64 first_rng = camera_rng;
+  const std::vector<Rigid3d> first_poses =
+      MakeTrajectory(kind, room_, options.frames, options.fps, first_people, first_rng);
+  std::mt19937_64 stop_rng(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 99);
+  std::vector<double> keep_until(tracks_.size(), 0.0);
+  const double seconds = options.frames / options.fps;
+  const int n = options.near_camera_stops;
+  // Free floor points near the camera of time t and a little off its axis (so that the border
+  // cuts a person there), a random side first; where the camera is.
+  auto spots_at = [&](double t, Eigen::Vector2d* camera) {
+    std::vector<Eigen::Vector2d> spots;
+    const int frame = std::clamp(static_cast<int>(std::lround(t * options.fps)), 0,
+                                 static_cast<int>(first_poses.size()) - 1);
+    const Rigid3d& pose = first_poses[static_cast<size_t>(frame)];
+    const Eigen::Vector3d forward = pose.RotationMatrix() * Eigen::Vector3d::UnitZ();
+    Eigen::Vector2d ahead(forward.x(), forward.y());
+    *camera = pose.translation().head<2>();
+    if (ahead.norm() < 1e-3) return spots;
+    ahead.normalize();
+    for (double r : {1.5, 1.8, 1.3, 2.1, 2.4}) {
+      for (double bearing : {0.2, 0.0, 0.3, 0.1}) {
+        const double sign = std::uniform_int_distribution<int>(0, 1)(stop_rng) == 0 ? 1.0 : -1.0;
+        const Eigen::Vector2d spot = *camera + r * (Eigen::Rotation2Dd(sign * bearing) * ahead);
+        if (grid.Free(spot)) spots.push_back(spot);
+      }
+    }
+    return spots;
+  };
+  for (int j = 0; j < n; ++j) {
+    const size_t k = static_cast<size_t>(j) % tracks_.size();
+    const double hold = std::max(3.0, options.activity_duration_s) *
+                        std::uniform_real_distribution<double>(0.8, 1.2)(stop_rng);
+    // The person whose turn it is, else the next who can get there; a person who cannot be
+    // there in time is sent to where the camera looks when they can.
+    bool placed = false;
+    for (size_t turn = 0; turn < tracks_.size() && !placed; ++turn) {
+      const size_t p = (k + turn) % tracks_.size();
+      double at = seconds * (j + 0.5) / n;
+      for (int late = 0; late < 3 && !placed; ++late) {
+        Eigen::Vector2d camera;
+        const std::vector<Eigen::Vector2d> spots = spots_at(at, &camera);
+        const std::vector<Eigen::Vector2d> others = PeopleAt(at);
+        double standing = at;
+        for (const Eigen::Vector2d& spot : spots) {
+          bool crowded = false;
+          for (size_t o = 0; o < others.size(); ++o) {
+            crowded = crowded || (o != p && (others[o] - spot).norm() < 0.7);
+          }
+          if (crowded) continue;
+          const ActivityPlanner planner_before = planner;
+          const ActivityPlan plan_before = tracks_[p]->plan;
+          const std::mt19937_64 rng_before = rngs[p];
+          const double face = std::atan2(camera.y() - spot.y(), camera.x() - spot.x());
+          if (!planner.AddStop(static_cast<int>(p), *persons_[p], spot, at, face, hold,
+                               keep_until[p], rngs[p], &tracks_[p]->plan, &standing)) {
+            continue;
+          }
+          if (standing <= at + 0.5 || late == 2) {
+            keep_until[p] = std::max(at, standing) + hold + 1.5;
+            placed = true;
+          } else {  // too late for this view: undo, try the view of when they can be there
+            planner = planner_before;
+            tracks_[p]->plan = plan_before;
+            rngs[p] = rng_before;
+          }
+          break;
+        }
+        at = std::max(at + 0.5, standing + 0.5);
+        if (at > seconds) break;
+      }
+    }
+  }
+  poses_ = MakeTrajectory(kind, room_, options.frames, options.fps, first_people, camera_rng,
+                          final_people);
+  return Status::Ok();
 }
 
 Rigid3d Simulator::PoseAt(double t) const {
@@ -222,10 +402,15 @@ Status Simulator::Render(int i, SimFrame* out) {
   auto render_at = [&](double time, const Rigid3d& pose, SceneView* view) {
     std::vector<PersonInstance> people;
     for (size_t k = 0; k < persons_.size(); ++k) {
-      Eigen::Vector2d p;
-      double yaw;
-      tracks_[k]->State(time, &p, &yaw);
-      persons_[k]->Pose(time + tracks_[k]->clip_offset_s, p, yaw, &posed[k]);
+      if (tracks_[k]->planned) {
+        const ActivityPlan::Sample s = tracks_[k]->plan.At(time);
+        persons_[k]->Pose(s.clip_time_s, s.position, s.yaw_rad, s.pose, &posed[k]);
+      } else {
+        Eigen::Vector2d p;
+        double yaw;
+        tracks_[k]->State(time, &p, &yaw);
+        persons_[k]->Pose(time + tracks_[k]->clip_offset_s, p, yaw, &posed[k]);
+      }
       people.push_back({persons_[k].get(), &posed[k]});
     }
     renderer.Render(pose, people, view);
@@ -292,6 +477,7 @@ Status Simulator::Render(int i, SimFrame* out) {
     truth.smpl24 = posed[k].smpl24;
     truth.coco17 = posed[k].coco17;
     truth.mask_pixels = pixels[k];
+    if (tracks_[k]->planned) truth.activity = tracks_[k]->plan.At(t).label;
     auto project = [&](const Eigen::Vector3d& p_world, Eigen::Vector2d* px) {
       const Eigen::Vector3d pc = camera_from_world * p_world;
       if (pc.z() <= 1e-3) {
@@ -331,11 +517,13 @@ nlohmann::json Simulator::SceneJson() const {
                {"triangles", room_.mesh.triangles.size()},
                {"materials", room_.materials.size()}};
   nlohmann::json furniture = nlohmann::json::array();
+  const bool planned = options_.PlansActivities() && !tracks_.empty();
   for (const Footprint& f : room_.furniture) {
     furniture.push_back({{"kind", f.kind},
                          {"min_xy_m", {f.min.x(), f.min.y()}},
                          {"max_xy_m", {f.max.x(), f.max.y()}},
                          {"height_m", f.height_m}});
+    if (planned && f.seat_height_m > 0) furniture.back()["seat_height_m"] = f.seat_height_m;
   }
   j["furniture"] = furniture;
   nlohmann::json people = nlohmann::json::array();
@@ -360,8 +548,24 @@ nlohmann::json Simulator::SceneJson() const {
                         {"striped", a.striped}}},
                       {"clip", clip_names_[static_cast<size_t>(person_clip_[k])]},
                       {"walk_speed_mps", tracks_[k]->speed_mps}});
+    if (tracks_[k]->planned) {
+      nlohmann::json actions = nlohmann::json::array();
+      for (const PlannedAction& a : tracks_[k]->plan.actions()) actions.push_back(ActionJson(a));
+      people.back()["actions"] = actions;
+    }
   }
   j["people"] = people;
+  if (planned) {
+    j["activities"] = {
+        {"option", options_.activities},
+        {"interval_s", options_.activity_interval_s},
+        {"duration_s", options_.activity_duration_s},
+        {"near_camera_stops", options_.near_camera_stops},
+        {"labels",
+         "skeletons.json 'activity' per person and frame: walking, standing, sitting, "
+         "bending, crouching; a transition takes the label of the pose with the larger "
+         "weight; gesturing is standing"}};
+  }
   j["keypoint_sets"] = {
       {"smpl24", std::vector<std::string>(Smpl24Names().begin(), Smpl24Names().end())},
       {"coco17", std::vector<std::string>(Coco17Names().begin(), Coco17Names().end())}};
@@ -463,6 +667,7 @@ Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
            {"coco17_px", points(p.coco17_px)},
            {"coco17_visible",
             std::vector<bool>(p.coco17_visible.begin(), p.coco17_visible.end())}});
+      if (!p.activity.empty()) people.back()["activity"] = p.activity;
     }
     skeleton_frames.push_back({{"index", i}, {"timestamp_s", f.timestamp_s}, {"people", people}});
     if (progress) {
@@ -476,6 +681,11 @@ Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
   skeletons["keypoint_sets"] = sim->SceneJson()["keypoint_sets"];
   skeletons["visibility"] =
       "in the image, in front of the camera, on this person's mask, surface at most 0.25 m nearer";
+  if (sim->options().PlansActivities() && sim->options().people > 0) {
+    skeletons["activity"] =
+        "walking, standing, sitting, bending or crouching; a transition takes the label of the "
+        "pose with the larger weight; gesturing is standing";
+  }
   skeletons["frames"] = skeleton_frames;
   if (options.altitude_rate_hz > 0) {
     HM_RETURN_IF_ERROR(

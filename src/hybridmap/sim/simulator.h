@@ -1,6 +1,7 @@
 #pragma once
 /// `hybridmap sim`: synthetic populated indoor sequences with exact ground truth. A procedural
-/// room (room.h) with people walking collision-free paths between the furniture (body.h), seen
+/// room (room.h) with people walking collision-free paths between the furniture (body.h), and
+/// optionally standing, sitting, bending, crouching and gesturing (activity_plan.h), seen
 /// by a moving camera (camera_path.h), rendered on the CPU (scene_renderer.h). Everything is a
 /// deterministic function of the options (the seed included): the same options give
 /// byte-identical output, frames can be rendered in any order.
@@ -14,6 +15,7 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -23,6 +25,7 @@
 #include "hybridmap/core/thread_pool.h"
 #include "hybridmap/core/transform.h"
 #include "hybridmap/sim/body.h"
+#include "hybridmap/sim/camera_path.h"
 #include "hybridmap/sim/room.h"
 
 namespace hybridmap::sim {
@@ -30,6 +33,19 @@ namespace hybridmap::sim {
 struct SimOptions {
   int seed = 1;
   int people = 3;
+  /// What the people do besides walking (activity_plan.h): "walk" (walking only), "mixed" (all
+  /// of stand, sit, bend, crouch, gesture) or a comma-separated list of them. Their random draws
+  /// come from their own streams: with the defaults ("walk", no near-camera stops) the output is
+  /// that of the walking-only simulator.
+  std::string activities = "walk";
+  /// Mean walking time between two actions (s) and mean hold of an action (s; sitting lasts
+  /// half as long again).
+  double activity_interval_s = 6.0;
+  double activity_duration_s = 4.0;
+  /// Stops planned 1.3-2.4 m in front of the camera, spread over the sequence and the people
+  /// (round robin), where a person stands (or does one of the activities that are not sitting)
+  /// close to the camera, cut by the image border. 0 = none.
+  int near_camera_stops = 0;
   int frames = 300;
   double fps = 30.0;
   std::string trajectory = "drone";
@@ -67,6 +83,13 @@ struct SimOptions {
   void Visit(V& v) {
     v("seed", seed, "random seed: the same seed gives byte-identical output");
     v("people", people, "number of people walking in the room");
+    v("activities", activities,
+      "what people do besides walking: walk (nothing else), mixed, or a list of stand, sit, "
+      "bend, crouch, gesture");
+    v("activity_interval_s", activity_interval_s, "mean walking time between actions (s)");
+    v("activity_duration_s", activity_duration_s, "mean duration of an action (s)");
+    v("near_camera_stops", near_camera_stops,
+      "stops of people 1.3-2.4 m in front of the camera, cut by the image border");
     v("frames", frames, "number of frames");
     v("fps", fps, "frames per second");
     v("trajectory", trajectory, "camera trajectory: drone, handheld or orbit");
@@ -94,6 +117,9 @@ struct SimOptions {
   Status Validate() const;
   /// The colour (= depth) camera these options give.
   PinholeCamera Camera() const;
+  /// Whether people follow activity plans (activities other than walk, or near-camera stops);
+  /// false: the walking-only simulator.
+  bool PlansActivities() const;
 };
 
 /// Ground truth of one person in one frame. Keypoints are world points (metres); `*_px` are
@@ -110,6 +136,10 @@ struct PersonTruth {
   std::array<bool, kSmpl24Count> smpl24_visible{};
   std::array<bool, kCoco17Count> coco17_visible{};
   int mask_pixels = 0;
+  /// With activity plans: "walking", "standing", "sitting", "bending" or "crouching" (a
+  /// transition is labelled by the pose with the larger weight; gesturing is "standing"); empty
+  /// for the walking-only simulator, where everyone walks.
+  std::string activity;
 };
 
 struct SimFrame {
@@ -146,6 +176,8 @@ class Simulator {
   struct Track;
   explicit Simulator(const SimOptions& options);
   Rigid3d PoseAt(double t_s) const;
+  // With activity plans: the people's plans and the camera's trajectory.
+  Status PlanActivities(TrajectoryKind kind, double duration_s, std::mt19937_64& camera_rng);
 
   SimOptions options_;
   PinholeCamera camera_;
@@ -183,9 +215,10 @@ std::string SimulatedAltitudeCsv(const SimOptions& options, const std::vector<do
 ///   frame-%06d.instances.png     8-bit, 0 = no person, k + 1 = person k
 ///   frame-%06d.mask.png          8-bit, 255 = any person
 ///   skeletons.json               per frame and person: SMPL-24 and COCO-17 keypoints (world),
-///                                pixels and visibility
+///                                pixels and visibility; with activity plans the activity
 ///   static_mesh.ply              the room's mesh (world frame, vertex colours)
-///   scene.json                   world frame, room, furniture, people, camera, trajectory
+///   scene.json                   world frame, room, furniture, people, camera, trajectory;
+///                                with activity plans each person's planned actions
 ///   altitude.csv                 t, height_m, tof_cm: the simulated Tello altitude stream
 ///   sim_config.yaml              the effective options
 ///   frame-%06d.overlay.png       (with write_overlays) colour with the COCO-17 skeletons
