@@ -1,5 +1,6 @@
 #include "hybridmap/eval/skeleton_evaluation.h"
 
+#include <algorithm>
 #include <map>
 
 #include "hybridmap/core/keypoint_set.h"
@@ -83,6 +84,7 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
       return NotFoundError(where + ": the frame is not in " + truth_path.string());
     }
     std::vector<SkeletonPose> gt_poses;
+    std::vector<const std::string*> gt_activity;
     for (const FilePerson& p : t->second->people) {
       const auto set = p.sets.find("coco17");
       if (set == p.sets.end()) {
@@ -107,6 +109,7 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
                              k.confidence[static_cast<size_t>(j)] > 0.5f);
       }
       gt_poses.push_back(std::move(pose));
+      gt_activity.push_back(&p.activity);
     }
     std::vector<SkeletonPose> det_poses;
     for (const FilePerson& p : det_frame.people) {
@@ -135,6 +138,28 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
     }
     FrameSkeletonMetrics m = EvaluateSkeletonFrame(det_poses, gt_poses, options.metrics);
     m.frame = det_frame.frame;
+    for (size_t i = 0; i < gt_poses.size(); ++i) {
+      if (!gt_poses[i].evaluate || gt_activity[i]->empty()) continue;
+      CaseFigures& c = out.by_activity[*gt_activity[i]];
+      ++c.person_frames;
+      const int d = i < m.detection_of_truth.size() ? m.detection_of_truth[i] : -1;
+      if (d < 0) continue;
+      const SkeletonPose& det = det_poses[static_cast<size_t>(d)];
+      double sum = 0.0;
+      int both = 0, correct = 0, joints = 0;
+      for (size_t j = 0; j < gt_poses[i].points.size(); ++j) {
+        if (!gt_poses[i].valid[j]) continue;
+        ++joints;
+        if (!det.valid[j]) continue;
+        const double e = (det.points[j] - gt_poses[i].points[j]).norm();
+        sum += e, ++both;
+        correct += e <= options.metrics.pck_threshold_m ? 1 : 0;
+      }
+      if (both == 0 || joints == 0) continue;
+      ++c.matched;
+      c.sum_mpjpe_m += sum / both;
+      c.sum_pck_matched += static_cast<double>(correct) / joints;
+    }
     out.frames.push_back(std::move(m));
   }
   if (out.frames.empty()) {
@@ -159,6 +184,15 @@ nlohmann::json ToJson(const SkeletonSummary& s) {
           {"identity", ToJson(s.identity)}};
 }
 
+nlohmann::json ToJson(const CaseFigures& c) {
+  const double n = std::max(1, c.person_frames), m = std::max(1, c.matched);
+  return {{"person_frames", c.person_frames},
+          {"recall", c.matched / n},
+          {"mpjpe_m", c.sum_mpjpe_m / m},
+          {"pck_matched", c.sum_pck_matched / m},
+          {"pck_all", c.sum_pck_matched / n}};
+}
+
 nlohmann::json ToJson(const SkeletonIdentity& id) {
   return {{"people", id.people},
           {"matches", id.matches},
@@ -179,12 +213,21 @@ StatusOr<nlohmann::json> EvaluateSkeletonFilesJson(
   }
   nlohmann::json sequences = nlohmann::json::array();
   std::vector<SkeletonSummary> summaries;
+  std::map<std::string, CaseFigures> by_activity;
   for (size_t i = 0; i < detections.size(); ++i) {
     HM_ASSIGN_OR_RETURN(const SkeletonSequenceEvaluation e,
                         EvaluateSkeletonFiles(detections[i], ground_truth[i], options));
     nlohmann::json j = ToJson(e.summary);
     j["detections_file"] = detections[i].string();
     j["ground_truth_file"] = ground_truth[i].string();
+    if (!e.by_activity.empty()) {
+      nlohmann::json cases = nlohmann::json::object();
+      for (const auto& [label, c] : e.by_activity) {
+        cases[label] = ToJson(c);
+        by_activity[label].Add(c);
+      }
+      j["by_activity"] = std::move(cases);
+    }
     if (options.per_frame) {
       nlohmann::json frames = nlohmann::json::array();
       for (const FrameSkeletonMetrics& f : e.frames) {
@@ -211,6 +254,11 @@ StatusOr<nlohmann::json> EvaluateSkeletonFilesJson(
   overall.erase("frames");
   overall.erase("scored_frames");
   overall["sequences"] = summaries.size();
+  if (!by_activity.empty()) {
+    nlohmann::json cases = nlohmann::json::object();
+    for (const auto& [label, c] : by_activity) cases[label] = ToJson(c);
+    overall["by_activity"] = std::move(cases);
+  }
   return nlohmann::json{{"options",
                          {{"keypoint_set", options.keypoint_set},
                           {"pck_threshold_m", options.metrics.pck_threshold_m},

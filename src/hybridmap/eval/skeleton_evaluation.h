@@ -20,6 +20,7 @@
 ///   from the detections' `track_id` and the ground truth's person `id`.
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -40,9 +41,25 @@ struct SkeletonEvaluationOptions {
   bool per_frame = false;
 };
 
+/// The figures of the evaluated ground-truth people of one kind (an activity), pooled over
+/// their person-frames: recall, and MPJPE and 3DPCK of each matched person (3DPCK "all" counts
+/// a missed person's joints as incorrect).
+struct CaseFigures {
+  int person_frames = 0;
+  int matched = 0;
+  double sum_mpjpe_m = 0.0, sum_pck_matched = 0.0;
+  void Add(const CaseFigures& o) {
+    person_frames += o.person_frames, matched += o.matched;
+    sum_mpjpe_m += o.sum_mpjpe_m, sum_pck_matched += o.sum_pck_matched;
+  }
+};
+nlohmann::json ToJson(const CaseFigures& c);
+
 struct SkeletonSequenceEvaluation {
   SkeletonSummary summary;
   std::vector<FrameSkeletonMetrics> frames;
+  /// By the ground truth's "activity" (people without one are not listed).
+  std::map<std::string, CaseFigures> by_activity;
 };
 
 /// One pair of files.
@@ -51,7 +68,10 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
     const SkeletonEvaluationOptions& options);
 
 /// Several pairs (detections[i] against ground_truth[i]) as JSON: {"options", "sequences":
-/// [...], "overall"} (overall: each sequence counts once).
+/// [...], "overall"} (overall: each sequence counts once). Where the ground truth labels its
+/// people's activities, each sequence and the overall figures also have "by_activity":
+/// {label: {"person_frames", "recall", "mpjpe_m", "pck_matched", "pck_all"}} (pooled over
+/// person-frames, over all sequences for the overall).
 StatusOr<nlohmann::json> EvaluateSkeletonFilesJson(
     const std::vector<std::filesystem::path>& detections,
     const std::vector<std::filesystem::path>& ground_truth,

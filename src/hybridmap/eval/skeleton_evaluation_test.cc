@@ -107,5 +107,47 @@ TEST(EvaluateSkeletonFiles, JsonAndErrors) {
       << missing.ToString();
 }
 
+TEST(EvaluateSkeletonFiles, FiguresByActivity) {
+  // Person 0 "sitting" and detected 0.1 m off; person 2 "bending", all visible, not detected
+  // (far from every detection); person 1 (2 keypoints visible) is not scored, so not counted.
+  nlohmann::json people = nlohmann::json::array();
+  for (int id = 0; id < 3; ++id) {
+    nlohmann::json points = nlohmann::json::array(), visible = nlohmann::json::array();
+    for (int k = 0; k < 17; ++k) {
+      points.push_back({5.0 * id, 2.0, 0.1 * k});
+      visible.push_back(id != 1 || k < 2);
+    }
+    people.push_back({{"id", id},
+                      {"coco17", points},
+                      {"coco17_visible", visible},
+                      {"activity", id == 0   ? "sitting"
+                                   : id == 1 ? "standing"
+                                             : "bending"}});
+  }
+  const fs::path truth = fs::path(::testing::TempDir()) /
+                         ("eval_truth_activity_" + std::to_string(getpid()) + ".json");
+  std::ofstream(truth) << nlohmann::json{{"frames", {{{"index", 0}, {"people", people}}}}}.dump();
+  auto e = EvaluateSkeletonFiles(WriteDetections(), truth, {});
+  ASSERT_TRUE(e.ok()) << e.status().ToString();
+  ASSERT_EQ(e->by_activity.size(), 2u);
+  const CaseFigures& sitting = e->by_activity.at("sitting");
+  EXPECT_EQ(sitting.person_frames, 1);
+  EXPECT_EQ(sitting.matched, 1);
+  EXPECT_NEAR(sitting.sum_mpjpe_m, 0.1, 1e-9);
+  EXPECT_NEAR(sitting.sum_pck_matched, 1.0, 1e-12);
+  EXPECT_EQ(e->by_activity.at("bending").matched, 0);
+  auto j = EvaluateSkeletonFilesJson({WriteDetections(), WriteDetections()}, {truth, truth}, {});
+  ASSERT_TRUE(j.ok());
+  const nlohmann::json& overall = (*j)["overall"]["by_activity"];
+  EXPECT_EQ(overall["sitting"]["person_frames"], 2);
+  EXPECT_NEAR(overall["sitting"]["pck_all"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(overall["bending"]["recall"].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(overall["bending"]["pck_all"].get<double>(), 0.0, 1e-12);
+  // Without activities there is no split.
+  auto plain = EvaluateSkeletonFilesJson({WriteDetections()}, {WriteTruth()}, {});
+  ASSERT_TRUE(plain.ok());
+  EXPECT_FALSE((*plain)["overall"].contains("by_activity"));
+}
+
 }  // namespace
 }  // namespace hybridmap

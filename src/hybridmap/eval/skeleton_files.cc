@@ -148,6 +148,10 @@ StatusOr<std::vector<FileSkeletonFrame>> ReadGroundTruthSkeletons(
         person.sets[set] = std::move(list);
       }
       if (person.sets.empty()) return Bad(pw, "coco17", "is missing (and so is smpl24)");
+      if (p.contains("activity")) {
+        if (!p["activity"].is_string()) return Bad(pw, "activity", "is not a string");
+        person.activity = p["activity"].get<std::string>();
+      }
       f.people.push_back(std::move(person));
     }
     out.push_back(std::move(f));

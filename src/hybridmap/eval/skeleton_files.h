@@ -30,6 +30,8 @@ struct FilePerson {
   int id = -1;  // track id (detections) or person id (ground truth)
   /// Keypoint set name ("coco17", "blazepose33", "smpl24", ...) -> keypoints.
   std::map<std::string, KeypointList> sets;
+  /// Ground truth only, where given: what the person is doing ("walking", "sitting", ...).
+  std::string activity;
 };
 
 struct FileSkeletonFrame {
@@ -43,7 +45,7 @@ struct FileSkeletonFrame {
 StatusOr<std::vector<FileSkeletonFrame>> ReadDetectionsJsonl(const std::filesystem::path& path);
 
 /// Reads a simulator skeletons.json; every keypoint set the people carry ("coco17", "smpl24")
-/// with its `*_visible` flags as confidence.
+/// with its `*_visible` flags as confidence, and each person's optional "activity".
 StatusOr<std::vector<FileSkeletonFrame>> ReadGroundTruthSkeletons(
     const std::filesystem::path& path);
 
