@@ -17,9 +17,9 @@ struct PlacementOptions {
   /// The scale that BlazePose's metric body asks for (its bodies are smaller than real
   /// people), and the uncertainty of that (standard deviation of the log).
   double model_scale = 1.0;
-  double model_sigma = 0.15;
+  double model_sigma = 0.18;
   /// Keypoint noise in the image: this share of the person's height in pixels.
-  double keypoint_sigma = 0.035;
+  double keypoint_sigma = 0.055;
   /// Uncertainty of a foot point's height above the floor (m), and of a standing adult's
   /// mid-hip and mid-shoulder heights (m).
   double foot_height_sigma_m = 0.03;

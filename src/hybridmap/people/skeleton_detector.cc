@@ -16,6 +16,8 @@ constexpr double kAnkleHeightM = 0.08;
 // Heights above the floor of an upright adult's (1.7 m) mid-hip (COCO hips, a few centimetres
 // above the femoral heads) and mid-shoulder, standing or walking (m).
 constexpr double kMidHipHeightM = 0.98, kMidShoulderHeightM = 1.40;
+// ... and knees (a walking person's, knee joint centres; in the simulator 0.41-0.60 m).
+constexpr double kMidKneeHeightM = 0.50;
 // Rays flatter than this (sine of the angle to the horizontal, 8.6 degrees) do not place by a
 // height: 5 cm off the usual height would move the person by more than 0.33 m.
 constexpr double kMinSlope = 0.15;
@@ -346,7 +348,8 @@ std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCame
     double weight = 0.0;
     for (const auto& [k0, k1, height] :
          {std::tuple{coco17::kLeftHip, coco17::kRightHip, kMidHipHeightM},
-          std::tuple{coco17::kLeftShoulder, coco17::kRightShoulder, kMidShoulderHeightM}}) {
+          std::tuple{coco17::kLeftShoulder, coco17::kRightShoulder, kMidShoulderHeightM},
+          std::tuple{coco17::kLeftKnee, coco17::kRightKnee, kMidKneeHeightM}}) {
       if (!seen(k0) || !seen(k1)) continue;
       const Eigen::Vector2d px = 0.5 * (person.points_px[k0] + person.points_px[k1]);
       const Eigen::Vector3d ray = RayWorld(camera, world_from_camera, px).normalized();

@@ -156,9 +156,11 @@ StatusOr<std::unique_ptr<SkeletonDetector>> MakeSkeletonDetector(
 /// Places a 2D COCO-17 person in the world on the floor z = 0 (world z up): the mid-ankle (or
 /// the one seen ankle) 8 cm above the floor, and every keypoint on the vertical plane through it
 /// facing the camera. A keypoint is seen when it reaches `min_score` away from the image border
-/// (1 % of the height). Without a seen ankle, the mid-hip and mid-shoulder, where seen, are put
-/// at an adult's usual heights (0.98 m, 1.40 m) along their rays, each weighted by its ray's
-/// squared slope (rays under 8.6 degrees from level are not used). Empty without any of these,
+/// (1 % of the height; an ankle 5 %, since MoveNet puts feet below the image on its last rows).
+/// Without a seen ankle, the mid-hip, mid-shoulder and mid-knee, where seen, are put at an
+/// adult's usual heights (0.98 m, 1.40 m, 0.50 m) along their rays, each weighted by its ray's
+/// squared slope (rays under 8.6 degrees from level are not used); without those either, an
+/// ankle seen nearer the border. Empty without any of these,
 /// or when the ankle's ray does not reach the floor ahead, or farther than 20 m. Scores are
 /// copied.
 std::optional<Skeleton> PlaceOnFloor(const Skeleton2d& person, const PinholeCamera& camera,
