@@ -1,5 +1,5 @@
 add_executable(hybridmap main.cc run_command.cc eval_command.cc eval_depth_command.cc
-  eval_skeletons_command.cc eval_trajectory_command.cc track_command.cc tracking_cli.cc sim_command.cc serve_command.cc config_command.cc config_reference.cc)
+  eval_skeletons_command.cc eval_trajectory_command.cc track_command.cc tracking_cli.cc sim_command.cc serve_command.cc config_command.cc config_reference.cc detect_command.cc)
 target_link_libraries(hybridmap PRIVATE hybridmap::server hybridmap::eval hybridmap::depth hybridmap::sim hybridmap::client hybridmap::tracking CLI11::CLI11)
 target_compile_definitions(hybridmap PRIVATE
   HYBRIDMAP_DEFAULT_INPUT="${PROJECT_SOURCE_DIR}/data/hololens-000-subset")

@@ -2,6 +2,7 @@
 
 #include "hybridmap/core/config.h"
 #include "hybridmap/server/detector_service.h"
+#include "hybridmap/server/image_detection.h"
 #include "hybridmap/server/mapping_server.h"
 #include "hybridmap/server/offline_run.h"
 #include "hybridmap/server/presets.h"
@@ -43,6 +44,7 @@ std::string ConfigReference() {
     out += std::string(" `") + r.old_key + "` -> `" + r.new_key + "`;";
   out.back() = '.';
   out += "\n\n## `hybridmap detect-serve`\n\n" + config::DescribeMarkdown(DetectorServiceConfig());
+  out += "\n## `hybridmap detect`\n\n" + config::DescribeMarkdown(ImageDetectionOptions());
   out +=
       "\n## `hybridmap track` (and `run --poses track`)\n\n`track` takes them with `--config` "
       "and `--set`, `run` with `--track-config` and `--track-set`.\n\n" +

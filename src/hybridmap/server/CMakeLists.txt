@@ -1,6 +1,6 @@
 hybridmap_module(server
   SOURCES offline_run.cc map_outputs.cc session.cc mapping_server.cc native_connection.cc
-          legacy_connection.cc publisher.cc detector_service.cc
+          legacy_connection.cc publisher.cc detector_service.cc image_detection.cc
   DEPS hybridmap::pipeline hybridmap::eval hybridmap::mapping hybridmap::depth hybridmap::people hybridmap::net hybridmap::io hybridmap::core)
 
 hybridmap_test(server_test
@@ -34,3 +34,8 @@ hybridmap_test(run_equals_serve_test
   SOURCES run_equals_serve_test.cc
   DEPS hybridmap::server hybridmap::client hybridmap::sim
   LABELS integration)
+
+hybridmap_test(image_detection_test
+  SOURCES image_detection_test.cc
+  DEPS hybridmap::server
+  LABELS model)
