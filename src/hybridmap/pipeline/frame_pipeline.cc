@@ -215,12 +215,20 @@ void FramePipeline::TrackAndFit(const Frame& frame, std::vector<people::Detected
       found.begin(), found.end(),
       [](const people::DetectedPerson& p) { return !p.world.has_value() && !p.mask_only; }));
   if (unplaced > 0 && stats_.unplaced == 0) {
-    HM_LOG_WARN(
-        "frame {}: {} people seen in the image cannot be placed in the world: no depth places "
-        "them (the frame has none, or people.detection.use_depth is off) and the floor is not "
-        "known (set people.floor_known=true for gravity-aligned poses, z = 0 the floor); they "
-        "go to skeletons.jsonl's \"unplaced\", untracked",
-        frame.index, unplaced);
+    if (floor_known_) {
+      HM_LOG_WARN(
+          "frame {}: {} people seen in the image cannot be placed in the world: no depth places "
+          "them and too little of them is seen to stand them on the floor (ankles, hips, "
+          "shoulders or knees); they go to skeletons.jsonl's \"unplaced\", untracked",
+          frame.index, unplaced);
+    } else {
+      HM_LOG_WARN(
+          "frame {}: {} people seen in the image cannot be placed in the world: no depth places "
+          "them (the frame has none, or people.detection.use_depth is off) and the floor is not "
+          "known (set people.floor_known=true for gravity-aligned poses, z = 0 the floor); they "
+          "go to skeletons.jsonl's \"unplaced\", untracked",
+          frame.index, unplaced);
+    }
   }
   stats_.unplaced += unplaced;
   // The people to mask only when masking (no copies and no predictions otherwise).
