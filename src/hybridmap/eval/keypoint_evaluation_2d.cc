@@ -3,39 +3,11 @@
 #include <map>
 
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/eval/eval_internal.h"
 #include "hybridmap/eval/keypoint_files_2d.h"
 
 namespace hybridmap {
 namespace {
-
-// For each COCO-17 keypoint, its index in a detection's set (by name), or -1.
-class CocoMapper {
- public:
-  StatusOr<const std::vector<int>*> For(const std::string& set_name) {
-    auto it = cache_.find(set_name);
-    if (it != cache_.end()) return &it->second;
-    HM_ASSIGN_OR_RETURN(const people::KeypointSetId id, people::ParseKeypointSet(set_name));
-    const people::KeypointSet& set = people::GetKeypointSet(id);
-    const people::KeypointSet& coco = people::GetKeypointSet(people::KeypointSetId::kCoco17);
-    std::vector<int> index;
-    int found = 0;
-    for (int k = 0; k < coco.size(); ++k) {
-      index.push_back(set.Find(coco.names[static_cast<size_t>(k)]));
-      found += index.back() >= 0 ? 1 : 0;
-    }
-    if (found == 0) {
-      return InvalidArgumentError("keypoint set '" + set_name +
-                                  "' shares no keypoint with COCO-17");
-    }
-    sizes_[set_name] = set.size();
-    return &cache_.emplace(set_name, std::move(index)).first->second;
-  }
-  int Size(const std::string& set_name) const { return sizes_.at(set_name); }
-
- private:
-  std::map<std::string, std::vector<int>> cache_;
-  std::map<std::string, int> sizes_;
-};
 
 Keypoints2dTruth ToTruth(const TruthPerson2d& p) {
   Keypoints2dTruth t;
@@ -94,7 +66,9 @@ StatusOr<Keypoint2dSequenceEvaluation> EvaluateKeypoints2dFiles(
       truth_by_frame[static_cast<int>(i)] = it->second;
     }
   }
-  CocoMapper mapper;
+  std::vector<int> all(people::coco17::kCount);
+  for (int k = 0; k < people::coco17::kCount; ++k) all[static_cast<size_t>(k)] = k;
+  eval_internal::JointMapper mapper(std::move(all));
   Keypoint2dSequenceEvaluation out;
   for (const ImageDetectionFrame& frame : detected) {
     const std::string where = detections_path.string() + ":" + std::to_string(frame.line) +
@@ -110,10 +84,11 @@ StatusOr<Keypoint2dSequenceEvaluation> EvaluateKeypoints2dFiles(
     for (const ImageDetection& d : frame.people) {
       StatusOr<const std::vector<int>*> index = mapper.For(d.keypoint_set);
       if (!index.ok()) return index.status().WithContext(where);
-      if (static_cast<int>(d.points_px.size()) != mapper.Size(d.keypoint_set)) {
+      const int size = people::GetKeypointSet(*people::ParseKeypointSet(d.keypoint_set)).size();
+      if (static_cast<int>(d.points_px.size()) != size) {
         return DataLossError(where + ": a " + d.keypoint_set + " detection has " +
                              std::to_string(d.points_px.size()) + " keypoints, not " +
-                             std::to_string(mapper.Size(d.keypoint_set)));
+                             std::to_string(size));
       }
       Keypoints2dDetection k;
       k.score = d.score;

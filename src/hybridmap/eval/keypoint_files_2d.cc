@@ -8,41 +8,20 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "hybridmap/eval/eval_internal.h"
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/json_io.h"
 
 namespace hybridmap {
 namespace {
 
+using eval_internal::Bad;
+using eval_internal::GetArray;
+using eval_internal::GetInt;
+using eval_internal::GetNumber;
 using nlohmann::json;
 
 constexpr size_t kCoco17 = 17;
-
-Status Bad(const std::string& where, std::string_view field, std::string_view what) {
-  return DataLossError(where + ": field '" + std::string(field) + "' " + std::string(what));
-}
-
-StatusOr<int> GetInt(const json& j, const std::string& where, const char* field) {
-  const auto it = j.find(field);
-  if (it == j.end()) return Bad(where, field, "is missing");
-  if (!it->is_number_integer()) return Bad(where, field, "is not an integer");
-  return it->get<int>();
-}
-
-StatusOr<double> GetNumber(const json& j, const std::string& where, const char* field) {
-  const auto it = j.find(field);
-  if (it == j.end()) return Bad(where, field, "is missing");
-  if (!it->is_number()) return Bad(where, field, "is not a number");
-  const double v = it->get<double>();
-  if (!std::isfinite(v)) return Bad(where, field, "is not finite");
-  return v;
-}
-
-StatusOr<const json*> GetArray(const json& j, const std::string& where, const char* field) {
-  const auto it = j.find(field);
-  if (it == j.end()) return Bad(where, field, "is missing");
-  if (!it->is_array()) return Bad(where, field, "is not an array");
-  return &*it;
-}
 
 // `n` finite numbers.
 StatusOr<std::vector<double>> GetNumbers(const json& j, const std::string& where,
@@ -55,29 +34,6 @@ StatusOr<std::vector<double>> GetNumbers(const json& j, const std::string& where
     out.push_back(j[k].get<double>());
   }
   return out;
-}
-
-// Natural order: runs of digits compare by value (as io's image folders).
-bool NaturalLess(const std::string& a, const std::string& b) {
-  size_t i = 0, j = 0;
-  auto digit = [](char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; };
-  while (i < a.size() && j < b.size()) {
-    if (digit(a[i]) && digit(b[j])) {
-      size_t ie = i, je = j;
-      while (ie < a.size() && digit(a[ie])) ++ie;
-      while (je < b.size() && digit(b[je])) ++je;
-      const std::string da = a.substr(i, ie - i), db = b.substr(j, je - j);
-      const std::string ta = da.substr(std::min(da.find_first_not_of('0'), da.size() - 1));
-      const std::string tb = db.substr(std::min(db.find_first_not_of('0'), db.size() - 1));
-      if (ta.size() != tb.size()) return ta.size() < tb.size();
-      if (ta != tb) return ta < tb;
-      i = ie, j = je;
-      continue;
-    }
-    if (a[i] != b[j]) return a[i] < b[j];
-    ++i, ++j;
-  }
-  return a.size() - i < b.size() - j;
 }
 
 // {"keypoint_set", "keypoints": [[u, v, score], ...], "score"} (ImageSkeletonJson).
@@ -118,7 +74,7 @@ StatusOr<std::vector<TruthImage2d>> ReadCoco(const json& j, const std::string& f
     out.push_back(std::move(image));
   }
   std::stable_sort(out.begin(), out.end(), [](const TruthImage2d& a, const TruthImage2d& b) {
-    return NaturalLess(a.name, b.name);
+    return NaturalNameLess(a.name, b.name);
   });
   std::map<int, size_t> by_id;
   for (size_t i = 0; i < out.size(); ++i) {

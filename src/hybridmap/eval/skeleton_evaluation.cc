@@ -4,6 +4,7 @@
 #include <map>
 
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/eval/eval_internal.h"
 #include "hybridmap/eval/skeleton_files.h"
 
 namespace hybridmap {
@@ -25,35 +26,6 @@ StatusOr<std::vector<int>> EvaluatedCocoJoints(const std::string& name) {
   return joints;
 }
 
-// For each evaluated joint, its index in `set` (by name), or -1.
-class JointMapper {
- public:
-  explicit JointMapper(std::vector<int> coco_joints) : coco_joints_(std::move(coco_joints)) {}
-
-  StatusOr<const std::vector<int>*> For(const std::string& set_name) {
-    auto it = cache_.find(set_name);
-    if (it != cache_.end()) return &it->second;
-    HM_ASSIGN_OR_RETURN(const people::KeypointSetId id, people::ParseKeypointSet(set_name));
-    const people::KeypointSet& set = people::GetKeypointSet(id);
-    const people::KeypointSet& coco = people::GetKeypointSet(people::KeypointSetId::kCoco17);
-    std::vector<int> index;
-    int found = 0;
-    for (int k : coco_joints_) {
-      index.push_back(set.Find(coco.names[static_cast<size_t>(k)]));
-      found += index.back() >= 0 ? 1 : 0;
-    }
-    if (found == 0) {
-      return InvalidArgumentError("keypoint set '" + set_name +
-                                  "' shares no keypoint with the evaluated ones");
-    }
-    return &cache_.emplace(set_name, std::move(index)).first->second;
-  }
-
- private:
-  std::vector<int> coco_joints_;
-  std::map<std::string, std::vector<int>> cache_;
-};
-
 }  // namespace
 
 StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
@@ -74,7 +46,7 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
                       ReadGroundTruthSkeletons(truth_path));
   std::map<int, const FileSkeletonFrame*> truth_by_frame;
   for (const FileSkeletonFrame& f : truth) truth_by_frame[f.frame] = &f;
-  JointMapper mapper(coco_joints);
+  eval_internal::JointMapper mapper(coco_joints);
   SkeletonSequenceEvaluation out;
   for (const FileSkeletonFrame& det_frame : detected) {
     const std::string where = detections_path.string() + ":" + std::to_string(det_frame.line) +

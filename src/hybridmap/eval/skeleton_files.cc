@@ -5,38 +5,17 @@
 #include <nlohmann/json.hpp>
 #include <string_view>
 
+#include "hybridmap/eval/eval_internal.h"
 #include "hybridmap/io/json_io.h"
 
 namespace hybridmap {
 namespace {
 
+using eval_internal::Bad;
+using eval_internal::GetArray;
+using eval_internal::GetInt;
+using eval_internal::GetNumber;
 using nlohmann::json;
-
-// `where` names the object ("file:line 3: people[1]"); the checks name the field.
-Status Bad(const std::string& where, std::string_view field, std::string_view what) {
-  return DataLossError(where + ": field '" + std::string(field) + "' " + std::string(what));
-}
-
-StatusOr<int> GetInt(const json& j, const std::string& where, const char* field) {
-  const auto it = j.find(field);
-  if (it == j.end()) return Bad(where, field, "is missing");
-  if (!it->is_number_integer()) return Bad(where, field, "is not an integer");
-  return it->get<int>();
-}
-
-StatusOr<double> GetNumber(const json& j, const std::string& where, const char* field) {
-  const auto it = j.find(field);
-  if (it == j.end()) return Bad(where, field, "is missing");
-  if (!it->is_number()) return Bad(where, field, "is not a number");
-  return it->get<double>();
-}
-
-StatusOr<const json*> GetArray(const json& j, const std::string& where, const char* field) {
-  const auto it = j.find(field);
-  if (it == j.end()) return Bad(where, field, "is missing");
-  if (!it->is_array()) return Bad(where, field, "is not an array");
-  return &*it;
-}
 
 // [[x, y, z(, score)], ...]: with_score needs 4 numbers each, else 3.
 Status ReadPoints(const json& list, const std::string& where, const std::string& field,

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -15,6 +16,28 @@
 #include "hybridmap/io/text_util.h"
 
 namespace hybridmap {
+
+bool NaturalNameLess(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
+        std::isdigit(static_cast<unsigned char>(b[j]))) {
+      size_t ie = i, je = j;
+      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
+      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
+      const std::string da = a.substr(i, ie - i), db = b.substr(j, je - j);
+      const std::string ta = da.substr(std::min(da.find_first_not_of('0'), da.size() - 1));
+      const std::string tb = db.substr(std::min(db.find_first_not_of('0'), db.size() - 1));
+      if (ta.size() != tb.size()) return ta.size() < tb.size();
+      if (ta != tb) return ta < tb;
+      i = ie, j = je;
+      continue;
+    }
+    if (a[i] != b[j]) return a[i] < b[j];
+    ++i, ++j;
+  }
+  return a.size() - i < b.size() - j;
+}
 
 namespace fs = std::filesystem;
 using io_internal::Quoted;

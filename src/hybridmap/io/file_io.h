@@ -13,6 +13,10 @@
 
 namespace hybridmap {
 
+/// File names in natural order: runs of digits compare by value ("frame-9" before
+/// "frame-10"), the rest byte by byte; how image folders are ordered.
+bool NaturalNameLess(const std::string& a, const std::string& b);
+
 /// Writes `bytes` to `path` (replacing it), checking every step: an error names the file and
 /// the system's reason (e.g. "No space left on device"). A failure may leave `path` partly
 /// written; use WriteFileAtomic or an OutputSet where that matters.

@@ -101,3 +101,18 @@ TEST(FileIoTest, AStagingFolderOfAKilledSaveIsRemovedByTheNext) {
 
 }  // namespace
 }  // namespace hybridmap
+
+namespace hybridmap {
+namespace {
+
+TEST(NaturalNameLessTest, DigitsCompareByValue) {
+  EXPECT_TRUE(NaturalNameLess("frame-9.png", "frame-10.png"));
+  EXPECT_FALSE(NaturalNameLess("frame-10.png", "frame-9.png"));
+  EXPECT_TRUE(NaturalNameLess("a007", "a8"));  // leading zeros do not count
+  EXPECT_TRUE(NaturalNameLess("a", "b"));
+  EXPECT_TRUE(NaturalNameLess("img", "img1"));  // a prefix first
+  EXPECT_FALSE(NaturalNameLess("x1", "x1"));
+}
+
+}  // namespace
+}  // namespace hybridmap

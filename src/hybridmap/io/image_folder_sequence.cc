@@ -10,6 +10,7 @@
 #include <map>
 
 #include "hybridmap/core/log.h"
+#include "hybridmap/io/file_io.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/io/sequence_internal.h"
 #include "hybridmap/io/text_util.h"
@@ -20,29 +21,6 @@ namespace hybridmap::io_internal {
 namespace fs = std::filesystem;
 
 namespace {
-
-// Natural order: runs of digits compare by value.
-bool NaturalLess(const std::string& a, const std::string& b) {
-  size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
-        std::isdigit(static_cast<unsigned char>(b[j]))) {
-      size_t ie = i, je = j;
-      while (ie < a.size() && std::isdigit(static_cast<unsigned char>(a[ie]))) ++ie;
-      while (je < b.size() && std::isdigit(static_cast<unsigned char>(b[je]))) ++je;
-      const std::string da = a.substr(i, ie - i), db = b.substr(j, je - j);
-      const std::string ta = da.substr(std::min(da.find_first_not_of('0'), da.size() - 1));
-      const std::string tb = db.substr(std::min(db.find_first_not_of('0'), db.size() - 1));
-      if (ta.size() != tb.size()) return ta.size() < tb.size();
-      if (ta != tb) return ta < tb;
-      i = ie, j = je;
-      continue;
-    }
-    if (a[i] != b[j]) return a[i] < b[j];
-    ++i, ++j;
-  }
-  return a.size() - i < b.size() - j;
-}
 
 // The timestamp file: one "t" or "name t" line per image, in the images' order.
 StatusOr<std::vector<double>> ReadImageTimestamps(const fs::path& path,
@@ -101,7 +79,7 @@ StatusOr<std::unique_ptr<FrameSource>> OpenImageFolder(const fs::path& dir,
   if (ec) return IoError("cannot list " + Quoted(dir) + ": " + ec.message());
   if (images.empty()) return NotFoundError(Quoted(dir) + " holds no images (*.png, *.jpg, *.jpeg)");
   std::sort(images.begin(), images.end(), [](const fs::path& a, const fs::path& b) {
-    return NaturalLess(a.filename().string(), b.filename().string());
+    return NaturalNameLess(a.filename().string(), b.filename().string());
   });
   HM_ASSIGN_OR_RETURN(const CameraCalibration calibration,
                       LoadCameraCalibration(options.calibration));

@@ -8,6 +8,7 @@
 
 #include "hybridmap/core/frame.h"
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/core/render.h"
 #include "hybridmap/io/image_io.h"
 #include "hybridmap/server/skeleton_output.h"
 
@@ -35,19 +36,6 @@ void Blend(ColorImage* image, int x, int y, Rgb8 c, double a) {
   p.r = static_cast<std::uint8_t>(std::lround((1 - a) * p.r + a * c.r));
   p.g = static_cast<std::uint8_t>(std::lround((1 - a) * p.g + a * c.g));
   p.b = static_cast<std::uint8_t>(std::lround((1 - a) * p.b + a * c.b));
-}
-
-void Line(ColorImage* image, Eigen::Vector2d a, Eigen::Vector2d b, Rgb8 c, int thickness) {
-  const int steps = static_cast<int>(std::ceil((b - a).norm())) + 1;
-  for (int i = 0; i <= steps; ++i) {
-    const Eigen::Vector2d p = a + (b - a) * (static_cast<double>(i) / steps);
-    for (int dy = -thickness; dy <= thickness; ++dy) {
-      for (int dx = -thickness; dx <= thickness; ++dx) {
-        Blend(image, static_cast<int>(std::lround(p.x())) + dx,
-              static_cast<int>(std::lround(p.y())) + dy, c, 1.0);
-      }
-    }
-  }
 }
 
 constexpr Rgb8 kPalette[] = {{230, 25, 75},  {60, 180, 75},  {255, 225, 25}, {0, 130, 200},
@@ -141,27 +129,7 @@ Status WriteImageDetection(const fs::path& directory, const fs::path& image_path
                              {"score", p.image.score},
                              {"image", ImageSkeletonJson(p.image)},
                              {"placed", p.world.has_value()}};
-    if (p.world) {
-      const people::Skeleton& s = *p.world;
-      nlohmann::json points = nlohmann::json::array();
-      for (size_t k = 0; k < s.points_world.size(); ++k) {
-        const Eigen::Vector3d& q = s.points_world[k];
-        points.push_back({q.x(), q.y(), q.z(), s.scores[k]});
-      }
-      person["keypoint_set"] = std::string(people::GetKeypointSet(s.keypoint_set).name);
-      person["keypoints"] = std::move(points);
-      person["placement"] = people::PlacementName(s.placement);
-      if (s.distance_sigma > 0.0) person["distance_sigma"] = s.distance_sigma;
-      nlohmann::json evidence = nlohmann::json::array();
-      for (const people::DistanceEvidence& e : s.evidence) {
-        evidence.push_back({{"source", people::PlacementName(e.source)},
-                            {"distance_m", e.distance_m},
-                            {"sigma", e.sigma}});
-      }
-      if (!evidence.empty()) person["evidence"] = std::move(evidence);
-      if (s.posture != people::Posture::kUnknown)
-        person["posture"] = people::PostureName(s.posture);
-    }
+    if (p.world) person.update(SkeletonPointsJson(*p.world));  // in the camera's frame
     if (i < result.masks.size()) {
       char name[32];
       std::snprintf(name, sizeof(name), "person-%02zu.png", i);
@@ -179,17 +147,23 @@ Status WriteImageDetection(const fs::path& directory, const fs::path& image_path
       person["mask"] = "masks/" + std::string(name);
       person["mask_pixels"] = pixels;
     }
-    // The 2D skeleton: bones between confident keypoints, then the keypoints.
+    // The 2D skeleton: bones between confident keypoints, then the keypoints (drawn as rays
+    // at 1 m, which project back onto their pixels).
     const people::Skeleton2d& s2 = p.image;
     const people::KeypointSet& set = people::GetKeypointSet(s2.keypoint_set);
-    const int thickness = std::max(1, std::min(w, h) / 300);
+    const int width = std::max(2, std::min(w, h) / 200);
+    auto ray = [&](size_t k) -> Eigen::Vector3f {
+      return result.camera.Unproject(s2.points_px[k].x(), s2.points_px[k].y(), 1.0).cast<float>();
+    };
     for (const people::Bone& b : set.bones) {
-      if (s2.scores[b.first] < 0.3f || s2.scores[b.second] < 0.3f) continue;
-      Line(&overlay, s2.points_px[b.first], s2.points_px[b.second], colour, thickness);
+      const size_t k0 = static_cast<size_t>(b.first), k1 = static_cast<size_t>(b.second);
+      if (s2.scores[k0] < 0.3f || s2.scores[k1] < 0.3f) continue;
+      DrawPolyline3d({ray(k0), ray(k1)}, result.camera, colour, width, nullptr, &overlay);
     }
     for (size_t k = 0; k < s2.points_px.size(); ++k) {
-      if (s2.scores[k] < 0.3f) continue;
-      Line(&overlay, s2.points_px[k], s2.points_px[k], {255, 255, 255}, 2 * thickness + 1);
+      if (s2.scores[k] >= 0.3f) {
+        DrawPoint3d(ray(k), result.camera, {255, 255, 255}, width + 1, nullptr, &overlay);
+      }
     }
     people.push_back(std::move(person));
   }

@@ -86,6 +86,33 @@ inline nlohmann::json ImageSkeletonJson(const people::Skeleton2d& s) {
           {"score", s.score}};
 }
 
+/// One world skeleton's own fields: {"keypoint_set", "keypoints": [[x, y, z, score], ...],
+/// and where known "placement", "distance_sigma", "evidence", "posture"}.
+inline nlohmann::json SkeletonPointsJson(const people::Skeleton& s) {
+  nlohmann::json points = nlohmann::json::array();
+  for (size_t k = 0; k < s.points_world.size(); ++k) {
+    const Eigen::Vector3d& q = s.points_world[k];
+    points.push_back({q.x(), q.y(), q.z(), k < s.scores.size() ? s.scores[k] : 1.0f});
+  }
+  nlohmann::json person = {
+      {"keypoint_set", std::string(people::GetKeypointSet(s.keypoint_set).name)},
+      {"keypoints", std::move(points)}};
+  if (s.placement != people::Placement::kUnknown)
+    person["placement"] = people::PlacementName(s.placement);
+  if (s.distance_sigma > 0.0) person["distance_sigma"] = s.distance_sigma;
+  if (!s.evidence.empty()) {
+    nlohmann::json evidence = nlohmann::json::array();
+    for (const people::DistanceEvidence& e : s.evidence) {
+      evidence.push_back({{"source", people::PlacementName(e.source)},
+                          {"distance_m", e.distance_m},
+                          {"sigma", e.sigma}});
+    }
+    person["evidence"] = std::move(evidence);
+  }
+  if (s.posture != people::Posture::kUnknown) person["posture"] = people::PostureName(s.posture);
+  return person;
+}
+
 /// `bodies` is empty or parallel to `skeletons`.
 inline nlohmann::json SkeletonsJson(
     const std::vector<people::Skeleton>& skeletons,
@@ -93,28 +120,8 @@ inline nlohmann::json SkeletonsJson(
   nlohmann::json list = nlohmann::json::array();
   for (size_t i = 0; i < skeletons.size(); ++i) {
     const people::Skeleton& s = skeletons[i];
-    nlohmann::json points = nlohmann::json::array();
-    for (size_t k = 0; k < s.points_world.size(); ++k) {
-      const Eigen::Vector3d& q = s.points_world[k];
-      points.push_back({q.x(), q.y(), q.z(), k < s.scores.size() ? s.scores[k] : 1.0f});
-    }
-    nlohmann::json person = {
-        {"track_id", s.track_id},
-        {"keypoint_set", std::string(people::GetKeypointSet(s.keypoint_set).name)},
-        {"keypoints", points}};
-    if (s.placement != people::Placement::kUnknown)
-      person["placement"] = people::PlacementName(s.placement);
-    if (s.distance_sigma > 0.0) person["distance_sigma"] = s.distance_sigma;
-    if (!s.evidence.empty()) {
-      nlohmann::json evidence = nlohmann::json::array();
-      for (const people::DistanceEvidence& e : s.evidence) {
-        evidence.push_back({{"source", people::PlacementName(e.source)},
-                            {"distance_m", e.distance_m},
-                            {"sigma", e.sigma}});
-      }
-      person["evidence"] = std::move(evidence);
-    }
-    if (s.posture != people::Posture::kUnknown) person["posture"] = people::PostureName(s.posture);
+    nlohmann::json person = {{"track_id", s.track_id}};
+    person.update(SkeletonPointsJson(s));
     if (s.image) person["image"] = ImageSkeletonJson(*s.image);
     if (i < bodies.size() && bodies[i]) person["body"] = BodyPoseJson(*bodies[i]);
     list.push_back(std::move(person));
