@@ -574,6 +574,12 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
     for (const MapPoint& p : s.points) r->map_points += p.bad ? 0 : 1;
     r->keyframes = static_cast<int>(s.keyframes.size());
   };
+  const auto keyframe_points = [&](TrackResult* r) {
+    for (const FeatureTrack& t : s.tracks) {
+      if (t.point >= 0 && !s.points[static_cast<size_t>(t.point)].bad)
+        r->keyframe_points.push_back(s.points[static_cast<size_t>(t.point)].position);
+    }
+  };
 
   // Initialisation: a reference view, then the first later frame whose motion from it is
   // well determined.
@@ -723,6 +729,7 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
     result.keyframe = true;
     result.quality = static_cast<double>(best_count) / p0.size();
     keyframe_result(&result);
+    keyframe_points(&result);
     return result;
   }
 
@@ -969,6 +976,7 @@ StatusOr<TrackResult> MonocularTracker::Track(const ColorImage& image, const Mas
     s.frames_since_keyframe = 0;
     s.keyframe_tracked = result.inliers;
     result.keyframe = true;
+    keyframe_points(&result);
   }
   result.tracks = static_cast<int>(s.tracks.size());
   keyframe_result(&result);

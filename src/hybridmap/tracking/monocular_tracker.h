@@ -26,6 +26,7 @@
 /// Not thread-safe: one caller, one frame at a time, in time order. With `ba_thread`, uses one
 /// more thread for the bundle adjustment.
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -171,6 +172,9 @@ struct TrackResult {
   bool keyframe = false;  // this frame became one
   /// inliers / candidates, in [0, 1]: how well the pose is supported.
   double quality = 0;
+  /// At a keyframe: the map points its tracks carry, in the tracker's frame, after the local
+  /// bundle adjustment (what the scale's floor check looks at: scale_estimator.h).
+  std::vector<Eigen::Vector3d> keyframe_points;
 };
 
 class MonocularTracker {

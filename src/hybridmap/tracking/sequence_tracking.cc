@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@ namespace fs = std::filesystem;
 
 Status SequenceTrackingOptions::Validate() const {
   HM_RETURN_IF_ERROR(tracker.Validate());
+  HM_RETURN_IF_ERROR(floor.Validate());
   return config::CheckDeclared(*this);
 }
 
@@ -47,6 +49,67 @@ StatusOr<AltitudeFit> PaperFit(const std::vector<Eigen::Vector3d>& positions,
   fit.residual_rms_m = std::sqrt(sum / positions.size());
   fit.determined = true;  // the paper's estimator does not know its uncertainty
   return fit;
+}
+
+// The fit's scale holds where the altitude changed: the time its changes centre on.
+double AnchorTime(const SequenceTracking& tracking) {
+  double sum_w = 0, sum_wt = 0;
+  std::optional<double> last;
+  for (const int i : tracking.posed) {
+    const TrackedFrame& f = tracking.frames[static_cast<size_t>(i)];
+    if (!f.altitude_m) continue;
+    if (last) {
+      const double w = std::abs(*f.altitude_m - *last);
+      sum_w += w;
+      sum_wt += w * f.t;
+    }
+    last = f.altitude_m;
+  }
+  return sum_w > 0 ? sum_wt / sum_w : tracking.frames[static_cast<size_t>(tracking.posed[0])].t;
+}
+
+// Poses into the world with the scale of their time: each step of the path scaled by the
+// scale at its time, the up axis from the floors when they give one, and the heights put on
+// the floor by the altitudes (their median offset from the path's).
+void FollowDrift(const ScaleDriftOptions& options, AltitudeFit* fit, SequenceTracking* out) {
+  ScaleDrift drift(AnchorTime(*out), fit->scale, fit->scale_sigma, fit->up, options);
+  for (const TrackedFrame& f : out->frames) {
+    if (!f.result.has_pose || !f.result.keyframe || !f.altitude_m) continue;
+    drift.AddKeyframe(f.t, f.result.world_from_camera.translation(), f.result.keyframe_points,
+                      *f.altitude_m);
+  }
+  out->floor_observations = static_cast<int>(drift.observations().size());
+  out->floor_rejected = drift.rejected();
+  if (const std::optional<Eigen::Vector3d> up = drift.FloorUp()) {
+    fit->up = *up;
+    out->up_source = "floor";
+  }
+  std::vector<double> times;
+  for (const TimedPose& p : out->poses) times.push_back(p.t);
+  out->pose_scale = drift.Smoothed(times);
+  const Rigid3d rotation = fit->WorldRotation();
+  Eigen::Vector3d previous_tracker = Eigen::Vector3d::Zero(), previous_world;
+  std::vector<double> offsets;  // altitude - the path's height
+  for (size_t k = 0; k < out->poses.size(); ++k) {
+    TimedPose& p = out->poses[k];
+    const Eigen::Vector3d tracker = p.pose.translation();
+    const Eigen::Vector3d world =
+        k == 0
+            ? Eigen::Vector3d(out->pose_scale[0] * (rotation * tracker))
+            : Eigen::Vector3d(previous_world + 0.5 * (out->pose_scale[k - 1] + out->pose_scale[k]) *
+                                                   (rotation * (tracker - previous_tracker)));
+    previous_tracker = tracker;
+    previous_world = world;
+    p.pose = Rigid3d(rotation.rotation() * p.pose.rotation(), world);
+    const TrackedFrame& f = out->frames[static_cast<size_t>(out->posed[k])];
+    if (f.altitude_m) offsets.push_back(*f.altitude_m - world.z());
+  }
+  if (offsets.empty()) return;
+  std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
+  const double floor = offsets[offsets.size() / 2];
+  for (TimedPose& p : out->poses) {
+    p.pose = Rigid3d(p.pose.rotation(), p.pose.translation() + Eigen::Vector3d(0, 0, floor));
+  }
 }
 
 }  // namespace
@@ -152,9 +215,13 @@ StatusOr<SequenceTracking> TrackSequence(const FrameSource& source,
     out.scale_note = "the altitude does not determine the scale: " + fit->why;
     return out;
   }
-  const Rigid3d rotation = fit->WorldRotation();
-  for (TimedPose& p : out.poses) {
-    p.pose = Rigid3d(rotation.rotation() * p.pose.rotation(), fit->ToWorld(p.pose.translation()));
+  if (options.drift == "floor" && options.scale == "fit") {
+    FollowDrift(options.floor, &*out.fit, &out);
+  } else {
+    const Rigid3d rotation = fit->WorldRotation();
+    for (TimedPose& p : out.poses) {
+      p.pose = Rigid3d(rotation.rotation() * p.pose.rotation(), fit->ToWorld(p.pose.translation()));
+    }
   }
   out.metric = true;
   return out;
@@ -192,6 +259,7 @@ Status WriteTrackedSequence(const FrameSource& source, const SequenceTracking& t
   if (tracking.altitude_samples > 0)
     HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "altitude.csv", altitude_csv));
   std::string lines;
+  int pose = 0;  // index into tracking.poses
   for (const TrackedFrame& f : tracking.frames) {
     nlohmann::json j = {{"index", f.index},
                         {"t", f.t},
@@ -201,6 +269,9 @@ Status WriteTrackedSequence(const FrameSource& source, const SequenceTracking& t
                         {"quality", std::round(f.result.quality * 1000) / 1000},
                         {"keyframe", f.result.keyframe}};
     if (f.altitude_m) j["altitude_m"] = *f.altitude_m;
+    if (f.result.has_pose && static_cast<size_t>(pose) < tracking.pose_scale.size())
+      j["metres_per_unit"] = tracking.pose_scale[static_cast<size_t>(pose)];
+    pose += f.result.has_pose ? 1 : 0;
     lines += j.dump() + "\n";
   }
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "tracking.jsonl", lines));
@@ -228,6 +299,16 @@ Status WriteTrackedSequence(const FrameSource& source, const SequenceTracking& t
     scale["determined"] = f.determined;
     scale["up_assumed"] = f.up_assumed;
     if (!f.why.empty()) scale["why"] = f.why;
+  }
+  if (!tracking.pose_scale.empty()) {
+    const auto [lo, hi] =
+        std::minmax_element(tracking.pose_scale.begin(), tracking.pose_scale.end());
+    scale["drift"] = {{"method", "floor"},
+                      {"up_from", tracking.up_source},
+                      {"floors", tracking.floor_observations},
+                      {"floors_dropped", tracking.floor_rejected},
+                      {"metres_per_unit_min", *lo},
+                      {"metres_per_unit_max", *hi}};
   }
   summary["scale"] = scale;
   summary["frame"] = tracking.metric ? "metres, z up, z = 0 the floor"

@@ -19,6 +19,7 @@
 #include "hybridmap/io/sequence.h"
 #include "hybridmap/io/trajectory_io.h"
 #include "hybridmap/tracking/monocular_tracker.h"
+#include "hybridmap/tracking/scale_drift.h"
 #include "hybridmap/tracking/scale_estimator.h"
 
 namespace hybridmap::tracking {
@@ -33,6 +34,12 @@ struct SequenceTrackingOptions {
   double paper_min_step_m = 0.02;
   /// An altitude sample is used for a frame within this time of it (s).
   double altitude_max_gap_s = 0.5;
+  /// The tracker's unit drifts: "floor" follows it by the floor under each keyframe
+  /// (scale_drift.h), scales each step of the path by the scale of its time and takes the up
+  /// axis from the floors' normals; "none" keeps the fit's one scale and up axis for the whole
+  /// flight. With scale "fit" only (the paper's estimator is the paper's: one scale).
+  std::string drift = "floor";
+  ScaleDriftOptions floor;
 
   template <typename V>
   void Visit(V& v) {
@@ -51,6 +58,9 @@ struct SequenceTrackingOptions {
       config::Range{0.001, 1.0});
     v("altitude_max_gap_s", altitude_max_gap_s,
       "an altitude is used for a frame within this time of a sample (s)", config::Range{0.0, 10.0});
+    v("drift", drift, "the unit's drift: floor (followed by the floor under the keyframes) or none",
+      config::OneOf{"floor, none"});
+    v("floor", floor, "the drift's floor check");
   }
   Status Validate() const;
 };
@@ -73,6 +83,12 @@ struct SequenceTracking {
   std::string scale_method;  // "fit", "paper", "none", or set by the caller ("reference")
   std::string scale_note;
   std::optional<AltitudeFit> fit;
+  /// With drift "floor": the scale (metres per unit) each pose was scaled by, parallel to
+  /// `poses`, and the floors seen and dropped.
+  std::vector<double> pose_scale;
+  int floor_observations = 0, floor_rejected = 0;
+  /// Where the up axis came from: "floor" (the floors' normals) or "altitude" (the fit's).
+  std::string up_source = "altitude";
   int altitude_samples = 0;  // frames with a pose and an altitude
   int masked_frames = 0;     // frames tracked with an exclusion mask
   int first_tracked = -1;    // position of the first posed frame

@@ -76,6 +76,13 @@ TEST(SequenceTracking, AFlightWithAltitudeBecomesMetricAndGravityAligned) {
   EXPECT_LT(std::abs(e->scale_error), 0.03);
   EXPECT_LT(worst_up_deg, 4.0);
   EXPECT_LT(worst_height_m, 0.05);
+  // The unit's drift was followed by the floor: a scale per pose, and the up axis from the
+  // floors' normals (this flight sees the floor from every keyframe after the take-off).
+  std::printf("floors seen %d, dropped %d, up from the %s\n", tracking->floor_observations,
+              tracking->floor_rejected, tracking->up_source.c_str());
+  EXPECT_EQ(tracking->pose_scale.size(), tracking->poses.size());
+  EXPECT_GE(tracking->floor_observations, 20);
+  EXPECT_EQ(tracking->up_source, "floor");
 
   // Written as a sequence `run` maps: posed frames, the trajectory, the states, the summary.
   const fs::path out =
@@ -94,6 +101,8 @@ TEST(SequenceTracking, AFlightWithAltitudeBecomesMetricAndGravityAligned) {
   nlohmann::json summary = nlohmann::json::parse(std::ifstream(out / "tracking.json"));
   EXPECT_TRUE(summary["metric"].get<bool>());
   EXPECT_EQ(summary["scale"]["method"], "fit");
+  EXPECT_EQ(summary["scale"]["drift"]["up_from"], "floor");
+  EXPECT_GE(summary["scale"]["drift"]["floors"].get<int>(), 20);
   int lines = 0;
   std::ifstream jsonl(out / "tracking.jsonl");
   for (std::string line; std::getline(jsonl, line);) ++lines;
@@ -149,6 +158,12 @@ TEST(SequenceTracking, BadOptionsAreErrorsNamingTheKey) {
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find("scale"), std::string::npos) << s.ToString();
   options.scale = "fit";
+  options.drift = "guess";
+  EXPECT_NE(options.Validate().message().find("drift"), std::string::npos);
+  options.drift = "floor";
+  options.floor.band = 0;
+  EXPECT_NE(options.Validate().message().find("band"), std::string::npos);
+  options.floor.band = 0.03;
   options.tracker.max_features = 1;
   EXPECT_FALSE(options.Validate().ok());
 }
