@@ -2,11 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "hybridmap/sim/texture.h"
 
 namespace hybridmap::sim {
 namespace {
+
+// Avoidance::kFly: the time the camera takes to come back to its plan, and its speed beyond the
+// plan's.
+constexpr double kReturnTimeS = 1.0;
+constexpr double kMaxAvoidSpeedMps = 1.5;
 
 struct Key {
   double t;
@@ -53,9 +59,16 @@ StatusOr<TrajectoryKind> ParseTrajectoryKind(std::string_view name) {
                               "' (expected drone, handheld or orbit)");
 }
 
+StatusOr<Avoidance> ParseAvoidance(std::string_view name) {
+  if (name == "push") return Avoidance::kPush;
+  if (name == "fly") return Avoidance::kFly;
+  return InvalidArgumentError("unknown avoidance '" + std::string(name) +
+                              "' (expected push or fly)");
+}
+
 std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int frames, double fps,
                                     const PeopleAt& people, std::mt19937_64& rng,
-                                    const PeopleAt& avoid) {
+                                    const PeopleAt& avoid, Avoidance avoidance) {
   const PeopleAt& keep_from = avoid ? avoid : people;
   std::vector<Rigid3d> poses;
   poses.reserve(static_cast<size_t>(std::max(frames, 0)));
@@ -85,6 +98,27 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
     }
     return p;
   };
+  // kFly: the camera's state from frame to frame (the kinds call this in time order).
+  std::optional<Eigen::Vector3d> flown, planned_before;
+  auto keep_away = [&](double t, const Eigen::Vector3d& plan) {
+    if (avoidance == Avoidance::kPush || !keep_from) return avoid_people(t, plan);
+    if (!flown) {
+      flown = avoid_people(t, plan);
+      planned_before = plan;
+      return *flown;
+    }
+    const double dt = 1.0 / fps;
+    Eigen::Vector3d next = *flown + (plan - *planned_before);
+    next += (1 - std::exp(-dt / kReturnTimeS)) * (plan - next);
+    next = avoid_people(t, next);
+    // Faster than the plan by more than a drone's speed: no jumps.
+    const Eigen::Vector3d step = next - *flown - (plan - *planned_before);
+    if (step.norm() > kMaxAvoidSpeedMps * dt)
+      next -= step * (1 - kMaxAvoidSpeedMps * dt / step.norm());
+    planned_before = plan;
+    flown = next;
+    return next;
+  };
   auto random_free = [&](Eigen::Vector2d* p) {
     if (!grid.RandomFree(rng, p)) *p = centre.head<2>();
   };
@@ -100,7 +134,7 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
       // Looks across the room through the centre.
       const Eigen::Vector3d target(centre.x() - 0.5 * radius * std::cos(a),
                                    centre.y() - 0.5 * radius * std::sin(a), 0.8);
-      poses.push_back(LookAt(avoid_people(t, p), target));
+      poses.push_back(LookAt(keep_away(t, p), target));
     }
     return poses;
   }
@@ -152,7 +186,7 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
       const Eigen::Vector3d p(pos.x(), pos.y(), 1.5 + bob);
       const Eigen::Vector3d target =
           p + Eigen::Vector3d(2.0 * std::cos(yaw), 2.0 * std::sin(yaw), -0.45) + 0.15 * jitter;
-      poses.push_back(LookAt(avoid_people(t, p + 0.01 * jitter), target));
+      poses.push_back(LookAt(keep_away(t, p + 0.01 * jitter), target));
     }
     return poses;
   }
@@ -222,7 +256,7 @@ std::vector<Rigid3d> MakeTrajectory(TrajectoryKind kind, const Room& room, int f
     p.z() = std::clamp(p.z(), 0.1, room.height_m - 0.3);
     p.x() = std::clamp(p.x(), 0.2, room.width_m - 0.2);
     p.y() = std::clamp(p.y(), 0.2, room.depth_m - 0.2);
-    poses.push_back(LookAt(avoid_people(i / fps, p), look));
+    poses.push_back(LookAt(keep_away(i / fps, p), look));
   }
   return poses;
 }

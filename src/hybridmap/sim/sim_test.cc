@@ -226,6 +226,41 @@ TEST(TrajectoryTest, DroneTakesOffTrainsAndFliesInTheRoom) {
   EXPECT_LT((poses[300].RotationMatrix() * Eigen::Vector3d::UnitY()).z(), 0.0);
 }
 
+TEST(TrajectoryTest, FlyingAroundAPersonWhoCrossesThePathNeverJumps) {
+  RoomOptions options;
+  std::mt19937_64 rng(5);
+  const Room room = GenerateRoom(options, rng);
+  std::mt19937_64 plan_rng = rng, push_rng = rng, fly_rng = rng;
+  const double fps = 30.0;
+  const auto plan = MakeTrajectory(TrajectoryKind::kDrone, room, 600, fps, {}, plan_rng);
+  // A person walks at 1 m/s across the planned path, through the camera's planned place at
+  // frame 400.
+  const Eigen::Vector2d crossing = plan[400].translation().head<2>();
+  Eigen::Vector2d motion = (plan[401].translation() - plan[399].translation()).head<2>();
+  const Eigen::Vector2d across = motion.norm() > 1e-6
+                                     ? Eigen::Vector2d(-motion.y(), motion.x()).normalized()
+                                     : Eigen::Vector2d(1, 0);
+  const PeopleAt person = [&](double t) {
+    return std::vector<Eigen::Vector2d>{crossing + (t - 400 / fps) * across};
+  };
+  const auto push = MakeTrajectory(TrajectoryKind::kDrone, room, 600, fps, {}, push_rng, person,
+                                   Avoidance::kPush);
+  const auto fly =
+      MakeTrajectory(TrajectoryKind::kDrone, room, 600, fps, {}, fly_rng, person, Avoidance::kFly);
+  const auto largest_step = [](const std::vector<Rigid3d>& poses) {
+    double largest = 0;
+    for (size_t i = 1; i < poses.size(); ++i)
+      largest = std::max(largest, (poses[i].translation() - poses[i - 1].translation()).norm());
+    return largest;
+  };
+  EXPECT_GT(largest_step(push), 0.5);  // pushed from one side of the person to the other
+  EXPECT_LT(largest_step(fly), 0.12);  // the plan's speed and 1.5 m/s more, at most
+  int close = 0;
+  for (int i = 0; i < 600; ++i)
+    close += (fly[i].translation().head<2>() - person(i / fps)[0]).norm() < 1.0;
+  EXPECT_LT(close, 15);  // half a second within 1 m at most
+}
+
 TEST(SimTest, TheAltitudeStreamIsATellosTimeOfFlightSensor) {
   SimOptions options;
   options.people = 0;

@@ -115,6 +115,7 @@ Status SimOptions::Validate() const {
     return fail("frames", std::to_string(frames), "it must be in [1, 1000000]");
   if (!(fps > 0 && fps <= 1000)) return fail("fps", std::to_string(fps), "it must be in (0, 1000]");
   HM_RETURN_IF_ERROR(ParseTrajectoryKind(trajectory).status());
+  HM_RETURN_IF_ERROR(ParseAvoidance(avoidance).status());
   HM_RETURN_IF_ERROR(ParseActivities(activities).status());
   if (!(activity_interval_s >= 0.5 && activity_interval_s <= 600)) {
     return fail("activity_interval_s", std::to_string(activity_interval_s),
@@ -235,11 +236,12 @@ StatusOr<std::unique_ptr<Simulator>> Simulator::Create(const SimOptions& options
     }
   }
   HM_ASSIGN_OR_RETURN(const TrajectoryKind kind, ParseTrajectoryKind(options.trajectory));
+  HM_ASSIGN_OR_RETURN(const Avoidance avoidance, ParseAvoidance(options.avoidance));
   const Simulator* self = sim.get();
   if (!options.PlansActivities() || options.people == 0) {
     sim->poses_ = MakeTrajectory(
         kind, sim->room_, options.frames, options.fps,
-        [self](double t) { return self->PeopleAt(t); }, camera_rng);
+        [self](double t) { return self->PeopleAt(t); }, camera_rng, {}, avoidance);
   } else {
     HM_RETURN_IF_ERROR(sim->PlanActivities(kind, duration, camera_rng));
   }
@@ -287,8 +289,10 @@ Status Simulator::PlanActivities(TrajectoryKind kind, double duration_s,
   }
   const Simulator* self = this;
   auto final_people = [self](double t) { return self->PeopleAt(t); };
+  HM_ASSIGN_OR_RETURN(const Avoidance avoidance, ParseAvoidance(options.avoidance));
   if (options.near_camera_stops == 0) {
-    poses_ = MakeTrajectory(kind, room_, options.frames, options.fps, final_people, camera_rng);
+    poses_ = MakeTrajectory(kind, room_, options.frames, options.fps, final_people, camera_rng, {},
+                            avoidance);
     return Status::Ok();
   }
   // Stops in front of the camera: the camera's path is planned around the people's first
@@ -302,8 +306,8 @@ Status Simulator::PlanActivities(TrajectoryKind kind, double duration_s,
     return out;
   };
   std::mt19937_64 first_rng = camera_rng;
-  const std::vector<Rigid3d> first_poses =
-      MakeTrajectory(kind, room_, options.frames, options.fps, first_people, first_rng);
+  const std::vector<Rigid3d> first_poses = MakeTrajectory(kind, room_, options.frames, options.fps,
+                                                          first_people, first_rng, {}, avoidance);
   std::mt19937_64 stop_rng(static_cast<std::uint64_t>(options.seed) * 0x9E3779B97F4A7C15ull + 99);
   std::vector<double> keep_until(tracks_.size(), 0.0);
   const double seconds = options.frames / options.fps;
@@ -374,7 +378,7 @@ Status Simulator::PlanActivities(TrajectoryKind kind, double duration_s,
     }
   }
   poses_ = MakeTrajectory(kind, room_, options.frames, options.fps, first_people, camera_rng,
-                          final_people);
+                          final_people, avoidance);
   return Status::Ok();
 }
 

@@ -49,6 +49,9 @@ struct SimOptions {
   int frames = 300;
   double fps = 30.0;
   std::string trajectory = "drone";
+  /// How the camera keeps 1.2 m from people (camera_path.h): "push" (each frame pushed out,
+  /// which jumps where a person crosses the path) or "fly" (flown around them, no jumps).
+  std::string avoidance = "push";
   /// Image size; intrinsics are the Tello's (960x720: fx 921.17, fy 919.02, cx 459.90, cy 351.24)
   /// scaled to it unless fx/fy/cx/cy are set (> 0).
   int width = 640;
@@ -93,6 +96,9 @@ struct SimOptions {
     v("frames", frames, "number of frames");
     v("fps", fps, "frames per second");
     v("trajectory", trajectory, "camera trajectory: drone, handheld or orbit");
+    v("avoidance", avoidance,
+      "how the camera keeps from people: push (out of their discs each frame; jumps where one "
+      "crosses the path) or fly (flown around them)");
     v("width", width, "image width (px)");
     v("height", height, "image height (px)");
     v("fx", fx, "focal length x (px); 0 = the Tello's scaled to the image size");
