@@ -7,7 +7,7 @@ endif()
 
 hybridmap_module(people
   SOURCES onnx_model.cc movenet.cc blazepose.cc blazepose_detector.cc
-          skeleton_detector.cc tracker.cc posture.cc placement.cc
+          skeleton_detector.cc tracker.cc posture.cc placement.cc appearance.cc
           people_masker.cc segmentation_masker.cc body_fitting.cc body_plausibility.cc
           body_silhouette_masker.cc
           ground_truth_detector.cc remote_detector_options.cc
@@ -21,6 +21,7 @@ target_compile_definitions(hybridmap_people PRIVATE
 hybridmap_test(people_test
   SOURCES skeleton_detector_test.cc tracker_test.cc people_masker_test.cc
           ground_truth_detector_test.cc blazepose_detector_test.cc placement_test.cc
+          appearance_test.cc
   DEPS hybridmap::people)
 
 hybridmap_test(body_fitting_test

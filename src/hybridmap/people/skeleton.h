@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "hybridmap/core/keypoint_set.h"
+#include "hybridmap/people/appearance.h"
 #include "hybridmap/people/posture.h"
 
 namespace hybridmap::people {
@@ -73,6 +74,9 @@ struct Skeleton {
   /// The detection in this frame's image it was placed from (pixels, the detector's 2D
   /// keypoints and scores); none for a tracker's prediction of an unseen person.
   std::optional<Skeleton2d> image;
+  /// The colours of the person's clothes in this frame's image (appearance.h), where measured:
+  /// the tracker tells people apart by it.
+  std::optional<Appearance> appearance;
 };
 
 }  // namespace hybridmap::people

@@ -136,6 +136,14 @@ Status SkeletonTrackerOptions::Validate() const {
     return InvalidArgumentError("signature_min_score must be in [0, 1], got " +
                                 std::to_string(signature_min_score));
   }
+  if (!(appearance_weight >= 0.0) || !std::isfinite(appearance_weight)) {
+    return InvalidArgumentError("appearance_weight must be finite and >= 0, got " +
+                                std::to_string(appearance_weight));
+  }
+  if (!(appearance_smoothing > 0.0 && appearance_smoothing <= 1.0)) {
+    return InvalidArgumentError("appearance_smoothing must be in (0, 1], got " +
+                                std::to_string(appearance_smoothing));
+  }
   return Status::Ok();
 }
 
@@ -306,6 +314,12 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
                    options_.signature_weight * SignatureDifference(signature, track.signature) /
                        options_.max_match_distance_m -
                    kPairWorth;
+      // The clothes tell apart people whose positions do not: those placed without depth.
+      if (DistanceSigma((*skeletons)[s]) > 0.0 && (*skeletons)[s].appearance && track.appearance) {
+        if (const std::optional<double> a =
+                AppearanceDistance(*(*skeletons)[s].appearance, *track.appearance))
+          cost[s][t] += options_.appearance_weight * *a;
+      }
     }
   }
   const std::vector<int> assignment =
@@ -327,6 +341,7 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
       track.measured.fill(kNaN);
       AddToSignature(signatures[s], &track);
       AddToMeasured(signatures[s], DistanceSigma(skeleton), &track);
+      track.appearance = skeleton.appearance;
       skeleton.track_id = track.id;
       track.last = skeleton;
       track.last_root = *roots[s];
@@ -365,6 +380,10 @@ void SkeletonTracker::Update(double timestamp_s, std::vector<Skeleton>* skeleton
         options_.position_smoothing * *roots[s] + (1.0 - options_.position_smoothing) * predicted;
     track.last_seen_s = timestamp_s;
     AddToSignature(signatures[s], &track);
+    if (skeleton.appearance) {
+      if (!track.appearance) track.appearance.emplace();
+      BlendAppearance(*skeleton.appearance, options_.appearance_smoothing, &*track.appearance);
+    }
     skeleton.track_id = track.id;
     track.last = skeleton;
     track.last_root = *roots[s];

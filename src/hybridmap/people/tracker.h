@@ -22,6 +22,12 @@
 ///   the most worth, so it does not swap two people only to give both skeletons a track when
 ///   one fell outside its own track's gate (that one starts a new track instead), and a long
 ///   unseen track, with its wide gate, does not pull a person away from their own track.
+/// - Appearance: where the skeletons carry one (Skeleton::appearance: the clothes' colours on
+///   the torso and thighs) and their distance is uncertain (placed without depth), a pair also
+///   costs `appearance_weight` times the distance between the skeleton's and the track's (a
+///   running blend, `appearance_smoothing`): people placed along uncertain rays keep their own
+///   tracks by their clothes. With depth the positions tell people apart better than colours
+///   that lighting and occlusion change.
 /// - Size: each track also keeps the bone lengths of the body, learned from the skeletons whose
 ///   distance was measured (the depth image: weight 1 / kMeasuredSigma^2) or placed with a
 ///   small enough uncertainty (Skeleton::distance_sigma at most `learn_max_sigma`: weight
@@ -82,6 +88,10 @@ struct SkeletonTrackerOptions {
   /// The track's size is never taken as more certain than this (sd of the log): the pose
   /// model's bone lengths wander from frame to frame together.
   double size_sigma_floor = 0.08;
+  /// Cost of the appearance distance (appearance.h: 0 the same colours, 1 none in common), in
+  /// gates (0 = no appearance), and the weight of the newest appearance in a track's.
+  double appearance_weight = 1.0;
+  double appearance_smoothing = 0.2;
 
   template <typename V>
   void Visit(V& v) {
@@ -105,6 +115,10 @@ struct SkeletonTrackerOptions {
     v("learn_max_sigma", learn_max_sigma,
       "skeletons placed less certainly do not teach the track its body size (sd of log)");
     v("size_sigma_floor", size_sigma_floor, "least uncertainty of a track's body size");
+    v("appearance_weight", appearance_weight,
+      "association cost of the clothes' colour distance (0-1), in gates (0 = not used)");
+    v("appearance_smoothing", appearance_smoothing,
+      "weight of the newest appearance in a track's (0-1]");
   }
   Status Validate() const;
 };
@@ -163,6 +177,8 @@ class SkeletonTracker {
     std::array<int, kSignatureBones> measured_count{};
     std::array<double, kSignatureBones> measured_weight{};
     double size_weight = 0.0;
+    // The clothes' colours, a running blend of the matched skeletons'.
+    std::optional<Appearance> appearance;
     // The last skeleton matched, and its own root (the track's root is smoothed).
     Skeleton last;
     Eigen::Vector3d last_root = Eigen::Vector3d::Zero();

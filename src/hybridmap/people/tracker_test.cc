@@ -546,6 +546,69 @@ TEST(SkeletonTrackerTest, AnUncertainPlacementMovesMoreThanACertainOne) {
   }
 }
 
+TEST(SkeletonTrackerTest, PeopleInOtherClothesSideBySideAreNotSwapped) {
+  // Two people of the same size side by side, 0.35 m apart, with placement noise: their
+  // clothes keep them apart where position and size alone swap them.
+  std::mt19937 rng(9);
+  const auto dressed = [](Skeleton s, int colour) {
+    ColourHistogram h{};
+    h[static_cast<size_t>(colour)] = 0.8f;
+    h[static_cast<size_t>(colour + 1)] = 0.2f;
+    s.appearance = Appearance{h, h};
+    s.distance_sigma = 0.15;  // placed without depth: the clothes count
+    return s;
+  };
+  const auto side_by_side = [&] {
+    std::vector<ScenarioFrame> frames;
+    for (int i = 0; i <= 60; ++i) {
+      ScenarioFrame f;
+      f.t = 0.1 * i;
+      f.seen.push_back({0, dressed(Body({1.2 * f.t, 0.0, 0.9}, 1.75, 0.1, &rng), 0)});
+      f.seen.push_back({1, dressed(Body({1.2 * f.t, 0.35, 0.9}, 1.75, 0.1, &rng), 9)});
+      frames.push_back(std::move(f));
+    }
+    return frames;
+  };
+  SkeletonTrackerOptions no_appearance;
+  no_appearance.appearance_weight = 0.0;
+  int swaps = 0, swaps_without = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    swaps += CountIdErrors({}, side_by_side(), &rng).swaps;
+    swaps_without += CountIdErrors(no_appearance, side_by_side(), &rng).swaps;
+  }
+  EXPECT_EQ(swaps, 0);
+  EXPECT_GT(swaps_without, 0);
+}
+
+TEST(SkeletonTrackerTest, WithDepthTheClothesDoNotCount) {
+  // A person placed by depth keeps the track the position gives, whatever the colours say.
+  ColourHistogram red{}, green{};
+  red[0] = 1.0f;
+  green[9] = 1.0f;
+  SkeletonTracker tracker;
+  std::vector<Skeleton> first{Body({0, 0, 0.9}, 1.75), Body({0.3, 0, 0.9}, 1.75)};
+  first[0].appearance = Appearance{red, red};
+  first[1].appearance = Appearance{green, green};
+  tracker.Update(0.0, &first);
+  // Each now wears the other's colours, each nearer their own place: the colours alone would
+  // swap them.
+  std::vector<Skeleton> next{Body({0.1, 0, 0.9}, 1.75), Body({0.2, 0, 0.9}, 1.75)};
+  next[0].appearance = Appearance{green, green};
+  next[1].appearance = Appearance{red, red};
+  std::vector<Skeleton> uncertain = next;
+  tracker.Update(0.1, &next);
+  EXPECT_EQ(next[0].track_id, first[0].track_id);
+  EXPECT_EQ(next[1].track_id, first[1].track_id);
+  // The same placed without depth: the clothes count, and say the other way.
+  SkeletonTracker other;
+  for (Skeleton& p : first) p.distance_sigma = 0.15;
+  for (Skeleton& p : uncertain) p.distance_sigma = 0.15;
+  other.Update(0.0, &first);
+  other.Update(0.1, &uncertain);
+  EXPECT_EQ(uncertain[0].track_id, first[1].track_id);
+  EXPECT_EQ(uncertain[1].track_id, first[0].track_id);
+}
+
 TEST(SkeletonTrackerTest, OptionsAreValidated) {
   SkeletonTrackerOptions options;
   EXPECT_TRUE(options.Validate().ok());
@@ -578,6 +641,12 @@ TEST(SkeletonTrackerTest, OptionsAreValidated) {
   options = {};
   options.signature_min_score = 1.5;
   EXPECT_NE(options.Validate().message().find("signature_min_score"), std::string::npos);
+  options = {};
+  options.appearance_weight = -1.0;
+  EXPECT_NE(options.Validate().message().find("appearance_weight"), std::string::npos);
+  options = {};
+  options.appearance_smoothing = 0.0;
+  EXPECT_NE(options.Validate().message().find("appearance_smoothing"), std::string::npos);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/core/log.h"
 #include "hybridmap/mapping/depopulate.h"
+#include "hybridmap/people/appearance.h"
 
 namespace hybridmap {
 
@@ -167,7 +168,13 @@ StatusOr<std::vector<people::DetectedPerson>> FramePipeline::Detect(const Frame&
       frame.depth->height() == frame.color.height()) {
     in.depth = &*frame.depth;
   }
-  return parts_.detector->Detect(in);
+  HM_ASSIGN_OR_RETURN(std::vector<people::DetectedPerson> found, parts_.detector->Detect(in));
+  // The clothes' colours, for the tracker to tell people apart.
+  for (people::DetectedPerson& person : found) {
+    if (person.world)
+      person.world->appearance = people::MeasureAppearance(frame.color, person.image);
+  }
+  return found;
 }
 
 // Step 1's depth: the frame's own, or estimated. False: no depth (out->not_fused says why).
