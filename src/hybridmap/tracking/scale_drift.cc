@@ -15,8 +15,6 @@ constexpr double kMinSigma = 0.005;
 // The floor's normal is within this of the up axis (degrees).
 constexpr double kMaxFloorTiltDeg = 10.0;
 constexpr int kRansacIterations = 150;
-// The floor is the lowest plane with this share of the best plane's support.
-constexpr double kLowestSupport = 0.5;
 // The floor's points spread across at least this share of their spread along.
 constexpr double kMinFloorAspect = 0.25;
 // The smoother starts from knowing nothing (a log scale's variance).
@@ -50,14 +48,8 @@ std::optional<FloorObservation> ObserveFloor(double t, const Eigen::Vector3d& ca
   // RANSAC of a plane within the tilt of `up`, with a fixed seed so that a run repeats.
   std::mt19937 random(12345);
   std::uniform_int_distribution<int> pick(0, n_window - 1);
-  // Each plane found, with its support; the floor is the lowest of the well supported ones
-  // (above it: a row of a wall's points, a low box, a seat).
-  struct Candidate {
-    std::vector<int> inliers;
-    double below = 0;  // the camera's distance above it
-  };
-  std::vector<Candidate> candidates;
-  size_t most = 0;
+  // The plane with the most inliers (the first found of those with as many).
+  std::vector<int> best;
   for (int it = 0; it < kRansacIterations; ++it) {
     const Eigen::Vector3d& a = window[static_cast<size_t>(pick(random))];
     const Eigen::Vector3d& b = window[static_cast<size_t>(pick(random))];
@@ -68,16 +60,7 @@ std::optional<FloorObservation> ObserveFloor(double t, const Eigen::Vector3d& ca
     if (normal.dot(up) < 0) normal = -normal;
     if (normal.dot(up) < cos_tilt) continue;
     std::vector<int> in = inliers_of(normal, normal.dot(a));
-    if (static_cast<int>(in.size()) < options.min_points) continue;
-    most = std::max(most, in.size());
-    candidates.push_back({std::move(in), normal.dot(camera_centre - a)});
-  }
-  std::vector<int> best;
-  for (Candidate& c : candidates) {
-    if (c.inliers.size() == most) {
-      best = std::move(c.inliers);
-      break;
-    }
+    if (in.size() > best.size()) best = std::move(in);
   }
   if (static_cast<int>(best.size()) < options.min_points) return std::nullopt;
   // Least squares on the inliers, twice (the inliers of the refined plane).
