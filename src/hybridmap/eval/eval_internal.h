@@ -4,6 +4,9 @@
 /// onto COCO-17 joints by name.
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -12,8 +15,31 @@
 
 #include "hybridmap/core/keypoint_set.h"
 #include "hybridmap/core/status.h"
+#include "hybridmap/io/json_io.h"
 
 namespace hybridmap::eval_internal {
+
+/// Calls `each(object, where, line)` for every line of the JSON Lines file `path` that is not
+/// blank, each a JSON object (`where` is "file:line"); the first error stops it. `what` names the
+/// file in the errors of opening and reading it ("detections").
+inline Status ForEachJsonLine(
+    const std::filesystem::path& path, std::string_view what,
+    const std::function<Status(const nlohmann::json&, const std::string&, int)>& each) {
+  std::ifstream in(path);
+  if (!in) return NotFoundError("cannot open " + std::string(what) + " '" + path.string() + "'");
+  std::string text;
+  int line = 0;
+  while (std::getline(in, text)) {
+    ++line;
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = path.string() + ":" + std::to_string(line);
+    HM_ASSIGN_OR_RETURN(const nlohmann::json j, ParseJson(text, where));
+    if (!j.is_object()) return DataLossError(where + ": not a JSON object");
+    HM_RETURN_IF_ERROR(each(j, where, line));
+  }
+  if (in.bad()) return IoError("cannot read " + std::string(what) + " '" + path.string() + "'");
+  return Status::Ok();
+}
 
 /// `where` names the object ("file:line 3: people[1]"); the checks name the field.
 inline Status Bad(const std::string& where, std::string_view field, std::string_view what) {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string_view>
@@ -16,6 +15,7 @@ namespace hybridmap {
 namespace {
 
 using eval_internal::Bad;
+using eval_internal::ForEachJsonLine;
 using eval_internal::GetArray;
 using eval_internal::GetInt;
 using eval_internal::GetNumber;
@@ -198,42 +198,34 @@ StatusOr<std::vector<TruthImage2d>> ReadSim(const json& j, const std::string& fi
 
 StatusOr<std::vector<ImageDetectionFrame>> ReadImageDetectionsJsonl(
     const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return NotFoundError("cannot open detections '" + path.string() + "'");
   std::vector<ImageDetectionFrame> frames;
-  std::string text;
-  int line = 0;
-  while (std::getline(in, text)) {
-    ++line;
-    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::string where = path.string() + ":" + std::to_string(line);
-    HM_ASSIGN_OR_RETURN(const json j, ParseJson(text, where));
-    if (!j.is_object()) return DataLossError(where + ": not a JSON object");
-    ImageDetectionFrame f;
-    f.line = line;
-    HM_ASSIGN_OR_RETURN(f.frame, GetInt(j, where, "frame"));
-    HM_ASSIGN_OR_RETURN(const json* people, GetArray(j, where, "people"));
-    for (size_t i = 0; i < people->size(); ++i) {
-      const json& p = (*people)[i];
-      const std::string pw = where + ": people[" + std::to_string(i) + "]";
-      if (!p.is_object()) return DataLossError(pw + ": not a JSON object");
-      const auto image = p.find("image");
-      if (image == p.end()) continue;  // not seen in this frame
-      HM_ASSIGN_OR_RETURN(ImageDetection d, ReadImageDetection(*image, pw + ".image"));
-      f.people.push_back(std::move(d));
-    }
-    if (j.contains("unplaced")) {
-      HM_ASSIGN_OR_RETURN(const json* unplaced, GetArray(j, where, "unplaced"));
-      for (size_t i = 0; i < unplaced->size(); ++i) {
-        HM_ASSIGN_OR_RETURN(
-            ImageDetection d,
-            ReadImageDetection((*unplaced)[i], where + ": unplaced[" + std::to_string(i) + "]"));
-        f.people.push_back(std::move(d));
-      }
-    }
-    frames.push_back(std::move(f));
-  }
-  if (in.bad()) return IoError("cannot read detections '" + path.string() + "'");
+  HM_RETURN_IF_ERROR(ForEachJsonLine(
+      path, "detections", [&](const json& j, const std::string& where, int line) -> Status {
+        ImageDetectionFrame f;
+        f.line = line;
+        HM_ASSIGN_OR_RETURN(f.frame, GetInt(j, where, "frame"));
+        HM_ASSIGN_OR_RETURN(const json* people, GetArray(j, where, "people"));
+        for (size_t i = 0; i < people->size(); ++i) {
+          const json& p = (*people)[i];
+          const std::string pw = where + ": people[" + std::to_string(i) + "]";
+          if (!p.is_object()) return DataLossError(pw + ": not a JSON object");
+          const auto image = p.find("image");
+          if (image == p.end()) continue;  // not seen in this frame
+          HM_ASSIGN_OR_RETURN(ImageDetection d, ReadImageDetection(*image, pw + ".image"));
+          f.people.push_back(std::move(d));
+        }
+        if (j.contains("unplaced")) {
+          HM_ASSIGN_OR_RETURN(const json* unplaced, GetArray(j, where, "unplaced"));
+          for (size_t i = 0; i < unplaced->size(); ++i) {
+            HM_ASSIGN_OR_RETURN(ImageDetection d,
+                                ReadImageDetection((*unplaced)[i], where + ": unplaced[" +
+                                                                       std::to_string(i) + "]"));
+            f.people.push_back(std::move(d));
+          }
+        }
+        frames.push_back(std::move(f));
+        return Status::Ok();
+      }));
   return frames;
 }
 

@@ -1,7 +1,6 @@
 #include "hybridmap/eval/skeleton_files.h"
 
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string_view>
 
@@ -12,6 +11,7 @@ namespace hybridmap {
 namespace {
 
 using eval_internal::Bad;
+using eval_internal::ForEachJsonLine;
 using eval_internal::GetArray;
 using eval_internal::GetInt;
 using eval_internal::GetNumber;
@@ -42,44 +42,36 @@ Status ReadPoints(const json& list, const std::string& where, const std::string&
 }  // namespace
 
 StatusOr<std::vector<FileSkeletonFrame>> ReadDetectionsJsonl(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) return NotFoundError("cannot open detections '" + path.string() + "'");
   std::vector<FileSkeletonFrame> frames;
-  std::string text;
-  int line = 0;
-  while (std::getline(in, text)) {
-    ++line;
-    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::string where = path.string() + ":" + std::to_string(line);
-    HM_ASSIGN_OR_RETURN(const json j, ParseJson(text, where));
-    if (!j.is_object()) return DataLossError(where + ": not a JSON object");
-    FileSkeletonFrame f;
-    f.line = line;
-    HM_ASSIGN_OR_RETURN(f.frame, GetInt(j, where, "frame"));
-    if (j.contains("timestamp_s")) {
-      HM_ASSIGN_OR_RETURN(f.timestamp_s, GetNumber(j, where, "timestamp_s"));
-    }
-    HM_ASSIGN_OR_RETURN(const json* people, GetArray(j, where, "people"));
-    for (size_t i = 0; i < people->size(); ++i) {
-      const json& p = (*people)[i];
-      const std::string pw = where + ": people[" + std::to_string(i) + "]";
-      if (!p.is_object()) return DataLossError(pw + ": not a JSON object");
-      FilePerson person;
-      if (p.contains("track_id")) {
-        HM_ASSIGN_OR_RETURN(person.id, GetInt(p, pw, "track_id"));
-      }
-      const auto set = p.find("keypoint_set");
-      if (set == p.end()) return Bad(pw, "keypoint_set", "is missing");
-      if (!set->is_string()) return Bad(pw, "keypoint_set", "is not a string");
-      HM_ASSIGN_OR_RETURN(const json* keypoints, GetArray(p, pw, "keypoints"));
-      KeypointList list;
-      HM_RETURN_IF_ERROR(ReadPoints(*keypoints, pw, "keypoints", true, &list));
-      person.sets[set->get<std::string>()] = std::move(list);
-      f.people.push_back(std::move(person));
-    }
-    frames.push_back(std::move(f));
-  }
-  if (in.bad()) return IoError("cannot read detections '" + path.string() + "'");
+  HM_RETURN_IF_ERROR(ForEachJsonLine(
+      path, "detections", [&](const json& j, const std::string& where, int line) -> Status {
+        FileSkeletonFrame f;
+        f.line = line;
+        HM_ASSIGN_OR_RETURN(f.frame, GetInt(j, where, "frame"));
+        if (j.contains("timestamp_s")) {
+          HM_ASSIGN_OR_RETURN(f.timestamp_s, GetNumber(j, where, "timestamp_s"));
+        }
+        HM_ASSIGN_OR_RETURN(const json* people, GetArray(j, where, "people"));
+        for (size_t i = 0; i < people->size(); ++i) {
+          const json& p = (*people)[i];
+          const std::string pw = where + ": people[" + std::to_string(i) + "]";
+          if (!p.is_object()) return DataLossError(pw + ": not a JSON object");
+          FilePerson person;
+          if (p.contains("track_id")) {
+            HM_ASSIGN_OR_RETURN(person.id, GetInt(p, pw, "track_id"));
+          }
+          const auto set = p.find("keypoint_set");
+          if (set == p.end()) return Bad(pw, "keypoint_set", "is missing");
+          if (!set->is_string()) return Bad(pw, "keypoint_set", "is not a string");
+          HM_ASSIGN_OR_RETURN(const json* keypoints, GetArray(p, pw, "keypoints"));
+          KeypointList list;
+          HM_RETURN_IF_ERROR(ReadPoints(*keypoints, pw, "keypoints", true, &list));
+          person.sets[set->get<std::string>()] = std::move(list);
+          f.people.push_back(std::move(person));
+        }
+        frames.push_back(std::move(f));
+        return Status::Ok();
+      }));
   return frames;
 }
 
