@@ -1,6 +1,6 @@
 hybridmap_module(net
   SOURCES wire_frame.cc legacy_protocol.cc native_protocol.cc tcp.cc message_channel.cc
-          detector_protocol.cc remote_detector.cc
+          detector_protocol.cc remote_detector.cc udp.cc
   DEPS hybridmap::people hybridmap::io hybridmap::core)
 
 hybridmap_test(net_test

@@ -396,10 +396,25 @@ Status Simulator::Render(int i, SimFrame* out) {
     return InvalidArgumentError("sim frame " + std::to_string(i) + " is outside [0, " +
                                 std::to_string(frame_count()) + ")");
   }
-  const double t = i / options_.fps;
+  return RenderImpl(
+      i, i / options_.fps, poses_[static_cast<size_t>(i)], [this](double ts) { return PoseAt(ts); },
+      out);
+}
+
+Status Simulator::RenderView(int index, double t_s, const Rigid3d& world_from_camera,
+                             SimFrame* out) {
+  if (!std::isfinite(t_s) || t_s < 0)
+    return InvalidArgumentError(fmt::format("sim view at time {}: times are >= 0", t_s));
+  return RenderImpl(
+      index, t_s, world_from_camera, [&world_from_camera](double) { return world_from_camera; },
+      out);
+}
+
+Status Simulator::RenderImpl(int i, double t, const Rigid3d& world_from_camera,
+                             const std::function<Rigid3d(double)>& pose_at, SimFrame* out) {
   out->index = i;
   out->timestamp_s = t;
-  out->world_from_camera = poses_[static_cast<size_t>(i)];
+  out->world_from_camera = world_from_camera;
   SceneRenderer& renderer = renderer_->renderer;
   auto& posed = renderer_->poses;
   posed.resize(persons_.size());
@@ -427,7 +442,7 @@ Status Simulator::Render(int i, SimFrame* out) {
       const double ts =
           t + (static_cast<double>(s) / (n - 1) - 0.5) * options_.shutter_fraction / options_.fps;
       SceneView sub;
-      render_at(ts, PoseAt(ts), &sub);
+      render_at(ts, pose_at(ts), &sub);
       if (s == 0) {
         radiance = sub.radiance;
       } else {

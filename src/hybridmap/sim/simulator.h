@@ -173,6 +173,10 @@ class Simulator {
   const std::vector<Rigid3d>& poses() const { return poses_; }
   /// Renders frame `i` in [0, frame_count()); independent of the order frames are rendered in.
   Status Render(int i, SimFrame* out);
+  /// Renders the scene at time `t_s` (seconds; the people where they are then) from any camera
+  /// pose, without motion blur: what an interactive camera (the Tello emulator) sees. `index`
+  /// only labels the frame and seeds its noise.
+  Status RenderView(int index, double t_s, const Rigid3d& world_from_camera, SimFrame* out);
   /// The scene description written as scene.json.
   nlohmann::json SceneJson() const;
   /// Positions of the people on the floor at time t (seconds).
@@ -182,6 +186,8 @@ class Simulator {
   struct Track;
   explicit Simulator(const SimOptions& options);
   Rigid3d PoseAt(double t_s) const;
+  Status RenderImpl(int index, double t_s, const Rigid3d& world_from_camera,
+                    const std::function<Rigid3d(double)>& pose_at, SimFrame* out);
   // With activity plans: the people's plans and the camera's trajectory.
   Status PlanActivities(TrajectoryKind kind, double duration_s, std::mt19937_64& camera_rng);
 

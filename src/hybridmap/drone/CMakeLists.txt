@@ -1,0 +1,8 @@
+hybridmap_module(drone
+  SOURCES tello_protocol.cc h264.cc tello_link.cc tello_emulator.cc
+  DEPS hybridmap::sim hybridmap::net hybridmap::io hybridmap::core
+  PRIVATE_DEPS PkgConfig::FFMPEG)
+
+hybridmap_test(drone_test
+  SOURCES tello_protocol_test.cc h264_test.cc tello_emulator_test.cc
+  DEPS hybridmap::drone hybridmap::sim)
