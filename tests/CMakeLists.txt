@@ -58,3 +58,8 @@ hybridmap_test(track_app_test
   LABELS integration)
 target_compile_definitions(track_app_test PRIVATE HYBRIDMAP_BINARY="$<TARGET_FILE:hybridmap>")
 add_dependencies(track_app_test hybridmap)
+
+hybridmap_test(drone_closed_loop_test
+  SOURCES drone_closed_loop_test.cc
+  DEPS hybridmap::drone hybridmap::server hybridmap::eval
+  LABELS "integration;model")

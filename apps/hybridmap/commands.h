@@ -25,5 +25,7 @@ void AddDetectServeCommand(CLI::App& app, int* exit_code);
 void AddDetectCommand(CLI::App& app, int* exit_code);
 void AddDetectCommand(CLI::App& app, int* exit_code);
 void AddConfigCommand(CLI::App& app, int* exit_code);
+void AddDroneCommand(CLI::App& app, int* exit_code);
+void AddTelloEmulatorCommand(CLI::App& app, int* exit_code);
 
 }  // namespace hybridmap

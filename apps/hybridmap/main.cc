@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
   hybridmap::AddReplayCommand(app, &exit_code);
   hybridmap::AddDetectServeCommand(app, &exit_code);
   hybridmap::AddDetectCommand(app, &exit_code);
+  hybridmap::AddDroneCommand(app, &exit_code);
+  hybridmap::AddTelloEmulatorCommand(app, &exit_code);
   hybridmap::AddConfigCommand(app, &exit_code);
   app.parse_complete_callback([&] {
     if (hybridmap::Status s = hybridmap::SetLogLevel(log_level); !s.ok()) {

@@ -12,6 +12,8 @@ extern "C" {
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 namespace hybridmap::drone {
 
@@ -174,6 +176,46 @@ std::optional<std::vector<std::uint8_t>> AccessUnitAssembler::Add(
   std::vector<std::uint8_t> done;
   done.swap(unit_);
   return done;
+}
+
+namespace {
+// A UUID for the stamp (no zero bytes, so the payload needs no emulation prevention).
+constexpr std::uint8_t kStampUuid[16] = {0x68, 0x79, 0x62, 0x72, 0x69, 0x64, 0x6d, 0x61,
+                                         0x70, 0x2d, 0x74, 0x65, 0x6c, 0x6c, 0x6f, 0x31};
+}  // namespace
+
+std::vector<std::uint8_t> CaptureStampNal(const CaptureStamp& stamp) {
+  // Text only: digits, '.', ' ' and letters contain no 0x00 bytes.
+  const std::string text = fmt::format("t={:.6f} i={}", stamp.time_s, stamp.index);
+  std::vector<std::uint8_t> nal(7 + 16 + text.size() + 1);
+  const std::uint8_t head[7] = {
+      0, 0, 0, 1, 0x06, 0x05, static_cast<std::uint8_t>(16 + text.size())};
+  std::copy(std::begin(head), std::end(head), nal.begin());
+  std::copy(std::begin(kStampUuid), std::end(kStampUuid), nal.begin() + 7);
+  std::copy(text.begin(), text.end(), nal.begin() + 23);
+  nal.back() = 0x80;  // rbsp trailing bits
+  return nal;
+}
+
+std::optional<CaptureStamp> FindCaptureStamp(std::span<const std::uint8_t> unit) {
+  // Only the unit's first bytes: the stamp leads it.
+  const size_t limit = std::min<size_t>(unit.size(), 512);
+  for (size_t i = 0; i + 4 + 16 < limit; ++i) {
+    if (unit[i] != 0 || unit[i + 1] != 0 || unit[i + 2] != 1 || unit[i + 3] != 0x06 ||
+        unit[i + 4] != 0x05)
+      continue;
+    const size_t size = unit[i + 5];
+    const size_t at = i + 6;
+    if (size < 16 || at + size > unit.size()) return std::nullopt;
+    if (!std::equal(std::begin(kStampUuid), std::end(kStampUuid), unit.begin() + at)) continue;
+    const std::string text(reinterpret_cast<const char*>(unit.data()) + at + 16, size - 16);
+    CaptureStamp stamp;
+    if (std::sscanf(text.c_str(), "t=%lf i=%d", &stamp.time_s, &stamp.index) != 2 ||
+        !std::isfinite(stamp.time_s))
+      return std::nullopt;
+    return stamp;
+  }
+  return std::nullopt;
 }
 
 struct H264Decoder::Impl {

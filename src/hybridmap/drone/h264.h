@@ -66,6 +66,19 @@ class AccessUnitAssembler {
   int dropped_units_ = 0;
 };
 
+/// The emulator's capture stamp: an H.264 SEI message (user data unregistered, with the
+/// project's UUID) before the picture's slices, carrying the time it was rendered (system clock
+/// seconds) and its frame number, so that a client can score its poses against the emulator's
+/// truth and measure the latency from capture. Decoders ignore it; a real Tello sends none.
+struct CaptureStamp {
+  double time_s = 0;
+  int index = 0;
+};
+/// The SEI NAL unit (with its start code) to put before an access unit.
+std::vector<std::uint8_t> CaptureStampNal(const CaptureStamp& stamp);
+/// The stamp in the first NAL units of `unit`, if it carries one.
+std::optional<CaptureStamp> FindCaptureStamp(std::span<const std::uint8_t> unit);
+
 struct DecodedPicture {
   ColorImage rgb;
   bool keyframe = false;

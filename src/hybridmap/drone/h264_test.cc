@@ -138,6 +138,31 @@ TEST(H264, ALostDatagramDamagesPicturesUntilTheNextKeyFrame) {
   EXPECT_GE((*decoder)->errors(), 2);
 }
 
+TEST(H264, TheCaptureStampRidesBeforeThePictureAndDecodersIgnoreIt) {
+  const std::vector<ColorImage> frames = Flight(3);
+  auto encoder = H264Encoder::Create(Small());
+  ASSERT_TRUE(encoder.ok());
+  auto decoder = H264Decoder::Create();
+  ASSERT_TRUE(decoder.ok());
+  for (int i = 0; i < 3; ++i) {
+    auto unit = (*encoder)->Encode(frames[static_cast<size_t>(i)]);
+    ASSERT_TRUE(unit.ok());
+    EXPECT_FALSE(FindCaptureStamp(*unit));
+    std::vector<std::uint8_t> stamped = CaptureStampNal({1766000000.123456 + i, 40 + i});
+    stamped.insert(stamped.end(), unit->begin(), unit->end());
+    const std::optional<CaptureStamp> stamp = FindCaptureStamp(stamped);
+    ASSERT_TRUE(stamp);
+    EXPECT_NEAR(stamp->time_s, 1766000000.123456 + i, 1e-6);
+    EXPECT_EQ(stamp->index, 40 + i);
+    auto picture = (*decoder)->Decode(stamped);
+    ASSERT_TRUE(picture.ok());
+    ASSERT_TRUE(picture->has_value());
+    EXPECT_FALSE((*picture)->damaged);
+    EXPECT_GT(Psnr((*picture)->rgb, frames[static_cast<size_t>(i)]), 30.0);
+  }
+  EXPECT_EQ((*decoder)->errors(), 0);
+}
+
 TEST(H264, GarbageNeverCrashesTheDecoder) {
   auto decoder = H264Decoder::Create();
   ASSERT_TRUE(decoder.ok());

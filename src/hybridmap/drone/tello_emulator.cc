@@ -7,6 +7,8 @@
 #include <cmath>
 #include <condition_variable>
 #include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <random>
 
@@ -99,6 +101,7 @@ struct TelloEmulator::Impl {
   TelloEmulatorOptions options;
   std::unique_ptr<sim::Simulator> sim;
   std::unique_ptr<H264Encoder> encoder;
+  cv::Mat distort_x, distort_y;  // for each distorted pixel, where it is in the pinhole render
   std::unique_ptr<net::UdpSocket> socket;  // command port; state and video go out from it too
   std::atomic<bool> stop{false};
   std::thread command_thread, dynamics_thread, video_thread, sender_thread;
@@ -535,12 +538,21 @@ struct TelloEmulator::Impl {
         HM_LOG_ERROR("tello emulator: {}", s.message());
         break;
       }
+      if (!distort_x.empty()) {
+        ColorImage lens(frame.color.width(), frame.color.height());
+        const cv::Mat src(frame.color.height(), frame.color.width(), CV_8UC3, frame.color.data());
+        cv::Mat dst(lens.height(), lens.width(), CV_8UC3, lens.data());
+        cv::remap(src, dst, distort_x, distort_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        frame.color = std::move(lens);
+      }
       auto unit = encoder->Encode(frame.color);
       if (!unit.ok()) {
         HM_LOG_ERROR("tello emulator: {}", unit.status().message());
         break;
       }
-      const std::vector<std::vector<std::uint8_t>> datagrams = PacketizeAccessUnit(*unit);
+      std::vector<std::uint8_t> stamped = CaptureStampNal({wall, index});
+      stamped.insert(stamped.end(), unit->begin(), unit->end());
+      const std::vector<std::vector<std::uint8_t>> datagrams = PacketizeAccessUnit(stamped);
       const double delay_ms = options.video_delay_ms + options.video_jitter_ms * uniform(loss_rng);
       const auto when =
           Clock::now() + std::chrono::microseconds(static_cast<std::int64_t>(delay_ms * 1000));
@@ -604,6 +616,30 @@ StatusOr<std::unique_ptr<TelloEmulator>> TelloEmulator::Create(
   video.keyframe_interval = options.video_keyframe_interval;
   video.bit_rate = options.video_bit_rate;
   HM_ASSIGN_OR_RETURN(m.encoder, H264Encoder::Create(video));
+  if (std::any_of(options.distortion.begin(), options.distortion.end(),
+                  [](double d) { return d != 0; })) {
+    const PinholeCamera& c = m.sim->camera();
+    const cv::Matx33d k(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+    const cv::Mat d(options.distortion.size(), 1, CV_64F,
+                    const_cast<double*>(options.distortion.data()));
+    std::vector<cv::Point2f> pixels;
+    pixels.reserve(static_cast<size_t>(c.width) * c.height);
+    for (int v = 0; v < c.height; ++v) {
+      for (int u = 0; u < c.width; ++u)
+        pixels.emplace_back(static_cast<float>(u), static_cast<float>(v));
+    }
+    std::vector<cv::Point2f> ideal;
+    cv::undistortPoints(pixels, ideal, k, d, cv::noArray(), k);
+    m.distort_x.create(c.height, c.width, CV_32F);
+    m.distort_y.create(c.height, c.width, CV_32F);
+    for (int v = 0; v < c.height; ++v) {
+      for (int u = 0; u < c.width; ++u) {
+        const cv::Point2f& p = ideal[static_cast<size_t>(v) * c.width + u];
+        m.distort_x.at<float>(v, u) = p.x;
+        m.distort_y.at<float>(v, u) = p.y;
+      }
+    }
+  }
   // On the floor where the scene's drone flight starts, facing where its camera looks.
   const Rigid3d first = m.sim->poses().front();
   m.position = m.Clamp(Eigen::Vector3d(first.translation().x(), first.translation().y(), 0));
@@ -641,6 +677,18 @@ int TelloEmulator::command_port() const {
   return impl_->socket ? impl_->socket->port() : impl_->options.command_port;
 }
 
+std::string TelloEmulator::CalibrationYaml() const {
+  const PinholeCamera& c = impl_->sim->camera();
+  const auto& d = impl_->options.distortion;
+  return fmt::format(
+      "# The Tello emulator's camera (ROS camera_info layout): `hybridmap drone --calib`.\n"
+      "image_width: {}\nimage_height: {}\ncamera_name: tello-emulator\n"
+      "camera_matrix:\n  rows: 3\n  cols: 3\n  data: [{}, 0.0, {}, 0.0, {}, {}, 0.0, 0.0, 1.0]\n"
+      "distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n"
+      "  data: [{}, {}, {}, {}, {}]\n",
+      c.width, c.height, c.fx, c.cx, c.fy, c.cy, d[0], d[1], d[2], d[3], d[4]);
+}
+
 TelloEmulator::Snapshot TelloEmulator::snapshot() const {
   const Impl& m = *impl_;
   std::lock_guard<std::mutex> lock(m.mutex);
@@ -673,6 +721,7 @@ Status TelloEmulator::WriteTruth(const std::filesystem::path& dir) const {
                       SequenceWriter::Create(dir, m.sim->camera(), std::nullopt));
   (void)writer;
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "trajectory.tum", tum));
+  HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "calibration.yaml", CalibrationYaml()));
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "altitude.csv", altitude));
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "state.log", states));
   HM_RETURN_IF_ERROR(WriteJsonFile(dir / "scene.json", m.sim->SceneJson()));

@@ -21,6 +21,7 @@
 /// - Truth: every frame's time and camera pose, the altitude stream it sent, the people.
 /// Runs on its own threads from Start() to Stop().
 
+#include <array>
 #include <atomic>
 #include <filesystem>
 #include <memory>
@@ -48,6 +49,10 @@ struct TelloEmulatorOptions {
   double auto_land_s = 15;
   double takeoff_height_m = 0.8;
   double camera_pitch_deg = 6;
+  /// The lens's distortion (OpenCV's k1, k2, p1, p2, k3) put on every rendered picture; the
+  /// default is the Tello calibration's (config/cameras/tello.yaml), so that a client
+  /// undistorting with `--calib tello` sees a pinhole camera. All zero: none.
+  std::array<double, 5> distortion{-0.033458, 0.105152, 0.001256, -0.006647, 0.0};
   /// Battery at the start (%) and its drain while the motors run (% per minute).
   double battery_percent = 100;
   double battery_drain_per_min = 7;
@@ -86,9 +91,13 @@ class TelloEmulator {
   /// Stops the threads (idempotent).
   void Stop();
   int command_port() const;
+  /// The camera's calibration as a ROS camera_info YAML file (what `drone --calib` reads):
+  /// the scene's intrinsics and `distortion`.
+  std::string CalibrationYaml() const;
   /// Writes the truth to `dir` (created): trajectory.tum (world_from_camera of every video
   /// frame sent, system-clock seconds), altitude.csv (t, height_m, tof_cm as sent),
-  /// state.log (every state string with its time), calib.json, scene.json, static_mesh.ply.
+  /// state.log (every state string with its time), calib.json (the pinhole camera rendered),
+  /// calibration.yaml (CalibrationYaml), scene.json, static_mesh.ply.
   Status WriteTruth(const std::filesystem::path& dir) const;
 
   // For tests and the CLI's status line.

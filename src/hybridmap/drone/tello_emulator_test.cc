@@ -169,6 +169,9 @@ TEST(TelloEmulator, StreamsVideoThatTheLinkDecodesAndWritesItsTruth) {
     EXPECT_EQ(p->rgb.width(), 320);
     EXPECT_EQ(p->rgb.height(), 240);
     EXPECT_LT(p->decode_ms, 200);
+    ASSERT_TRUE(p->capture_time_s);  // the emulator stamps what it renders
+    EXPECT_GE(p->time_s, *p->capture_time_s);
+    EXPECT_LT(p->time_s - *p->capture_time_s, 0.5);
     clean += !p->damaged;
   }
   EXPECT_GE(pictures, 10);

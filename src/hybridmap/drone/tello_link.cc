@@ -142,6 +142,11 @@ Status TelloLink::Rc(int roll, int pitch, int throttle, int yaw) {
                           {options_.address, options_.command_port});
 }
 
+Status TelloLink::SendNow(const std::string& command) {
+  last_command_s_ = WallSeconds();
+  return command_->SendTo(command, {options_.address, options_.command_port});
+}
+
 std::optional<TimedState> TelloLink::LatestState() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return state_;
@@ -224,6 +229,10 @@ void TelloLink::VideoLoop() {
     picture.index = index++;
     picture.keyframe = (*p)->keyframe;
     picture.damaged = (*p)->damaged;
+    if (const std::optional<CaptureStamp> stamp = FindCaptureStamp(*unit)) {
+      picture.capture_time_s = stamp->time_s;
+      picture.capture_index = stamp->index;
+    }
     picture_ = std::move(picture);
     picture_cv_.notify_all();
   }

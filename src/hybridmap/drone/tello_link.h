@@ -51,6 +51,9 @@ struct TelloPicture {
   int index = 0;         // pictures decoded so far, from 0
   bool keyframe = false;
   bool damaged = false;  // see DecodedPicture::damaged
+  /// The emulator's capture stamp (h264.h), when the stream carries one.
+  std::optional<double> capture_time_s;
+  int capture_index = -1;
 };
 
 struct TelloLinkStats {
@@ -78,6 +81,9 @@ class TelloLink {
   Status Do(const std::string& command);
   /// `rc` at once, clamped, without a reply.
   Status Rc(int roll, int pitch, int throttle, int yaw);
+  /// Sends a command at once without waiting for its reply, past a command in flight: for a
+  /// safety landing while a long move holds the command slot.
+  Status SendNow(const std::string& command);
 
   /// The newest state, if any came.
   std::optional<TimedState> LatestState() const;
