@@ -7,4 +7,5 @@ hybridmap_module(drone
 
 hybridmap_test(drone_test
   SOURCES tello_protocol_test.cc h264_test.cc tello_emulator_test.cc flight_test.cc
-  DEPS hybridmap::drone hybridmap::sim)
+          drone_client_test.cc
+  DEPS hybridmap::drone hybridmap::sim hybridmap::server)

@@ -444,7 +444,8 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
   control.join();
   heartbeat.join();
   sender.join();
-  if (m.streamed) (void)m.link->Command("streamoff");
+  // No wait for its reply: a Tello that stopped answering must not hold the wind-down.
+  if (m.streamed) (void)m.link->SendNow("streamoff");
   report.phase = m.trainer.phase();
   report.fit = m.trainer.fit();
   report.sent = m.sent;

@@ -520,7 +520,7 @@ struct TelloEmulator::Impl {
       net::UdpEndpoint to;
       {
         std::lock_guard<std::mutex> lock(mutex);
-        on = streaming && client.has_value();
+        on = streaming && client.has_value() && options.video;
         pose = CameraPose();
         t = Now();
         if (on) to = {client->address, options.video_port};

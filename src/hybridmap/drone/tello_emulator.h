@@ -63,6 +63,8 @@ struct TelloEmulatorOptions {
   double video_loss = 0;
   double video_delay_ms = 0;
   double video_jitter_ms = 0;
+  /// False: `streamon` is answered but no video ever comes (a broken camera, for tests).
+  bool video = true;
   int video_keyframe_interval = 30;
   int video_bit_rate = 3'000'000;
   int seed = 1;

@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <thread>
 
 #include "hybridmap/drone/tello_link.h"
@@ -251,6 +254,82 @@ TEST(TelloEmulator, BadOptionsAreErrors) {
   o = {};
   o.scene.width = 321;
   EXPECT_FALSE(TelloEmulator::Create(o).ok());
+}
+
+// The link against a stand-in that answers with the SDK guide's documented strings (a Tello's
+// replies and an SDK 1.3 state string), not the emulator.
+TEST(TelloLink, SpeaksToAnySdkTello) {
+  auto drone = net::UdpSocket::Bind("127.0.0.1", 0);
+  ASSERT_TRUE(drone.ok());
+  TelloLinkOptions lo;
+  lo.address = "127.0.0.1";
+  lo.local_address = "127.0.0.1";
+  lo.command_port = (*drone)->port();
+  lo.state_port = 0;
+  lo.video_port = 0;
+  lo.timeout_ms = 2000;
+  std::atomic<bool> stop{false};
+  std::atomic<int> state_port{0};
+  std::vector<std::string> heard;
+  std::mutex heard_mutex;
+  std::thread tello([&] {
+    std::vector<std::uint8_t> buffer(1024);
+    while (!stop) {
+      auto got = (*drone)->Receive(buffer, milliseconds(50));
+      if (!got.ok() || !got->has_value()) continue;
+      const std::string text(reinterpret_cast<const char*>(buffer.data()), (*got)->size);
+      {
+        std::lock_guard<std::mutex> lock(heard_mutex);
+        heard.push_back(text);
+      }
+      std::string reply;
+      if (text == "command") reply = "ok";
+      if (text == "battery?") reply = "87\r\n";
+      if (text == "takeoff") reply = "error Not joystick";
+      if (!reply.empty()) (void)(*drone)->SendTo(reply, (*got)->from);
+      if (text == "command" && state_port > 0) {
+        const net::UdpEndpoint to{"127.0.0.1", state_port};
+        (void)(*drone)->SendTo("pitch:0;roll:-1;yaw:0;garbage", to);  // a torn datagram
+        for (int i = 0; i < 5; ++i) {
+          (void)(*drone)->SendTo(
+              "pitch:0;roll:-1;yaw:0;vgx:0;vgy:0;vgz:0;templ:46;temph:49;tof:10;h:0;bat:100;"
+              "baro:18.92;time:0;agx:-12.00;agy:16.00;agz:-993.00;\r\n",
+              to);
+        }
+      }
+    }
+  });
+  // A free port for the link's state, known to the stand-in before `command` comes.
+  {
+    auto probe = net::UdpSocket::Bind("127.0.0.1", 0);
+    state_port = (*probe)->port();
+    lo.state_port = state_port;
+  }
+  auto link = TelloLink::Connect(lo);
+  ASSERT_TRUE(link.ok()) << link.status().message();
+  auto battery = (*link)->Command("battery?");
+  ASSERT_TRUE(battery.ok());
+  EXPECT_EQ(battery->kind, TelloReply::Kind::kValue);
+  EXPECT_EQ(battery->text, "87");
+  const Status takeoff = (*link)->Do("takeoff");
+  EXPECT_FALSE(takeoff.ok());
+  EXPECT_NE(takeoff.message().find("Not joystick"), std::string::npos);
+  ASSERT_TRUE((*link)->Rc(150, -20, 0, 0).ok());
+  std::this_thread::sleep_for(milliseconds(300));
+  const auto state = (*link)->LatestState();
+  ASSERT_TRUE(state);
+  EXPECT_EQ(state->state.sdk, 1);
+  EXPECT_EQ(state->state.battery_percent, 100);
+  const TelloLinkStats stats = (*link)->stats();
+  EXPECT_EQ(stats.states, 5);
+  EXPECT_EQ(stats.malformed_states, 1);
+  EXPECT_NE(stats.last_malformed_state.find("garbage"), std::string::npos)
+      << stats.last_malformed_state;
+  stop = true;
+  tello.join();
+  std::lock_guard<std::mutex> lock(heard_mutex);
+  EXPECT_EQ(heard.front(), "command");
+  EXPECT_NE(std::find(heard.begin(), heard.end(), "rc 100 -20 0 0"), heard.end());  // clamped
 }
 
 TEST(TelloLink, NoDroneIsAClearError) {
