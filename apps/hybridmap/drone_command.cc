@@ -112,6 +112,9 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
                   "keyboard flies");
   cmd->add_option("--send-rate", args->options.send_rate_hz, "metric frames streamed per second")
       ->capture_default_str();
+  cmd->add_option("--track-scale", args->options.track_scale,
+                  "the tracker sees the pictures at this share of their size (0.5: 4x faster)")
+      ->capture_default_str();
   cmd->add_flag(
       "--manual-metric", [args](std::int64_t) { args->options.scale.auto_metric = false; },
       "training ends only on the 'metric' action (the paper's), not by itself");
@@ -254,6 +257,9 @@ void AddTelloEmulatorCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--jitter", args->options.video_jitter_ms, "video jitter (ms, uniform)")
       ->capture_default_str();
   cmd->add_flag("--no-distortion", args->no_distortion, "a pinhole lens (no distortion)");
+  cmd->add_option("--render-scale", args->options.render_scale,
+                  "render at this share of the video size, scaled up (0.5: 4x faster)")
+      ->capture_default_str();
   cmd->add_option("--truth", args->truth,
                   "write the ground truth here on exit (poses, altitude, states, calibration)");
   cmd->add_option("--duration", args->duration_s, "stop after this many seconds (0 = Ctrl-C)")

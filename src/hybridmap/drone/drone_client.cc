@@ -9,6 +9,7 @@
 #include <condition_variable>
 #include <deque>
 #include <mutex>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
 
@@ -17,6 +18,7 @@
 #include "hybridmap/core/timing.h"
 #include "hybridmap/io/camera_calibration.h"
 #include "hybridmap/io/file_io.h"
+#include "hybridmap/io/json_io.h"
 #include "hybridmap/io/sequence_writer.h"
 #include "hybridmap/net/wire_frame.h"
 
@@ -57,6 +59,9 @@ Status DroneClientOptions::Validate() const {
     return InvalidArgumentError("drone: low_battery_percent must be in [0, 90]");
   if (!(rc_rate_hz >= 1 && rc_rate_hz <= 100))
     return InvalidArgumentError("drone: rc_rate_hz must be in [1, 100]");
+  if (!(track_scale >= 0.25 && track_scale <= 1.0))
+    return InvalidArgumentError(
+        fmt::format("drone: track_scale {} is outside [0.25, 1]", track_scale));
   if (!(video_timeout_s > 0)) return InvalidArgumentError("drone: video_timeout_s must be > 0");
   if (server_port < 0 || server_port > 65535)
     return InvalidArgumentError(
@@ -71,7 +76,8 @@ struct DroneClient::Impl {
   std::unique_ptr<TelloLink> link;
   std::unique_ptr<NativeClient> server;
   std::optional<Undistorter> undistorter;
-  PinholeCamera camera;
+  PinholeCamera camera;          // of the undistorted pictures (what is streamed)
+  PinholeCamera tracker_camera;  // of the pictures the tracker sees (track_scale)
   std::unique_ptr<tracking::MonocularTracker> tracker;
   MetricTrainer trainer;  // the flying thread's alone
 
@@ -241,7 +247,19 @@ StatusOr<std::unique_ptr<DroneClient>> DroneClient::Connect(const DroneClientOpt
   HM_ASSIGN_OR_RETURN(Undistorter undistorter, Undistorter::Make(calibration));
   m.camera = undistorter.camera();
   if (calibration.HasDistortion()) m.undistorter.emplace(std::move(undistorter));
-  m.tracker = std::make_unique<tracking::MonocularTracker>(m.camera, options.tracker);
+  m.tracker_camera = m.camera;
+  if (options.track_scale != 1.0) {
+    PinholeCamera& t = m.tracker_camera;
+    t.width = static_cast<int>(std::lround(m.camera.width * options.track_scale));
+    t.height = static_cast<int>(std::lround(m.camera.height * options.track_scale));
+    const double sx = static_cast<double>(t.width) / m.camera.width;
+    const double sy = static_cast<double>(t.height) / m.camera.height;
+    t.fx = m.camera.fx * sx;
+    t.fy = m.camera.fy * sy;
+    t.cx = (m.camera.cx + 0.5) * sx - 0.5;
+    t.cy = (m.camera.cy + 0.5) * sy - 0.5;
+  }
+  m.tracker = std::make_unique<tracking::MonocularTracker>(m.tracker_camera, options.tracker);
   if (!options.server_host.empty()) {
     net::native::Hello hello;
     hello.client_name = options.client_name;
@@ -267,6 +285,51 @@ StatusOr<std::unique_ptr<DroneClient>> DroneClient::Connect(const DroneClientOpt
 }
 
 void DroneClient::Post(const std::string& action) { impl_->Post(action); }
+
+nlohmann::json DroneFlightReportJson(const DroneFlightReport& r) {
+  nlohmann::json j = {
+      {"seconds", r.seconds},
+      {"pictures", r.pictures},
+      {"damaged_skipped", r.damaged_skipped},
+      {"tracked", r.tracked},
+      {"lost", r.lost},
+      {"phase", std::string(FlightPhaseName(r.phase))},
+      {"metric_after_s", r.metric_after_s},
+      {"sent", r.sent},
+      {"replaced", r.replaced},
+      {"server",
+       {{"session", r.session_id},
+        {"queued", r.queued},
+        {"dropped", r.dropped},
+        {"rejected", r.rejected},
+        {"fused", r.server_fused}}},
+      {"send_latency_ms", {{"median", r.send_latency_median_ms}, {"p95", r.send_latency_p95_ms}}},
+      {"landing_reason", r.landing_reason},
+      {"stream_error", r.stream_error},
+      {"link",
+       {{"commands", r.link.commands},
+        {"replies", r.link.replies},
+        {"timeouts", r.link.timeouts},
+        {"error_replies", r.link.error_replies},
+        {"states", r.link.states},
+        {"malformed_states", r.link.malformed_states},
+        {"datagrams", r.link.datagrams},
+        {"units", r.link.units},
+        {"pictures", r.link.pictures},
+        {"damaged_pictures", r.link.damaged_pictures},
+        {"decode_errors", r.link.decode_errors}}},
+  };
+  if (r.fit) {
+    j["scale"] = {{"metres_per_unit", r.fit->scale},
+                  {"sigma", r.fit->scale_sigma},
+                  {"up_sigma_deg", r.fit->up_sigma_deg},
+                  {"samples", r.fit->samples},
+                  {"determined", r.fit->determined},
+                  {"up_assumed", r.fit->up_assumed},
+                  {"why", r.fit->why}};
+  }
+  return j;
+}
 
 StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& script,
                                              const std::function<void(const DroneStatus&)>& status,
@@ -359,7 +422,14 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
       m.flying = false;
       break;
     }
-    StatusOr<tracking::TrackResult> r = m.tracker->Track(image);
+    StatusOr<tracking::TrackResult> r = [&]() -> StatusOr<tracking::TrackResult> {
+      if (m.tracker_camera.width == image.width()) return m.tracker->Track(image);
+      ColorImage small(m.tracker_camera.width, m.tracker_camera.height);
+      const cv::Mat src(image.height(), image.width(), CV_8UC3, image.data());
+      cv::Mat dst(small.height(), small.width(), CV_8UC3, small.data());
+      cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
+      return m.tracker->Track(small);
+    }();
     if (!r.ok()) {
       failure = r.status();
       m.EmergencyLand("the tracker failed", &report);
@@ -477,6 +547,9 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
   }
   report.link = m.link->stats();
   report.seconds = watch.ElapsedS();
+  if (m.recorder)
+    HM_RETURN_IF_ERROR(
+        WriteJsonFile(m.recorder->dir() / "flight.json", DroneFlightReportJson(report)));
   if (!failure.ok()) return failure;
   return report;
 }

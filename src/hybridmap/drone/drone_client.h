@@ -14,6 +14,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,13 +37,17 @@ struct DroneClientOptions {
   /// The camera: a calibration file or preset (io/camera_calibration.h), the Tello's by default.
   std::string calibration = "tello";
   tracking::TrackerOptions tracker;
+  /// The tracker sees each picture at this share of its size (0.5 at the Tello's 960x720: some
+  /// four times faster); the frames streamed keep their size, the poses are the same.
+  double track_scale = 1.0;
   MetricTrainerOptions scale;
   /// Metric frames are streamed at most this often (Hz; the server maps at some 5 Hz).
   double send_rate_hz = 10;
   int jpeg_quality = 90;
   /// A folder to record the flight in: the frames streamed with their poses (a sequence that
   /// `run` and `replay` take), trajectory.tum (every metric pose), tracking.jsonl (each
-  /// picture's tracking state and flight phase), altitude.csv, state.log.
+  /// picture's tracking state and flight phase), altitude.csv, state.log, flight.json (the
+  /// report).
   std::string record_dir;
   /// Safety.
   double link_loss_s = 1.0;
@@ -88,6 +93,9 @@ struct DroneFlightReport {
   /// Every metric pose (each tracked picture once metric, sent or not), at capture times.
   Trajectory trajectory;
 };
+
+/// The report as JSON (the trajectory left out): what `--record` writes as flight.json.
+nlohmann::json DroneFlightReportJson(const DroneFlightReport& report);
 
 class DroneClient {
  public:

@@ -83,6 +83,9 @@ Status TelloEmulatorOptions::Validate() const {
   if (!(video_delay_ms >= 0 && video_delay_ms <= 10000 && video_jitter_ms >= 0 &&
         video_jitter_ms <= 10000))
     return InvalidArgumentError("tello emulator: video delay and jitter must be in [0, 10000] ms");
+  if (!(render_scale >= 0.1 && render_scale <= 1.0))
+    return InvalidArgumentError(
+        fmt::format("tello emulator: render_scale {} is outside [0.1, 1]", render_scale));
   if (!(battery_percent > 0 && battery_percent <= 100))
     return InvalidArgumentError("tello emulator: battery_percent must be in (0, 100]");
   HM_RETURN_IF_ERROR(scene.Validate());
@@ -100,6 +103,7 @@ struct TelloEmulator::Impl {
 
   TelloEmulatorOptions options;
   std::unique_ptr<sim::Simulator> sim;
+  PinholeCamera camera;  // the video's (the render's when render_scale is 1)
   std::unique_ptr<H264Encoder> encoder;
   cv::Mat distort_x, distort_y;  // for each distorted pixel, where it is in the pinhole render
   std::unique_ptr<net::UdpSocket> socket;  // command port; state and video go out from it too
@@ -116,6 +120,9 @@ struct TelloEmulator::Impl {
   double heading = 0, heading0 = 0;                    // rad, counter-clockwise from +x
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // world
   double yaw_rate = 0;
+  // The body's tilt (rad): about its y axis (positive: nose down, to speed up forward) and its
+  // x axis (positive: right side down, to speed up rightwards), as a multirotor leans.
+  double tilt_x = 0, tilt_y = 0;
   Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();
   std::array<int, 4> rc{0, 0, 0, 0};
   double speed_cm_s = 100;
@@ -145,8 +152,11 @@ struct TelloEmulator::Impl {
   double Now() const { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
   Rigid3d BodyPose() const {
-    return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ())),
-                   position);
+    // Heading, then the tilt into the acceleration (about the body's left and forward axes).
+    const Eigen::Quaterniond q = Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(tilt_y, Eigen::Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd(tilt_x, Eigen::Vector3d::UnitX());
+    return Rigid3d(q, position);
   }
   Rigid3d CameraPose() const {
     // Camera axes (x right, y down, z forward) in the body's (x forward, y left, z up), pitched
@@ -438,6 +448,15 @@ struct TelloEmulator::Impl {
       yaw_rate = 0;
     }
     acceleration = (velocity - old_velocity) / dt;
+    {
+      const Eigen::Vector3d forward(std::cos(heading), std::sin(heading), 0);
+      const Eigen::Vector3d left(-std::sin(heading), std::cos(heading), 0);
+      const double want_y = flying ? std::atan2(acceleration.dot(forward), 9.81) : 0.0;
+      const double want_x = flying ? -std::atan2(acceleration.dot(left), 9.81) : 0.0;
+      const double b = 1.0 - std::exp(-dt / 0.1);  // the attitude follows within 0.1 s
+      tilt_y += b * (std::clamp(want_y, -0.35, 0.35) - tilt_y);
+      tilt_x += b * (std::clamp(want_x, -0.35, 0.35) - tilt_x);
+    }
     position = Clamp(position + velocity * dt);
     if (flying &&
         !(move && (move->kind == Move::Kind::kLand || move->kind == Move::Kind::kTakeoff)))
@@ -456,8 +475,9 @@ struct TelloEmulator::Impl {
     const Eigen::Vector3d v = body_from_world * velocity;
     const Eigen::Vector3d acc = body_from_world * acceleration;
     // A multirotor tilts into its acceleration: pitch forward (negative) to speed up.
-    s.pitch_deg = static_cast<int>(std::lround(-std::atan2(acc.x(), 9.81) / kDeg));
-    s.roll_deg = static_cast<int>(std::lround(-std::atan2(acc.y(), 9.81) / kDeg));
+    // Aviation's signs: pitch positive nose up, roll positive right side down.
+    s.pitch_deg = static_cast<int>(std::lround(-tilt_y / kDeg));
+    s.roll_deg = static_cast<int>(std::lround(tilt_x / kDeg));
     s.yaw_deg = TelloYaw();
     s.vgx = static_cast<int>(std::lround(v.x() * 10));
     s.vgy = static_cast<int>(std::lround(-v.y() * 10));
@@ -538,6 +558,13 @@ struct TelloEmulator::Impl {
         HM_LOG_ERROR("tello emulator: {}", s.message());
         break;
       }
+      if (frame.color.width() != camera.width) {
+        ColorImage full(camera.width, camera.height);
+        const cv::Mat src(frame.color.height(), frame.color.width(), CV_8UC3, frame.color.data());
+        cv::Mat dst(full.height(), full.width(), CV_8UC3, full.data());
+        cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_LINEAR);
+        frame.color = std::move(full);
+      }
       if (!distort_x.empty()) {
         ColorImage lens(frame.color.width(), frame.color.height());
         const cv::Mat src(frame.color.height(), frame.color.width(), CV_8UC3, frame.color.data());
@@ -608,7 +635,19 @@ StatusOr<std::unique_ptr<TelloEmulator>> TelloEmulator::Create(
   HM_RETURN_IF_ERROR(options.Validate());
   auto e = std::unique_ptr<TelloEmulator>(new TelloEmulator(options));
   Impl& m = *e->impl_;
-  HM_ASSIGN_OR_RETURN(m.sim, sim::Simulator::Create(options.scene));
+  m.camera = options.scene.Camera();
+  sim::SimOptions render = options.scene;
+  if (options.render_scale != 1.0) {
+    // The same view at a smaller size: pixel centres map exactly (x_small + 0.5 = s (x + 0.5)).
+    const double s = options.render_scale;
+    render.width = static_cast<int>(std::lround(m.camera.width * s));
+    render.height = static_cast<int>(std::lround(m.camera.height * s));
+    render.fx = m.camera.fx * render.width / m.camera.width;
+    render.fy = m.camera.fy * render.height / m.camera.height;
+    render.cx = (m.camera.cx + 0.5) * render.width / m.camera.width - 0.5;
+    render.cy = (m.camera.cy + 0.5) * render.height / m.camera.height - 0.5;
+  }
+  HM_ASSIGN_OR_RETURN(m.sim, sim::Simulator::Create(render));
   H264EncoderOptions video;
   video.width = options.scene.width;
   video.height = options.scene.height;
@@ -618,7 +657,7 @@ StatusOr<std::unique_ptr<TelloEmulator>> TelloEmulator::Create(
   HM_ASSIGN_OR_RETURN(m.encoder, H264Encoder::Create(video));
   if (std::any_of(options.distortion.begin(), options.distortion.end(),
                   [](double d) { return d != 0; })) {
-    const PinholeCamera& c = m.sim->camera();
+    const PinholeCamera& c = m.camera;
     const cv::Matx33d k(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
     const cv::Mat d(options.distortion.size(), 1, CV_64F,
                     const_cast<double*>(options.distortion.data()));
@@ -678,7 +717,7 @@ int TelloEmulator::command_port() const {
 }
 
 std::string TelloEmulator::CalibrationYaml() const {
-  const PinholeCamera& c = impl_->sim->camera();
+  const PinholeCamera& c = impl_->camera;
   const auto& d = impl_->options.distortion;
   return fmt::format(
       "# The Tello emulator's camera (ROS camera_info layout): `hybridmap drone --calib`.\n"
@@ -717,8 +756,7 @@ Status TelloEmulator::WriteTruth(const std::filesystem::path& dir) const {
     altitude = m.altitude_csv;
     states = m.state_log;
   }
-  HM_ASSIGN_OR_RETURN(SequenceWriter writer,
-                      SequenceWriter::Create(dir, m.sim->camera(), std::nullopt));
+  HM_ASSIGN_OR_RETURN(SequenceWriter writer, SequenceWriter::Create(dir, m.camera, std::nullopt));
   (void)writer;
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "trajectory.tum", tum));
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "calibration.yaml", CalibrationYaml()));

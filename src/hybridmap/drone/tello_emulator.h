@@ -11,10 +11,12 @@
 ///   `rc` never. It lands by itself after `auto_land_s` without a command.
 /// - Dynamics: the body's velocity follows the `rc` sticks (or the move being flown) with a
 ///   first-order lag, within the Tello's limits; take-off climbs to `takeoff_height_m`; walls,
-///   floor and ceiling stop it. The camera looks forward, `camera_pitch_deg` down.
-/// - State (to the client's address, `state_port`): attitude, velocities, temperatures, the
-///   time-of-flight height through the Tello's sensor model (whole cm of height / 1.1 + 10, noise),
-///   `h`, battery (draining while the motors run), barometer, motor time, acceleration.
+///   floor and ceiling stop it. The body leans into its acceleration as a multirotor does
+///   (and the camera with it); the camera looks forward, `camera_pitch_deg` down.
+/// - State (to the client's address, `state_port`): attitude (pitch positive nose up, roll
+///   positive right side down, yaw clockwise from the take-off heading), velocities, temperatures,
+///   the time-of-flight height through the Tello's sensor model (whole cm of height / 1.1 + 10,
+///   noise), `h`, battery (draining while the motors run), barometer, motor time, acceleration.
 /// - Video (to `video_port`): the scene rendered at the drone's camera pose and the wall-clock
 ///   time (as fast as the renderer allows up to the scene's fps), encoded to H.264 and sent in
 ///   1460-byte datagrams; optional datagram loss, delay and jitter.
@@ -63,6 +65,9 @@ struct TelloEmulatorOptions {
   double video_loss = 0;
   double video_delay_ms = 0;
   double video_jitter_ms = 0;
+  /// The scene is rendered at this share of the video's size and scaled up to it (0.5: four
+  /// times faster; the CPU renderer is what limits the emulator's frame rate).
+  double render_scale = 1.0;
   /// False: `streamon` is answered but no video ever comes (a broken camera, for tests).
   bool video = true;
   int video_keyframe_interval = 30;

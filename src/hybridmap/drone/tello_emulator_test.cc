@@ -127,10 +127,13 @@ TEST(TelloEmulator, FliesTheLinksCommandsAndReportsItInTheState) {
   // The sticks: full forward for a second moves it forward, not up.
   const Eigen::Vector3d before = emulator->snapshot().world_from_body.translation();
   const auto until = std::chrono::steady_clock::now() + milliseconds(1000);
+  int least_pitch = 0;
   while (std::chrono::steady_clock::now() < until) {
     ASSERT_TRUE(l.Rc(0, 100, 0, 0).ok());
     std::this_thread::sleep_for(milliseconds(50));
+    least_pitch = std::min(least_pitch, l.LatestState()->state.pitch_deg);
   }
+  EXPECT_LE(least_pitch, -5);  // it leaned forward (nose down) to speed up
   ASSERT_TRUE(l.Rc(0, 0, 0, 0).ok());
   const Eigen::Vector3d moved = emulator->snapshot().world_from_body.translation() - before;
   EXPECT_GT(moved.head<2>().norm(), 0.25);

@@ -166,6 +166,13 @@ void Session::WorkerLoop() {
       }
       latency_.Add("latency",
                    std::chrono::duration<double>(Clock::now() - queued.received).count());
+      // A time stamp on the system clock (a live client's capture time, as the drone client
+      // sends): the latency from capture to fusion, across both processes.
+      const double now =
+          std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+              .count();
+      const double since_capture = now - queued.frame.timestamp_s;
+      if (since_capture >= 0 && since_capture < 300) latency_.Add("capture", since_capture);
     }
   }
 }
@@ -250,6 +257,11 @@ SessionStats Session::Stats() const {
     s.mean_latency_ms = it->second.mean_ms;
     s.p95_latency_ms = it->second.p95_ms;
   }
+  if (const auto it = summaries.find("capture"); it != summaries.end()) {
+    s.capture_latency_frames = it->second.count;
+    s.median_capture_latency_ms = it->second.median_ms;
+    s.p95_capture_latency_ms = it->second.p95_ms;
+  }
   s.output_dir = sink_->directory.string();
   s.saved = saved_;
   {
@@ -284,6 +296,9 @@ nlohmann::json SessionStatsJson(const SessionStats& s) {
           {"detections_shared", s.detections_shared},
           {"mean_latency_ms", s.mean_latency_ms},
           {"p95_latency_ms", s.p95_latency_ms},
+          {"capture_latency_frames", s.capture_latency_frames},
+          {"median_capture_latency_ms", s.median_capture_latency_ms},
+          {"p95_capture_latency_ms", s.p95_capture_latency_ms},
           {"finished", s.finished},
           {"saved", s.saved},
           {"save_error", s.save_error},

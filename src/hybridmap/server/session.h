@@ -60,6 +60,10 @@ struct SessionStats {
   double skeleton_hz = 0;
   double mean_latency_ms = 0;  // receipt to fused
   double p95_latency_ms = 0;
+  /// Capture to fused, for frames whose time stamps are on the system clock (within 300 s of
+  /// now: a live client's capture times, as the drone client sends): across both processes.
+  std::size_t capture_latency_frames = 0;
+  double median_capture_latency_ms = 0, p95_capture_latency_ms = 0;
   bool finished = false;   // the worker has fused everything queued
   bool saved = false;      // and the outputs were written since
   std::string save_error;  // why the last save failed (empty: it did not)
