@@ -14,6 +14,8 @@ find_package(Ceres 2 REQUIRED)  # the tracker's bundle adjustment
 # FFmpeg, for video input (io/video_source.cc).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+# SDL2's game-controller API, for flying the drone with a gamepad (drone/gamepad.cc).
+pkg_check_modules(SDL2 REQUIRED IMPORTED_TARGET sdl2)
 
 if(HYBRIDMAP_BUILD_TESTS)
   find_package(GTest REQUIRED)

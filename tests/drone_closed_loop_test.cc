@@ -28,16 +28,17 @@ std::pair<int, int> FreePorts() {
   return {(*a)->port(), (*b)->port()};
 }
 
-constexpr const char* kScript = R"(# the closed-loop test's flight: up, the training climb, about
+constexpr const char* kScript = R"(# the closed-loop test's flight: up, the training climbs, about
 0 takeoff
 2.2 training
 2.2 rc 0 0 60 0
-4.2 rc 0 0 -60 0
-6.2 rc 0 0 50 0
-7.0 rc 30 0 0 0
-9.5 rc -30 -20 0 10
-12.5 rc 0 0 0 0
-13 end
+4.0 rc 0 0 -60 0
+5.8 rc 0 0 60 0
+7.6 rc 0 0 -60 0
+8.6 rc 30 0 0 0
+11 rc -30 -20 0 10
+14 rc 0 0 0 0
+14.5 end
 )";
 
 TEST(DroneClosedLoop, FliesTheEmulatorIntoAMetricHybridMap) {
@@ -93,13 +94,15 @@ TEST(DroneClosedLoop, FliesTheEmulatorIntoAMetricHybridMap) {
   (*emulator)->Stop();
   (*server)->Shutdown();
 
-  std::printf("flight: %d pictures, %d damaged, %d tracked, %d lost, metric after %.1f s, fit %s\n",
-              report->pictures, report->damaged_skipped, report->tracked, report->lost,
-              report->metric_after_s,
-              report->fit ? (std::to_string(report->fit->scale) + " sigma " +
-                             std::to_string(report->fit->scale_sigma) + " " + report->fit->why)
-                                .c_str()
-                          : "none");
+  std::printf(
+      "flight: %d pictures, %d damaged, %d tracked, %d lost, metric after %.1f s, %d "
+      "floors, scale at the end %.4f, fit %s\n",
+      report->pictures, report->damaged_skipped, report->tracked, report->lost,
+      report->metric_after_s, report->floors, report->final_scale.value_or(0),
+      report->fit ? (std::to_string(report->fit->scale) + " sigma " +
+                     std::to_string(report->fit->scale_sigma) + " " + report->fit->why)
+                        .c_str()
+                  : "none");
   // The flight: metric, streamed, nothing lost that the protocol does not count.
   EXPECT_EQ(report->phase, drone::FlightPhase::kMetric);
   EXPECT_TRUE(report->landing_reason.empty()) << report->landing_reason;

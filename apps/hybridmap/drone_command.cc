@@ -16,6 +16,7 @@
 #include "hybridmap/core/config.h"
 #include "hybridmap/core/log.h"
 #include "hybridmap/drone/drone_client.h"
+#include "hybridmap/drone/gamepad.h"
 #include "hybridmap/drone/keyboard.h"
 #include "hybridmap/drone/tello_emulator.h"
 #include "hybridmap/io/file_io.h"
@@ -88,6 +89,7 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
     std::string server = "127.0.0.1";
     std::string tello = drone::kTelloAddress;
     std::string script;
+    bool gamepad = false;
     bool no_server = false;
     bool quiet = false;
   };
@@ -110,6 +112,8 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--script", args->script,
                   "a timed list of actions ('TIME ACTION' lines; docs/drone.md); without it the "
                   "keyboard flies");
+  cmd->add_flag("--gamepad", args->gamepad,
+                "fly with a gamepad (SDL2 game controller) as well as the keyboard");
   cmd->add_option("--send-rate", args->options.send_rate_hz, "metric frames streamed per second")
       ->capture_default_str();
   cmd->add_option("--track-scale", args->options.track_scale,
@@ -153,15 +157,15 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
       script = std::move(*steps);
     }
     StopOnSignal signals;
-    StatusOr<std::unique_ptr<drone::DroneClient>> client = drone::DroneClient::Connect(options);
-    if (!client.ok()) {
-      *exit_code = Fail(client.status());
-      return;
-    }
+    // The controls first (a missing terminal or gamepad fails before the drone is touched);
+    // what they post before the client is connected is dropped.
+    std::atomic<drone::DroneClient*> target{nullptr};
+    auto post = [&target](const std::string& a) {
+      if (drone::DroneClient* c = target.load()) c->Post(a);
+    };
     std::unique_ptr<drone::KeyboardControl> keyboard;
     if (args->script.empty()) {
-      StatusOr<std::unique_ptr<drone::KeyboardControl>> k =
-          drone::KeyboardControl::Start([&c = **client](const std::string& a) { c.Post(a); });
+      StatusOr<std::unique_ptr<drone::KeyboardControl>> k = drone::KeyboardControl::Start(post);
       if (!k.ok()) {
         *exit_code = Fail(k.status().WithContext("keyboard control (or give --script)"));
         return;
@@ -169,6 +173,23 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
       keyboard = std::move(*k);
       std::fprintf(stderr, "%s\n", drone::KeyboardControl::Help().c_str());
     }
+    std::unique_ptr<drone::GamepadControl> gamepad;
+    if (args->gamepad) {
+      StatusOr<std::unique_ptr<drone::GamepadControl>> g = drone::GamepadControl::Start(post);
+      if (!g.ok()) {
+        *exit_code = Fail(g.status().WithContext("--gamepad"));
+        return;
+      }
+      gamepad = std::move(*g);
+      std::fprintf(stderr, "%s: %s\n", gamepad->name().c_str(),
+                   drone::GamepadControl::Help().c_str());
+    }
+    StatusOr<std::unique_ptr<drone::DroneClient>> client = drone::DroneClient::Connect(options);
+    if (!client.ok()) {
+      *exit_code = Fail(client.status());
+      return;
+    }
+    target = client->get();
     const bool tty = isatty(STDERR_FILENO) != 0;
     const bool quiet = args->quiet;
     double last_print = 0;
@@ -197,6 +218,8 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
     };
     StatusOr<drone::DroneFlightReport> r = (*client)->Fly(script, status, &signals.stop);
     keyboard.reset();
+    gamepad.reset();
+    target = nullptr;
     if (tty && !quiet) std::fprintf(stderr, "\n");
     if (!r.ok()) {
       *exit_code = Fail(r.status());

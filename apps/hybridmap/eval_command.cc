@@ -32,6 +32,9 @@ void AddEvalReconstructionCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--observed-tolerance", args->observed.tolerance_m,
                   "--observed-by: a reference point is seen within this of the depth (m)")
       ->capture_default_str();
+  cmd->add_option("--align", args->align,
+                  "move the estimate first: a JSON similarity (rotation, translation, scale) or "
+                  "eval-trajectory's output (its se3_alignment)");
   cmd->add_option("--output,-o", *output, "also write the JSON to this file");
   cmd->callback([args, output, exit_code] {
     StatusOr<std::string> json = EvaluateReconstructionFiles(*args);

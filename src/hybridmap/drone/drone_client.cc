@@ -326,7 +326,9 @@ nlohmann::json DroneFlightReportJson(const DroneFlightReport& r) {
                   {"samples", r.fit->samples},
                   {"determined", r.fit->determined},
                   {"up_assumed", r.fit->up_assumed},
-                  {"why", r.fit->why}};
+                  {"why", r.fit->why},
+                  {"final_metres_per_unit", r.final_scale.value_or(r.fit->scale)},
+                  {"floors", r.floors}};
   }
   return j;
 }
@@ -441,10 +443,10 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
       if (Status s = m.trainer.FinishTraining(); !s.ok()) HM_LOG_WARN("drone: {}", s.message());
     }
     const double captured = picture->capture_time_s.value_or(picture->time_s);
+    std::optional<double> altitude;
     if (r->has_pose) {
       ++report.tracked;
       ++tracked_window;
-      std::optional<double> altitude;
       if (state && captured - state->time_s < m.options.altitude_max_age_s &&
           state->time_s - captured < m.options.altitude_max_age_s)
         altitude = TelloTofHeightM(state->state.tof_cm);
@@ -459,7 +461,9 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
     if (m.trainer.phase() == FlightPhase::kMetric && report.metric_after_s < 0)
       report.metric_after_s = watch.ElapsedS();
     std::optional<Rigid3d> world;
-    if (r->has_pose) world = m.trainer.ToWorld(r->world_from_camera);
+    if (r->has_pose)
+      world = m.trainer.Follow(captured, r->world_from_camera,
+                               r->keyframe ? &r->keyframe_points : nullptr, altitude);
     tracking_jsonl += fmt::format(
         "{{\"t\": {:.6f}, \"picture\": {}, \"state\": \"{}\", \"quality\": {:.3f}, "
         "\"tracks\": {}, \"phase\": \"{}\"}}\n",
@@ -491,7 +495,7 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
         st.height_m = TelloTofHeightM(state->state.tof_cm);
       }
       if (m.trainer.fit()) {
-        st.scale = m.trainer.fit()->scale;
+        st.scale = m.trainer.CurrentScale();
         st.scale_sigma = m.trainer.fit()->scale_sigma;
       }
       st.missing = m.trainer.Missing();
@@ -518,6 +522,8 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
   if (m.streamed) (void)m.link->SendNow("streamoff");
   report.phase = m.trainer.phase();
   report.fit = m.trainer.fit();
+  report.final_scale = m.trainer.CurrentScale();
+  report.floors = m.trainer.floors();
   report.sent = m.sent;
   report.replaced = m.replaced;
   report.stream_error = m.stream_error;

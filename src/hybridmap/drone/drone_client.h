@@ -80,6 +80,9 @@ struct DroneFlightReport {
   int queued = 0, dropped = 0, rejected = 0;  // the server's acks
   FlightPhase phase = FlightPhase::kInitial;
   std::optional<tracking::AltitudeFit> fit;
+  /// The scale at the end (the fit's, followed by the floors) and the floors seen.
+  std::optional<double> final_scale;
+  int floors = 0;
   double metric_after_s = -1;  // from the start to the metric phase
   std::string landing_reason;  // why the client landed by itself, if it did
   std::string stream_error;    // why streaming stopped early (the server went away)

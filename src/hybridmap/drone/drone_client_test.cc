@@ -152,7 +152,7 @@ TEST(DroneClient, AServerThatGoesAwayStopsTheStreamNotTheFlight) {
   ASSERT_TRUE(client.ok()) << client.status().message();
   std::thread cut([&] {
     // Streaming by then (metric after the climb), then the server is gone.
-    std::this_thread::sleep_for(milliseconds(8000));
+    std::this_thread::sleep_for(milliseconds(10000));
     (*server)->Shutdown();
   });
   auto report =
@@ -164,7 +164,7 @@ TEST(DroneClient, AServerThatGoesAwayStopsTheStreamNotTheFlight) {
   EXPECT_GT(report->sent, 0);
   EXPECT_FALSE(report->stream_error.empty());
   EXPECT_TRUE(report->landing_reason.empty()) << report->landing_reason;  // flown to its end
-  EXPECT_GT(report->seconds, 11.5);
+  EXPECT_GT(report->seconds, 13.5);
   EXPECT_FALSE(rig.emulator->snapshot().flying);
 }
 

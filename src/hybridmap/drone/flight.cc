@@ -25,9 +25,16 @@ std::string_view FlightPhaseName(FlightPhase phase) {
 Status MetricTrainerOptions::Validate() const {
   if (!(min_climb_m >= 0 && min_climb_m < 10))
     return InvalidArgumentError(fmt::format("min_climb_m {} is outside [0, 10)", min_climb_m));
+  if (training_legs < 0 || training_legs > 10)
+    return InvalidArgumentError(fmt::format("training_legs {} is outside [0, 10]", training_legs));
   if (min_samples < 5)
     return InvalidArgumentError(fmt::format("min_samples {} is below 5", min_samples));
   if (refit_every < 1) return InvalidArgumentError("refit_every must be >= 1");
+  if (drift != "floor" && drift != "none")
+    return InvalidArgumentError(fmt::format("drift '{}' is not floor or none", drift));
+  if (!(height_pull >= 0 && height_pull <= 1))
+    return InvalidArgumentError("height_pull must be in [0, 1]");
+  HM_RETURN_IF_ERROR(floor.Validate());
   return Status::Ok();
 }
 
@@ -40,6 +47,9 @@ std::string MetricTrainer::Missing() const {
     return fmt::format("{} of {} altitude samples", samples(), options_.min_samples);
   if (climb_m() < options_.min_climb_m)
     return fmt::format("a climb of {:.2f} of {:.2f} m", climb_m(), options_.min_climb_m);
+  if (legs_ < options_.training_legs)
+    return fmt::format("{} of {} vertical legs of {:.2f} m (up, then down) in the training", legs_,
+                       options_.training_legs, options_.min_climb_m);
   if (!fit_) return "no fit yet";
   if (!fit_->determined) return fit_->why.empty() ? "the scale is not determined" : fit_->why;
   return "";
@@ -72,6 +82,28 @@ bool MetricTrainer::Observe(const Eigen::Vector3d& tracker_position,
   altitudes_.push_back(*altitude_m);
   min_altitude_ = std::min(min_altitude_, *altitude_m);
   max_altitude_ = std::max(max_altitude_, *altitude_m);
+  if (phase_ == FlightPhase::kTraining) {
+    const double h = *altitude_m;
+    if (!leg_started_) {
+      leg_started_ = true;
+      leg_anchor_ = h;
+    } else if (leg_direction_ == 0) {
+      if (std::abs(h - leg_anchor_) >= options_.min_climb_m) {
+        leg_direction_ = h > leg_anchor_ ? 1 : -1;
+        legs_ = 1;
+        leg_anchor_ = h;
+      }
+    } else {
+      // leg_anchor_ follows the extreme of the current leg; turning back by min_climb_m makes
+      // the next.
+      if (leg_direction_ * (h - leg_anchor_) > 0) leg_anchor_ = h;
+      if (leg_direction_ * (leg_anchor_ - h) >= options_.min_climb_m) {
+        leg_direction_ = -leg_direction_;
+        ++legs_;
+        leg_anchor_ = h;
+      }
+    }
+  }
   if (positions_.size() % static_cast<size_t>(options_.refit_every) == 0) Refit();
   if (phase_ == FlightPhase::kTraining && options_.auto_metric && fit_ && fit_->determined &&
       Missing().empty()) {
@@ -86,6 +118,45 @@ std::optional<Rigid3d> MetricTrainer::ToWorld(const Rigid3d& tracker_pose) const
   const Rigid3d rotation = fit_->WorldRotation();
   return Rigid3d(rotation.rotation() * tracker_pose.rotation(),
                  fit_->ToWorld(tracker_pose.translation()));
+}
+
+std::optional<Rigid3d> MetricTrainer::Follow(double t, const Rigid3d& tracker_pose,
+                                             const std::vector<Eigen::Vector3d>* keyframe_points,
+                                             std::optional<double> altitude_m) {
+  if (phase_ != FlightPhase::kMetric || !fit_ || !fit_->determined) return std::nullopt;
+  const Rigid3d rotation = fit_->WorldRotation();
+  const Eigen::Vector3d tracker = tracker_pose.translation();
+  if (!last_world_ || options_.drift == "none") {
+    // The first metric pose (or no drift followed): the fit's.
+    if (options_.drift == "floor" && !drift_)
+      drift_.emplace(t, fit_->scale, fit_->scale_sigma, fit_->up, options_.floor);
+    last_tracker_ = tracker;
+    last_world_ = fit_->ToWorld(tracker);
+    last_scale_ = fit_->scale;
+    return Rigid3d(rotation.rotation() * tracker_pose.rotation(), *last_world_);
+  }
+  if (keyframe_points != nullptr && !keyframe_points->empty() && altitude_m)
+    drift_->AddKeyframe(t, tracker, *keyframe_points, *altitude_m);
+  const double scale = drift_->Current();
+  Eigen::Vector3d world =
+      *last_world_ + 0.5 * (last_scale_ + scale) * (rotation * (tracker - *last_tracker_));
+  // The height cannot drift away: the altitude measures it (its glitches left out).
+  if (altitude_m && std::abs(*altitude_m - world.z()) < options_.height_gate_m)
+    world.z() += options_.height_pull * (*altitude_m - world.z());
+  last_tracker_ = tracker;
+  last_world_ = world;
+  last_scale_ = scale;
+  return Rigid3d(rotation.rotation() * tracker_pose.rotation(), world);
+}
+
+std::optional<double> MetricTrainer::CurrentScale() const {
+  if (drift_) return drift_->Current();
+  if (fit_) return fit_->scale;
+  return std::nullopt;
+}
+
+int MetricTrainer::floors() const {
+  return drift_ ? static_cast<int>(drift_->observations().size()) : 0;
 }
 
 StatusOr<std::vector<ScriptStep>> ParseFlightScript(std::string_view text,

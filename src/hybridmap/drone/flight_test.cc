@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "hybridmap/drone/gamepad.h"
 #include "hybridmap/drone/keyboard.h"
 
 namespace hybridmap::drone {
@@ -121,6 +122,16 @@ TEST(Keyboard, KeysAreTheClientsActions) {
   EXPECT_EQ(KeyAction('f'), "rc 0 0 -50 0");
   EXPECT_EQ(KeyAction('e'), "rc 0 0 0 50");
   EXPECT_FALSE(KeyAction('z'));
+}
+
+TEST(Gamepad, SticksAreModeTwoWithADeadZone) {
+  EXPECT_EQ(GamepadRc({0, 0, 0, 0}), "rc 0 0 0 0");
+  // Right stick up (SDL's y is negative upwards): forward; right: rightwards.
+  EXPECT_EQ(GamepadRc({0, 0, 0.5, -1.0}), "rc 50 100 0 0");
+  // Left stick up: climb; left: turn left (counter-clockwise).
+  EXPECT_EQ(GamepadRc({-0.3, -0.6, 0, 0}), "rc 0 0 60 -30");
+  EXPECT_EQ(GamepadRc({0.04, -0.04, 0.049, 0.02}), "rc 0 0 0 0");  // the dead zone
+  EXPECT_EQ(GamepadRc({2.0, 0, 0, 0}), "rc 0 0 0 100");            // clamped
 }
 
 }  // namespace
