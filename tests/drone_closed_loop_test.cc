@@ -97,8 +97,8 @@ TEST(DroneClosedLoop, FliesTheEmulatorIntoAMetricHybridMap) {
   std::printf(
       "flight: %d pictures, %d damaged, %d tracked, %d lost, metric after %.1f s, %d "
       "floors, scale at the end %.4f, fit %s\n",
-      report->pictures, report->damaged_skipped, report->tracked, report->lost,
-      report->metric_after_s, report->floors, report->final_scale.value_or(0),
+      report->pictures, report->damaged, report->tracked, report->lost, report->metric_after_s,
+      report->floors, report->final_scale.value_or(0),
       report->fit ? (std::to_string(report->fit->scale) + " sigma " +
                      std::to_string(report->fit->scale_sigma) + " " + report->fit->why)
                         .c_str()

@@ -119,6 +119,9 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--track-scale", args->options.track_scale,
                   "the tracker sees the pictures at this share of their size (0.5: 4x faster)")
       ->capture_default_str();
+  cmd->add_option("--drift", args->options.scale.drift,
+                  "in the metric phase: floor (the unit's drift followed by the floor) or none")
+      ->capture_default_str();
   cmd->add_flag(
       "--manual-metric", [args](std::int64_t) { args->options.scale.auto_metric = false; },
       "training ends only on the 'metric' action (the paper's), not by itself");
@@ -225,12 +228,13 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
       *exit_code = Fail(r.status());
       return;
     }
-    std::fprintf(stderr,
-                 "flew %.1f s: %d pictures (%d damaged, skipped), %d tracked, phase %s; sent %d "
-                 "frames (%d queued, %d dropped, %d rejected by the server)\n",
-                 r->seconds, r->pictures, r->damaged_skipped, r->tracked,
-                 std::string(drone::FlightPhaseName(r->phase)).c_str(), r->sent, r->queued,
-                 r->dropped, r->rejected);
+    std::fprintf(
+        stderr,
+        "flew %.1f s: %d pictures (%d damaged, not streamed), %d tracked, phase %s; sent %d "
+        "frames (%d queued, %d dropped, %d rejected by the server)\n",
+        r->seconds, r->pictures, r->damaged, r->tracked,
+        std::string(drone::FlightPhaseName(r->phase)).c_str(), r->sent, r->queued, r->dropped,
+        r->rejected);
     if (r->fit)
       std::fprintf(stderr, "scale %.4f m per tracker unit (sigma %.2f %%)%s\n", r->fit->scale,
                    100 * r->fit->scale_sigma, r->fit->determined ? "" : ", not determined");

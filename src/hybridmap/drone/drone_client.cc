@@ -290,7 +290,7 @@ nlohmann::json DroneFlightReportJson(const DroneFlightReport& r) {
   nlohmann::json j = {
       {"seconds", r.seconds},
       {"pictures", r.pictures},
-      {"damaged_skipped", r.damaged_skipped},
+      {"damaged", r.damaged},
       {"tracked", r.tracked},
       {"lost", r.lost},
       {"phase", std::string(FlightPhaseName(r.phase))},
@@ -402,9 +402,9 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
     }
     last_picture = watch.ElapsedS();
     ++report.pictures;
-    if (picture->damaged) {  // a lost datagram: wait for the next key frame
-      ++report.damaged_skipped;
-      continue;
+    if (picture->damaged) {  // a lost datagram: not streamed until the next clean key frame
+      ++report.damaged;
+      if (!m.options.track_damaged) continue;
     }
     ColorImage image = std::move(picture->rgb);
     if (m.undistorter) {
@@ -470,7 +470,7 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
         captured, picture->index, tracking::TrackingStateName(r->state), r->quality, r->tracks,
         FlightPhaseName(m.trainer.phase()));
     if (world) report.trajectory.push_back({captured, *world});
-    if (world && captured - last_sent >= 1.0 / m.options.send_rate_hz - 1e-3) {
+    if (world && !picture->damaged && captured - last_sent >= 1.0 / m.options.send_rate_hz - 1e-3) {
       Frame frame;
       frame.index = picture->capture_index >= 0 ? picture->capture_index : picture->index;
       frame.timestamp_s = captured;

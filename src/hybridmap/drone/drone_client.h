@@ -5,7 +5,7 @@
 /// mapping server on the native protocol. Control from a script (flight.h) or posted actions
 /// (the keyboard). Safety: `rc` clamped, a landing when the state stops for `link_loss_s` or the
 /// battery falls below `low_battery_percent`, nothing sent before the scale is known, no
-/// damaged picture tracked, no frame sent with a pose that is not its own.
+/// damaged picture streamed, no frame sent with a pose that is not its own.
 ///
 /// Threads: the caller's (pictures, tracking, phases), control (actions, one Tello command at a
 /// time), the `rc` heartbeat, and the sender (one frame slot: a frame the server is too slow for
@@ -55,6 +55,10 @@ struct DroneClientOptions {
   double rc_rate_hz = 20;
   /// An altitude older than this (s) is not used for the scale.
   double altitude_max_age_s = 0.3;
+  /// Pictures damaged by lost datagrams (concealed by the decoder, every one up to the next
+  /// clean key frame) are tracked (their damage is local, and RANSAC takes it) but never
+  /// streamed; false: skipped altogether.
+  bool track_damaged = true;
   /// After `streamon`, no picture for this long ends the flight (land).
   double video_timeout_s = 10;
   Status Validate() const;
@@ -75,7 +79,7 @@ struct DroneStatus {
 };
 
 struct DroneFlightReport {
-  int pictures = 0, damaged_skipped = 0, tracked = 0, lost = 0;
+  int pictures = 0, damaged = 0, tracked = 0, lost = 0;  // damaged: tracked, not sent
   int sent = 0, replaced = 0;  // replaced: a newer frame took the slot before it went out
   int queued = 0, dropped = 0, rejected = 0;  // the server's acks
   FlightPhase phase = FlightPhase::kInitial;

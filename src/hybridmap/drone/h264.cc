@@ -243,8 +243,9 @@ StatusOr<std::unique_ptr<H264Decoder>> H264Decoder::Create() {
   m.codec = avcodec_alloc_context3(codec);
   m.codec->thread_count = 1;  // one picture in, one out: no frame-threading delay
   m.codec->flags |= AV_CODEC_FLAG_LOW_DELAY;
-  // Damage is an error, not a concealed picture: it is then counted and the picture marked.
-  m.codec->err_recognition = AV_EF_EXPLODE | AV_EF_BITSTREAM | AV_EF_BUFFER;
+  // Damage is detected and concealed (the picture still comes, marked damaged): a lossy link
+  // still gives pictures a tracker can use, whose damage stays local.
+  m.codec->err_recognition = AV_EF_BITSTREAM | AV_EF_BUFFER | AV_EF_CAREFUL;
   const int rc = avcodec_open2(m.codec, codec, nullptr);
   if (rc < 0) return InternalError("cannot open FFmpeg's H.264 decoder: " + AvError(rc));
   m.frame = av_frame_alloc();

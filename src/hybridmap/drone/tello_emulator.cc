@@ -141,6 +141,7 @@ struct TelloEmulator::Impl {
   std::optional<Move> move;
   Snapshot counters;
   std::vector<EmulatorTruthFrame> truth;
+  nlohmann::json people_truth = nlohmann::json::array();  // skeletons.json's frames
   std::string altitude_csv = "t,height_m,tof_cm\n";
   std::string state_log;
 
@@ -597,6 +598,11 @@ struct TelloEmulator::Impl {
       send_cv.notify_one();
       std::lock_guard<std::mutex> lock(mutex);
       truth.push_back({index, wall, pose, true});
+      if (options.scene.people > 0) {
+        people_truth.push_back({{"index", index},
+                                {"timestamp_s", wall},
+                                {"people", sim::PeopleTruthJson(frame.people)}});
+      }
       ++counters.frames_sent;
       counters.datagrams_sent += static_cast<int>(datagrams.size()) - dropped;
       counters.datagrams_dropped += dropped;
@@ -745,8 +751,10 @@ Status TelloEmulator::WriteTruth(const std::filesystem::path& dir) const {
   const Impl& m = *impl_;
   std::string tum = "# timestamp tx ty tz qx qy qz qw (world_from_camera; the emulator's truth)\n";
   std::string altitude, states;
+  nlohmann::json skeletons = sim::SkeletonsTruthHeader(*m.sim);
   {
     std::lock_guard<std::mutex> lock(m.mutex);
+    skeletons["frames"] = m.people_truth;
     for (const EmulatorTruthFrame& f : m.truth) {
       const Eigen::Vector3d t = f.world_from_camera.translation();
       const Eigen::Quaterniond q = f.world_from_camera.rotation();
@@ -763,6 +771,8 @@ Status TelloEmulator::WriteTruth(const std::filesystem::path& dir) const {
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "altitude.csv", altitude));
   HM_RETURN_IF_ERROR(WriteFileAtomic(dir / "state.log", states));
   HM_RETURN_IF_ERROR(WriteJsonFile(dir / "scene.json", m.sim->SceneJson()));
+  if (m.options.scene.people > 0)
+    HM_RETURN_IF_ERROR(WriteJsonFile(dir / "skeletons.json", skeletons));
   return WritePly(dir / "static_mesh.ply", m.sim->room().mesh);
 }
 

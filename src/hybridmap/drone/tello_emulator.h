@@ -104,7 +104,9 @@ class TelloEmulator {
   /// Writes the truth to `dir` (created): trajectory.tum (world_from_camera of every video
   /// frame sent, system-clock seconds), altitude.csv (t, height_m, tof_cm as sent),
   /// state.log (every state string with its time), calib.json (the pinhole camera rendered),
-  /// calibration.yaml (CalibrationYaml), scene.json, static_mesh.ply.
+  /// calibration.yaml (CalibrationYaml), scene.json, static_mesh.ply, and with people
+  /// skeletons.json (as `sim` writes it; "index" the frame number the client sends as the
+  /// frame's index, so eval-skeletons pairs a server's skeletons.jsonl with it).
   Status WriteTruth(const std::filesystem::path& dir) const;
 
   // For tests and the CLI's status line.

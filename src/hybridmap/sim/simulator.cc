@@ -616,6 +616,46 @@ std::string SimulatedAltitudeCsv(const SimOptions& options, const std::vector<do
   return out;
 }
 
+nlohmann::json PeopleTruthJson(const std::vector<PersonTruth>& truth) {
+  nlohmann::json people = nlohmann::json::array();
+  for (const PersonTruth& p : truth) {
+    auto points = [](const auto& a) {
+      nlohmann::json out = nlohmann::json::array();
+      for (const auto& v : a) {
+        nlohmann::json e = nlohmann::json::array();
+        for (int c = 0; c < v.size(); ++c) e.push_back(std::round(v[c] * 1e6) / 1e6);
+        out.push_back(e);
+      }
+      return out;
+    };
+    people.push_back(
+        {{"id", p.id},
+         {"mask_pixels", p.mask_pixels},
+         {"smpl24", points(p.smpl24)},
+         {"smpl24_px", points(p.smpl24_px)},
+         {"smpl24_visible", std::vector<bool>(p.smpl24_visible.begin(), p.smpl24_visible.end())},
+         {"coco17", points(p.coco17)},
+         {"coco17_px", points(p.coco17_px)},
+         {"coco17_visible", std::vector<bool>(p.coco17_visible.begin(), p.coco17_visible.end())}});
+    if (!p.activity.empty()) people.back()["activity"] = p.activity;
+  }
+  return people;
+}
+
+nlohmann::json SkeletonsTruthHeader(const Simulator& sim) {
+  nlohmann::json skeletons;
+  skeletons["world_frame"] = "z up, z = 0 the floor, metres";
+  skeletons["keypoint_sets"] = sim.SceneJson()["keypoint_sets"];
+  skeletons["visibility"] =
+      "in the image, in front of the camera, on this person's mask, surface at most 0.25 m nearer";
+  if (sim.options().PlansActivities() && sim.options().people > 0) {
+    skeletons["activity"] =
+        "walking, standing, sitting, bending or crouching; a transition takes the label of the "
+        "pose with the larger weight; gesturing is standing";
+  }
+  return skeletons;
+}
+
 Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
                         const std::function<void(const SimProgress&)>& progress) {
   HM_ASSIGN_OR_RETURN(std::unique_ptr<Simulator> sim, Simulator::Create(options));
@@ -665,46 +705,15 @@ Status WriteSimSequence(const SimOptions& options, const fs::path& dir,
       }
       HM_RETURN_IF_ERROR(WriteColorPng(dir / FrameName(i, "overlay.png"), overlay));
     }
-    nlohmann::json people = nlohmann::json::array();
-    for (const PersonTruth& p : f.people) {
-      auto points = [](const auto& a) {
-        nlohmann::json out = nlohmann::json::array();
-        for (const auto& v : a) {
-          nlohmann::json e = nlohmann::json::array();
-          for (int c = 0; c < v.size(); ++c) e.push_back(std::round(v[c] * 1e6) / 1e6);
-          out.push_back(e);
-        }
-        return out;
-      };
-      people.push_back(
-          {{"id", p.id},
-           {"mask_pixels", p.mask_pixels},
-           {"smpl24", points(p.smpl24)},
-           {"smpl24_px", points(p.smpl24_px)},
-           {"smpl24_visible", std::vector<bool>(p.smpl24_visible.begin(), p.smpl24_visible.end())},
-           {"coco17", points(p.coco17)},
-           {"coco17_px", points(p.coco17_px)},
-           {"coco17_visible",
-            std::vector<bool>(p.coco17_visible.begin(), p.coco17_visible.end())}});
-      if (!p.activity.empty()) people.back()["activity"] = p.activity;
-    }
-    skeleton_frames.push_back({{"index", i}, {"timestamp_s", f.timestamp_s}, {"people", people}});
+    skeleton_frames.push_back(
+        {{"index", i}, {"timestamp_s", f.timestamp_s}, {"people", PeopleTruthJson(f.people)}});
     if (progress) {
       const double elapsed =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       progress({i + 1, sim->frame_count(), elapsed});
     }
   }
-  nlohmann::json skeletons;
-  skeletons["world_frame"] = "z up, z = 0 the floor, metres";
-  skeletons["keypoint_sets"] = sim->SceneJson()["keypoint_sets"];
-  skeletons["visibility"] =
-      "in the image, in front of the camera, on this person's mask, surface at most 0.25 m nearer";
-  if (sim->options().PlansActivities() && sim->options().people > 0) {
-    skeletons["activity"] =
-        "walking, standing, sitting, bending or crouching; a transition takes the label of the "
-        "pose with the larger weight; gesturing is standing";
-  }
+  nlohmann::json skeletons = SkeletonsTruthHeader(*sim);
   skeletons["frames"] = skeleton_frames;
   if (options.altitude_rate_hz > 0) {
     HM_RETURN_IF_ERROR(

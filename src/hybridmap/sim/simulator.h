@@ -220,6 +220,12 @@ struct SimProgress {
 std::string SimulatedAltitudeCsv(const SimOptions& options, const std::vector<double>& times,
                                  const std::vector<double>& heights_m);
 
+/// One frame's people as skeletons.json writes them ("people": id, mask_pixels, smpl24,
+/// smpl24_px, smpl24_visible, coco17, coco17_px, coco17_visible, activity).
+nlohmann::json PeopleTruthJson(const std::vector<PersonTruth>& people);
+/// skeletons.json without its "frames": the world frame, keypoint sets, visibility rule.
+nlohmann::json SkeletonsTruthHeader(const Simulator& sim);
+
 /// Writes a sequence to `dir` (created; must not already hold one):
 ///   calib.json, frame-%06d.{color,depth}.png, frame-%06d.pose.txt, timestamps.txt
 ///     (the project's sequence layout, io/sequence_writer.h; depth includes the people)
