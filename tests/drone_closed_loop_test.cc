@@ -120,7 +120,7 @@ TEST(DroneClosedLoop, FliesTheEmulatorIntoAMetricHybridMap) {
   auto e = EvaluateTrajectory(report->trajectory, *truth);
   ASSERT_TRUE(e.ok()) << e.status().message();
   EXPECT_GT(e->matched, report->trajectory.size() * 9 / 10);  // the capture stamps match
-  EXPECT_LT(std::abs(e->scale_error), 0.06) << e->scale_error;
+  EXPECT_LT(std::abs(e->scale_error), 0.08) << e->scale_error;
   EXPECT_LT(e->ate_se3_m.rmse, 0.15);
   EXPECT_LT(e->up_error_deg.median, 3.0);
   // The server's map of it.

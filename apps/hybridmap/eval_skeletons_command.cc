@@ -73,7 +73,19 @@ void AddEvalSkeletonsCommand(CLI::App& app, int* exit_code) {
                   "detected keypoints below this score do not count (0 = all)")
       ->capture_default_str();
   cmd->add_flag("--per-frame", options->per_frame, "also list every frame's figures");
-  cmd->callback([detections, truth, options, options_2d, mode_2d, image_lists, exit_code] {
+  auto align = std::make_shared<std::string>();
+  cmd->add_option("--align", *align,
+                  "move the detections first: a JSON similarity (rotation, translation, scale) "
+                  "or eval-trajectory's output (its se3_alignment)");
+  cmd->callback([detections, truth, options, options_2d, mode_2d, image_lists, align, exit_code] {
+    if (!align->empty()) {
+      StatusOr<Similarity3> a = ReadSimilarityFile(*align);
+      if (!a.ok()) {
+        *exit_code = Fail(a.status());
+        return;
+      }
+      options->align = *a;
+    }
     std::vector<std::filesystem::path> d(detections->begin(), detections->end());
     std::vector<std::filesystem::path> g(truth->begin(), truth->end());
     StatusOr<nlohmann::json> j = nlohmann::json();

@@ -295,6 +295,8 @@ nlohmann::json DroneFlightReportJson(const DroneFlightReport& r) {
       {"lost", r.lost},
       {"phase", std::string(FlightPhaseName(r.phase))},
       {"metric_after_s", r.metric_after_s},
+      {"training_missing", r.training_missing},
+      {"metric_refused", r.metric_refused},
       {"sent", r.sent},
       {"replaced", r.replaced},
       {"server",
@@ -440,7 +442,10 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
     }
     if (m.training_request.exchange(false)) m.trainer.StartTraining();
     if (m.metric_request.exchange(false)) {
-      if (Status s = m.trainer.FinishTraining(); !s.ok()) HM_LOG_WARN("drone: {}", s.message());
+      if (Status s = m.trainer.FinishTraining(); !s.ok()) {
+        HM_LOG_WARN("drone: {}", s.message());
+        report.metric_refused = s.message();
+      }
     }
     const double captured = picture->capture_time_s.value_or(picture->time_s);
     std::optional<double> altitude;
@@ -523,6 +528,7 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
   report.phase = m.trainer.phase();
   report.fit = m.trainer.fit();
   report.final_scale = m.trainer.CurrentScale();
+  if (m.trainer.phase() != FlightPhase::kMetric) report.training_missing = m.trainer.Missing();
   report.floors = m.trainer.floors();
   report.sent = m.sent;
   report.replaced = m.replaced;

@@ -88,6 +88,10 @@ struct DroneFlightReport {
   std::optional<double> final_scale;
   int floors = 0;
   double metric_after_s = -1;  // from the start to the metric phase
+  /// What the training still needed when the flight ended ("" once metric).
+  std::string training_missing;
+  /// What it needed when the script's `metric` action came, if it came too early.
+  std::string metric_refused;
   std::string landing_reason;  // why the client landed by itself, if it did
   std::string stream_error;    // why streaming stopped early (the server went away)
   std::uint64_t session_id = 0;

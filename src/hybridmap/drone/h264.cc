@@ -95,8 +95,11 @@ StatusOr<std::unique_ptr<H264Encoder>> H264Encoder::Create(const H264EncoderOpti
   av_opt_set(m.codec->priv_data, "preset", "ultrafast", 0);
   av_opt_set(m.codec->priv_data, "tune", "zerolatency", 0);
   // Parameter sets before every key frame (no global header), so that a decoder that joins or
-  // loses data recovers at the next one; no scene-cut key frames, so the interval holds.
-  av_opt_set(m.codec->priv_data, "x264-params", "scenecut=0:repeat-headers=1", 0);
+  // loses data recovers at the next one; no scene-cut key frames, so the interval holds; eight
+  // slices a picture, each its own NAL unit, so that a lost datagram costs a slice (the decoder
+  // finds the next slice's start code), not the rest of the picture.
+  av_opt_set(m.codec->priv_data, "x264-params", "scenecut=0:repeat-headers=1:slices=8", 0);
+  av_opt_set(m.codec->priv_data, "forced-idr", "1", 0);  // a forced key frame is an IDR
   int rc = avcodec_open2(m.codec, codec, nullptr);
   if (rc < 0) return InternalError("cannot open the libx264 encoder: " + AvError(rc));
   m.frame = av_frame_alloc();
@@ -113,7 +116,8 @@ StatusOr<std::unique_ptr<H264Encoder>> H264Encoder::Create(const H264EncoderOpti
   return e;
 }
 
-StatusOr<std::vector<std::uint8_t>> H264Encoder::Encode(const ColorImage& picture, bool* keyframe) {
+StatusOr<std::vector<std::uint8_t>> H264Encoder::Encode(const ColorImage& picture, bool* keyframe,
+                                                        bool force_keyframe) {
   Impl& m = *impl_;
   if (picture.width() != m.options.width || picture.height() != m.options.height)
     return InvalidArgumentError(fmt::format("H.264 encoder: a {}x{} picture for a {}x{} stream",
@@ -125,6 +129,7 @@ StatusOr<std::vector<std::uint8_t>> H264Encoder::Encode(const ColorImage& pictur
   const int src_stride[1] = {3 * picture.width()};
   sws_scale(m.sws, src, src_stride, 0, picture.height(), m.frame->data, m.frame->linesize);
   m.frame->pts = m.next_pts++;
+  m.frame->pict_type = force_keyframe ? AV_PICTURE_TYPE_I : AV_PICTURE_TYPE_NONE;
   if ((rc = avcodec_send_frame(m.codec, m.frame)) < 0)
     return InternalError("H.264 encoder: " + AvError(rc));
   std::vector<std::uint8_t> unit;
@@ -253,8 +258,30 @@ StatusOr<std::unique_ptr<H264Decoder>> H264Decoder::Create() {
   return d;
 }
 
+namespace {
+
+// The slices (coded-slice NAL units, types 1 and 5) of an access unit, by its start codes.
+int CountSlices(std::span<const std::uint8_t> unit) {
+  int slices = 0;
+  for (size_t i = 0; i + 3 < unit.size(); ++i) {
+    if (unit[i] == 0 && unit[i + 1] == 0 && unit[i + 2] == 1) {
+      const int type = unit[i + 3] & 0x1f;
+      slices += type == 1 || type == 5;
+      i += 2;
+    }
+  }
+  return slices;
+}
+
+}  // namespace
+
 StatusOr<std::optional<DecodedPicture>> H264Decoder::Decode(std::span<const std::uint8_t> unit) {
   Impl& m = *impl_;
+  // A picture with fewer slices than the stream's clean key frames had lost a datagram (the
+  // decoder conceals a missing slice without a word).
+  const int slices = CountSlices(unit);
+  const bool short_of_slices = slices_per_picture_ > 0 && slices < slices_per_picture_;
+  if (short_of_slices) ++errors_;
   // A unit that does not begin with a start code lost its first datagram.
   const bool starts = unit.size() >= 4 && unit[0] == 0 && unit[1] == 0 &&
                       (unit[2] == 1 || (unit[2] == 0 && unit[3] == 1));
@@ -281,7 +308,8 @@ StatusOr<std::optional<DecodedPicture>> H264Decoder::Decode(std::span<const std:
       break;
     }
     const bool key = m.frame->key_frame != 0;
-    const bool corrupt = (m.frame->flags & AV_FRAME_FLAG_CORRUPT) || m.frame->decode_error_flags;
+    const bool corrupt = (m.frame->flags & AV_FRAME_FLAG_CORRUPT) ||
+                         m.frame->decode_error_flags != 0 || short_of_slices;
     const int w = m.frame->width, h = m.frame->height;
     m.sws = sws_getCachedContext(m.sws, w, h, static_cast<AVPixelFormat>(m.frame->format), w, h,
                                  AV_PIX_FMT_RGB24, SWS_BILINEAR, nullptr, nullptr, nullptr);
@@ -292,7 +320,10 @@ StatusOr<std::optional<DecodedPicture>> H264Decoder::Decode(std::span<const std:
     const int dst_stride[1] = {3 * w};
     sws_scale(m.sws, m.frame->data, m.frame->linesize, 0, h, dst, dst_stride);
     p.keyframe = key;
-    if (key && starts && !failed && !corrupt) damaged_until_key_ = false;
+    if (key && starts && !failed && !corrupt) {
+      damaged_until_key_ = false;
+      slices_per_picture_ = std::max(slices_per_picture_, slices);
+    }
     if (corrupt || !starts || failed) damaged_until_key_ = true;
     p.damaged = damaged_until_key_;
     ++decoded_;

@@ -33,8 +33,9 @@ class H264Encoder {
   static StatusOr<std::unique_ptr<H264Encoder>> Create(const H264EncoderOptions& options);
   ~H264Encoder();
   /// The access unit of `picture` (its size must be the options'); `keyframe` says whether it is
-  /// an IDR frame.
-  StatusOr<std::vector<std::uint8_t>> Encode(const ColorImage& picture, bool* keyframe = nullptr);
+  /// an IDR frame; `force_keyframe` makes it one.
+  StatusOr<std::vector<std::uint8_t>> Encode(const ColorImage& picture, bool* keyframe = nullptr,
+                                             bool force_keyframe = false);
 
  private:
   H264Encoder() = default;
@@ -104,6 +105,7 @@ class H264Decoder {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   bool damaged_until_key_ = true;  // nothing is trusted before the first key frame
+  int slices_per_picture_ = 0;     // the most slices a clean key frame had
   int errors_ = 0, decoded_ = 0;
 };
 

@@ -111,6 +111,21 @@ TEST(H264, EncodedFlightDecodesFaithfullyWithKeyFramesAtTheInterval) {
   EXPECT_EQ((*decoder)->errors(), 0);
 }
 
+TEST(H264, AForcedKeyFrameIsAnIdrFrame) {
+  const std::vector<ColorImage> frames = Flight(4);
+  auto encoder = H264Encoder::Create(Small());
+  ASSERT_TRUE(encoder.ok());
+  bool key = false;
+  ASSERT_TRUE((*encoder)->Encode(frames[0], &key).ok());
+  EXPECT_TRUE(key);
+  ASSERT_TRUE((*encoder)->Encode(frames[1], &key).ok());
+  EXPECT_FALSE(key);
+  ASSERT_TRUE((*encoder)->Encode(frames[2], &key, true).ok());
+  EXPECT_TRUE(key);
+  ASSERT_TRUE((*encoder)->Encode(frames[3], &key).ok());
+  EXPECT_FALSE(key);
+}
+
 TEST(H264, ALostDatagramDamagesPicturesUntilTheNextKeyFrame) {
   const std::vector<ColorImage> frames = Flight(25);
   auto encoder = H264Encoder::Create(Small());

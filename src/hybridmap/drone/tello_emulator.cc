@@ -534,6 +534,7 @@ struct TelloEmulator::Impl {
     auto next = Clock::now();
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     std::mt19937 loss_rng(static_cast<unsigned>(options.seed) * 7919u + 1u);
+    double last_key = -1e9;
     while (!stop) {
       bool on;
       Rigid3d pose;
@@ -573,7 +574,12 @@ struct TelloEmulator::Impl {
         cv::remap(src, dst, distort_x, distort_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
         frame.color = std::move(lens);
       }
-      auto unit = encoder->Encode(frame.color);
+      // A key frame at least every keyframe_interval / fps seconds, however slowly the renderer
+      // goes: a decoder that lost a datagram waits for it.
+      const bool force_key = wall - last_key >= options.video_keyframe_interval / options.scene.fps;
+      bool key = false;
+      auto unit = encoder->Encode(frame.color, &key, force_key);
+      if (key) last_key = wall;
       if (!unit.ok()) {
         HM_LOG_ERROR("tello emulator: {}", unit.status().message());
         break;

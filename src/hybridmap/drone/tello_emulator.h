@@ -70,6 +70,8 @@ struct TelloEmulatorOptions {
   double render_scale = 1.0;
   /// False: `streamon` is answered but no video ever comes (a broken camera, for tests).
   bool video = true;
+  /// A key frame every this many frames, and at least every this many over the scene's fps in
+  /// seconds (1 s by default) when the renderer is slower than that.
   int video_keyframe_interval = 30;
   int video_bit_rate = 3'000'000;
   int seed = 1;

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hybridmap/eval/trajectory.h"
 #include "hybridmap/io/json_io.h"
 #include "hybridmap/io/ply.h"
 
@@ -29,30 +30,10 @@ StatusOr<std::string> EvaluateReconstructionFiles(const ReconstructionFilesOptio
   HM_ASSIGN_OR_RETURN(PointCloud estimate,
                       LoadPoints(options.estimate_path, options.sample_spacing_m));
   if (!options.align.empty()) {
-    HM_ASSIGN_OR_RETURN(const nlohmann::json file, ReadJsonFile(options.align));
-    const nlohmann::json& a = file.contains("se3_alignment") ? file["se3_alignment"] : file;
-    Eigen::Matrix3d r;
-    Eigen::Vector3d t;
-    double scale = 1.0;
-    try {
-      for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) r(i, j) = a.at("rotation").at(i).at(j).get<double>();
-        t(i) = a.at("translation").at(i).get<double>();
-      }
-      if (a.contains("scale")) scale = a["scale"].get<double>();
-    } catch (const nlohmann::json::exception& e) {
-      return InvalidArgumentError(
-          fmt::format("'{}': no alignment (rotation: 3 x 3, translation: 3, scale) in it: {}",
-                      options.align, e.what()));
-    }
-    if (!r.allFinite() || !t.allFinite() || !(scale > 0) ||
-        (r.transpose() * r - Eigen::Matrix3d::Identity()).norm() > 1e-3)
-      return InvalidArgumentError(fmt::format(
-          "'{}': the alignment's rotation is not a rotation or its scale not > 0", options.align));
-    for (Eigen::Vector3f& p : estimate.points)
-      p = (scale * (r * p.cast<double>()) + t).cast<float>();
+    HM_ASSIGN_OR_RETURN(const Similarity3 a, ReadSimilarityFile(options.align));
+    for (Eigen::Vector3f& p : estimate.points) p = a.Apply(p.cast<double>()).cast<float>();
     // Normals turn with the map (a similarity keeps them normal).
-    for (Eigen::Vector3f& n : estimate.normals) n = (r * n.cast<double>()).cast<float>();
+    for (Eigen::Vector3f& n : estimate.normals) n = (a.rotation * n.cast<double>()).cast<float>();
   }
   HM_ASSIGN_OR_RETURN(ReconstructionEval eval,
                       EvaluateReconstruction(reference, estimate, options.eval));

@@ -19,11 +19,9 @@ struct ReconstructionFilesOptions {
   /// reference its frames' depth saw (ObservedPoints), as the paper scores a map against the
   /// surface the camera observed; accuracy and precision still against the whole reference.
   std::string observed_by;
-  /// A JSON file (empty: none) with a similarity that moves the estimate onto the reference,
-  /// reference ~= scale * rotation * estimate + translation: `rotation` (3 rows of 3),
-  /// `translation` (3) and `scale` (1 if absent) at its top level, or eval-trajectory's output,
-  /// whose `se3_alignment` is taken: a map made in its client's own world frame is scored
-  /// where its trajectory aligns.
+  /// A JSON file (empty: none) with a similarity that moves the estimate onto the reference
+  /// first (ReadSimilarityFile, eval/trajectory.h): a map made in its client's own world frame
+  /// is scored where its trajectory aligns.
   std::string align;
   ObservedPointsOptions observed;
   ReconstructionEvalOptions eval;

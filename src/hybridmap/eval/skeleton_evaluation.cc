@@ -101,8 +101,10 @@ StatusOr<SkeletonSequenceEvaluation> EvaluateSkeletonFiles(
         pose.id = p.id;
         for (int src : **index) {
           const bool ok = src >= 0 && k.confidence[static_cast<size_t>(src)] >= options.min_score;
-          pose.points.push_back(src >= 0 ? k.points[static_cast<size_t>(src)]
-                                         : Eigen::Vector3d::Zero());
+          Eigen::Vector3d point =
+              src >= 0 ? k.points[static_cast<size_t>(src)] : Eigen::Vector3d::Zero();
+          if (options.align && src >= 0) point = options.align->Apply(point);
+          pose.points.push_back(point);
           pose.valid.push_back(ok);
         }
         det_poses.push_back(std::move(pose));

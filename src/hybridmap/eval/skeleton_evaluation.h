@@ -22,11 +22,13 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "hybridmap/core/status.h"
 #include "hybridmap/eval/skeleton_metrics.h"
+#include "hybridmap/eval/trajectory.h"
 
 namespace hybridmap {
 
@@ -39,6 +41,9 @@ struct SkeletonEvaluationOptions {
   /// every joint).
   double min_score = 0.0;
   bool per_frame = false;
+  /// Moves the detections first (world_truth = scale * rotation * world_detected + translation):
+  /// skeletons made in another world frame, a drone client's (ReadSimilarityFile).
+  std::optional<Similarity3> align;
 };
 
 /// The figures of the evaluated ground-truth people of one kind (an activity), pooled over

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
 #include <fstream>
 
 namespace hybridmap {
@@ -77,6 +78,54 @@ TEST(EvaluateSkeletonFiles, MapsKeypointSetsByNameAndScoresPeopleInView) {
   ASSERT_TRUE(a.ok());
   EXPECT_EQ(a->frames[0].matched, 2);
   EXPECT_NEAR(a->frames[0].mpjpe_m, 0.05, 1e-9);
+}
+
+TEST(EvaluateSkeletonFiles, AlignMovesTheDetectionsIntoTheTruthsFrame) {
+  // The detections of the test above made in a frame turned a quarter about z and shifted:
+  // the similarity that takes them back scores them as in the truth's frame.
+  Similarity3 back;
+  back.rotation =
+      Eigen::AngleAxisd(1.5707963267948966, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  back.translation = Eigen::Vector3d(1.0, -2.0, 0.5);
+  const fs::path json =
+      fs::path(::testing::TempDir()) / ("eval_align_" + std::to_string(getpid()) + ".json");
+  nlohmann::json a = {
+      {"rotation", nlohmann::json::array()}, {"translation", {1.0, -2.0, 0.5}}, {"scale", 1.0}};
+  for (int i = 0; i < 3; ++i)
+    a["rotation"].push_back({back.rotation(i, 0), back.rotation(i, 1), back.rotation(i, 2)});
+  std::ofstream(json) << nlohmann::json({{"se3_alignment", a}}).dump();
+  auto read = ReadSimilarityFile(json);
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  // Detections in the turned frame: inverse of `back` applied to the truth-frame ones.
+  const fs::path det =
+      fs::path(::testing::TempDir()) / ("eval_turned_" + std::to_string(getpid()) + ".jsonl");
+  {
+    nlohmann::json coco = nlohmann::json::array();
+    for (int k = 0; k < 17; ++k) {
+      const Eigen::Vector3d p =
+          back.rotation.transpose() * (Eigen::Vector3d(0.0, 2.0, 0.1 * k) - back.translation);
+      coco.push_back({p.x(), p.y(), p.z(), 0.9});
+    }
+    std::ofstream(det)
+        << nlohmann::json(
+               {{"frame", 0},
+                {"people", {{{"track_id", 0}, {"keypoint_set", "coco17"}, {"keypoints", coco}}}}})
+               .dump()
+        << "\n";
+  }
+  SkeletonEvaluationOptions o;
+  auto without = EvaluateSkeletonFiles(det, WriteTruth(), o);
+  ASSERT_TRUE(without.ok());
+  EXPECT_EQ(without->frames[0].matched, 0);  // far away in the truth's frame
+  o.align = *read;
+  auto with = EvaluateSkeletonFiles(det, WriteTruth(), o);
+  ASSERT_TRUE(with.ok());
+  EXPECT_EQ(with->frames[0].matched, 1);
+  EXPECT_NEAR(with->frames[0].mpjpe_m, 0.0, 1e-9);
+  // Not a rotation: a clear error.
+  std::ofstream(json)
+      << R"({"rotation": [[2, 0, 0], [0, 1, 0], [0, 0, 1]], "translation": [0, 0, 0]})";
+  EXPECT_FALSE(ReadSimilarityFile(json).ok());
 }
 
 TEST(EvaluateSkeletonFiles, JsonAndErrors) {

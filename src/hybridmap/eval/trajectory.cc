@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hybridmap/io/file_io.h"
+#include "hybridmap/io/json_io.h"
 
 namespace hybridmap {
 
@@ -107,6 +108,29 @@ Status TrajectoryEvalOptions::Validate() const {
   if (!(max_gap_s > 0))
     return InvalidArgumentError(fmt::format("max_gap_s must be > 0, got {}", max_gap_s));
   return Status::Ok();
+}
+
+StatusOr<Similarity3> ReadSimilarityFile(const std::filesystem::path& path) {
+  HM_ASSIGN_OR_RETURN(const nlohmann::json file, ReadJsonFile(path));
+  const nlohmann::json& a = file.contains("se3_alignment") ? file["se3_alignment"] : file;
+  Similarity3 s;
+  try {
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) s.rotation(i, j) = a.at("rotation").at(i).at(j).get<double>();
+      s.translation(i) = a.at("translation").at(i).get<double>();
+    }
+    if (a.contains("scale")) s.scale = a["scale"].get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    return InvalidArgumentError(
+        fmt::format("'{}': no similarity (rotation: 3 x 3, translation: 3, scale) in it: {}",
+                    path.string(), e.what()));
+  }
+  if (!s.rotation.allFinite() || !s.translation.allFinite() || !(s.scale > 0) ||
+      (s.rotation.transpose() * s.rotation - Eigen::Matrix3d::Identity()).norm() > 1e-3 ||
+      s.rotation.determinant() < 0)
+    return InvalidArgumentError(
+        fmt::format("'{}': its rotation is not a rotation or its scale not > 0", path.string()));
+  return s;
 }
 
 StatusOr<Similarity3> AlignUmeyama(const std::vector<Eigen::Vector3d>& from,

@@ -41,6 +41,12 @@ struct Similarity3 {
   }
 };
 
+/// A similarity from a JSON file: `rotation` (3 rows of 3), `translation` (3) and `scale` (1 if
+/// absent) at its top level, or eval-trajectory's output, whose `se3_alignment` is taken (a
+/// map or skeletons made in a drone client's own world frame, moved to where its trajectory
+/// aligns with the truth's). InvalidArgument naming the file for anything else.
+StatusOr<Similarity3> ReadSimilarityFile(const std::filesystem::path& path);
+
 /// Least-squares alignment of `from` onto `to` (corresponding points, at least 3 not on one
 /// line), with the scale when `with_scale`. InvalidArgument for degenerate input.
 StatusOr<Similarity3> AlignUmeyama(const std::vector<Eigen::Vector3d>& from,
