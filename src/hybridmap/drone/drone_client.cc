@@ -306,6 +306,7 @@ nlohmann::json DroneFlightReportJson(const DroneFlightReport& r) {
         {"rejected", r.rejected},
         {"fused", r.server_fused}}},
       {"send_latency_ms", {{"median", r.send_latency_median_ms}, {"p95", r.send_latency_p95_ms}}},
+      {"decode_ms", {{"median", r.decode_median_ms}, {"p95", r.decode_p95_ms}}},
       {"landing_reason", r.landing_reason},
       {"stream_error", r.stream_error},
       {"link",
@@ -359,6 +360,7 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
   });
 
   std::string altitude_csv = "t,height_m,tof_cm\n", state_log, tracking_jsonl;
+  std::vector<double> decode_ms;
   double last_state_time = 0;
   double last_sent = -1e9, last_picture = watch.ElapsedS();
   int tracked_window = 0;
@@ -404,6 +406,7 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
     }
     last_picture = watch.ElapsedS();
     ++report.pictures;
+    decode_ms.push_back(picture->decode_ms);
     if (picture->damaged) {  // a lost datagram: not streamed until the next clean key frame
       ++report.damaged;
       if (!m.options.track_damaged) continue;
@@ -535,6 +538,8 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
   report.stream_error = m.stream_error;
   report.send_latency_median_ms = Percentile(m.latencies_ms, 0.5);
   report.send_latency_p95_ms = Percentile(m.latencies_ms, 0.95);
+  report.decode_median_ms = Percentile(decode_ms, 0.5);
+  report.decode_p95_ms = Percentile(decode_ms, 0.95);
   if (m.server) {
     if (m.stream_error.empty()) {
       StatusOr<net::native::EndAck> end = m.server->Finish();

@@ -99,6 +99,8 @@ struct DroneFlightReport {
   /// From a picture's capture (the emulator's stamp; else its receipt) to its frame being
   /// handed to the server's socket (ms), median and 95th percentile.
   double send_latency_median_ms = 0, send_latency_p95_ms = 0;
+  /// From a picture's last datagram to its decoded picture (ms), median and 95th percentile.
+  double decode_median_ms = 0, decode_p95_ms = 0;
   TelloLinkStats link;
   double seconds = 0;
   /// Every metric pose (each tracked picture once metric, sent or not), at capture times.
