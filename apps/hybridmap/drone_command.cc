@@ -119,6 +119,10 @@ void AddDroneCommand(CLI::App& app, int* exit_code) {
   cmd->add_option("--track-scale", args->options.track_scale,
                   "the tracker sees the pictures at this share of their size (0.5: 4x faster)")
       ->capture_default_str();
+  cmd->add_option("--people-mask", args->options.people_mask,
+                  "people-aware tracking: movenet (no features on the people MoveNet finds) or "
+                  "none")
+      ->capture_default_str();
   cmd->add_option("--drift", args->options.scale.drift,
                   "in the metric phase: floor (the unit's drift followed by the floor) or none")
       ->capture_default_str();

@@ -41,6 +41,31 @@ double Percentile(std::vector<double> v, double q) {
 
 std::string Name(const std::string& action) { return action.substr(0, action.find(' ')); }
 
+// The height at time t, interpolated between the states around it (the pictures come later than
+// the states of their time, the more so on a loaded machine); nothing when no state lies within
+// `max_age` of t.
+std::optional<double> HeightAt(const std::deque<std::pair<double, double>>& heights, double t,
+                               double max_age) {
+  if (heights.empty()) return std::nullopt;
+  if (t <= heights.front().first) {
+    if (heights.front().first - t > max_age) return std::nullopt;
+    return heights.front().second;
+  }
+  if (t >= heights.back().first) {
+    if (t - heights.back().first > max_age) return std::nullopt;
+    return heights.back().second;
+  }
+  for (size_t i = 1; i < heights.size(); ++i) {
+    const auto& [t1, h1] = heights[i];
+    if (t1 < t) continue;
+    const auto& [t0, h0] = heights[i - 1];
+    if (t1 - t0 > 2 * max_age) return std::nullopt;  // a gap in the states
+    const double a = (t - t0) / std::max(t1 - t0, 1e-9);
+    return h0 + a * (h1 - h0);
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 Status DroneClientOptions::Validate() const {
@@ -59,6 +84,12 @@ Status DroneClientOptions::Validate() const {
     return InvalidArgumentError("drone: low_battery_percent must be in [0, 90]");
   if (!(rc_rate_hz >= 1 && rc_rate_hz <= 100))
     return InvalidArgumentError("drone: rc_rate_hz must be in [1, 100]");
+  if (people_mask != "none" && people_mask != "movenet")
+    return InvalidArgumentError(
+        fmt::format("drone: people_mask '{}' is not none or movenet", people_mask));
+  if (people_every < 1) return InvalidArgumentError("drone: people_every must be >= 1");
+  if (!(people_margin >= 0 && people_margin <= 1))
+    return InvalidArgumentError("drone: people_margin must be in [0, 1]");
   if (!(track_scale >= 0.25 && track_scale <= 1.0))
     return InvalidArgumentError(
         fmt::format("drone: track_scale {} is outside [0.25, 1]", track_scale));
@@ -79,7 +110,8 @@ struct DroneClient::Impl {
   PinholeCamera camera;          // of the undistorted pictures (what is streamed)
   PinholeCamera tracker_camera;  // of the pictures the tracker sees (track_scale)
   std::unique_ptr<tracking::MonocularTracker> tracker;
-  MetricTrainer trainer;  // the flying thread's alone
+  std::unique_ptr<people::SkeletonDetector> people;  // people_mask movenet
+  MetricTrainer trainer;                             // the flying thread's alone
 
   // Actions for the control thread.
   std::mutex action_mutex;
@@ -260,6 +292,16 @@ StatusOr<std::unique_ptr<DroneClient>> DroneClient::Connect(const DroneClientOpt
     t.cy = (m.camera.cy + 0.5) * sy - 0.5;
   }
   m.tracker = std::make_unique<tracking::MonocularTracker>(m.tracker_camera, options.tracker);
+  if (options.people_mask == "movenet") {
+    people::SkeletonDetectorOptions d;
+    d.type = "movenet";
+    d.threads = 1;
+    StatusOr<std::unique_ptr<people::SkeletonDetector>> detector = people::MakeSkeletonDetector(d);
+    if (!detector.ok())
+      return detector.status().WithContext(
+          "the people detector for people-aware tracking (--people-mask none goes without)");
+    m.people = std::move(*detector);
+  }
   if (!options.server_host.empty()) {
     net::native::Hello hello;
     hello.client_name = options.client_name;
@@ -293,6 +335,8 @@ nlohmann::json DroneFlightReportJson(const DroneFlightReport& r) {
       {"damaged", r.damaged},
       {"tracked", r.tracked},
       {"lost", r.lost},
+      {"people_detections", r.people_detections},
+      {"pictures_with_people", r.pictures_with_people},
       {"phase", std::string(FlightPhaseName(r.phase))},
       {"metric_after_s", r.metric_after_s},
       {"training_missing", r.training_missing},
@@ -361,6 +405,8 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
 
   std::string altitude_csv = "t,height_m,tof_cm\n", state_log, tracking_jsonl;
   std::vector<double> decode_ms;
+  std::vector<people::Box2d> people_boxes;        // the last detection's
+  std::deque<std::pair<double, double>> heights;  // the last 5 s of (time, tof height)
   double last_state_time = 0;
   double last_sent = -1e9, last_picture = watch.ElapsedS();
   int tracked_window = 0;
@@ -376,6 +422,9 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
     const std::optional<TimedState> state = m.link->LatestState();
     if (state && state->time_s != last_state_time) {
       last_state_time = state->time_s;
+      heights.push_back({state->time_s, TelloTofHeightM(state->state.tof_cm)});
+      while (heights.size() > 2 && heights.back().first - heights.front().first > 5.0)
+        heights.pop_front();
       altitude_csv += fmt::format("{:.6f},{:.3f},{}\n", state->time_s,
                                   TelloTofHeightM(state->state.tof_cm), state->state.tof_cm);
       std::string text = FormatTelloState(state->state);
@@ -429,14 +478,45 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
       m.flying = false;
       break;
     }
-    StatusOr<tracking::TrackResult> r = [&]() -> StatusOr<tracking::TrackResult> {
-      if (m.tracker_camera.width == image.width()) return m.tracker->Track(image);
-      ColorImage small(m.tracker_camera.width, m.tracker_camera.height);
+    // The picture the tracker sees (track_scale), and the people's boxes kept out of it.
+    ColorImage small;
+    if (m.tracker_camera.width != image.width()) {
+      small = ColorImage(m.tracker_camera.width, m.tracker_camera.height);
       const cv::Mat src(image.height(), image.width(), CV_8UC3, image.data());
       cv::Mat dst(small.height(), small.width(), CV_8UC3, small.data());
       cv::resize(src, dst, dst.size(), 0, 0, cv::INTER_AREA);
-      return m.tracker->Track(small);
-    }();
+    }
+    const ColorImage& seen = small.empty() ? image : small;
+    if (m.people && (report.pictures - 1) % m.options.people_every == 0) {
+      people::DetectorFrame d;
+      d.color = &seen;
+      d.camera = m.tracker_camera;
+      StatusOr<std::vector<people::DetectedPerson>> found = m.people->Detect(d);
+      if (found.ok()) {
+        people_boxes.clear();
+        for (const people::DetectedPerson& p : *found) people_boxes.push_back(p.image.box_px);
+        report.people_detections += static_cast<int>(people_boxes.size());
+      } else {
+        HM_LOG_WARN("drone: people detection: {}", found.status().message());
+      }
+    }
+    std::optional<Mask> exclude;
+    if (!people_boxes.empty()) {
+      ++report.pictures_with_people;
+      exclude.emplace(seen.width(), seen.height(), 0);
+      for (const people::Box2d& b : people_boxes) {
+        const double gx = m.options.people_margin * b.width(),
+                     gy = m.options.people_margin * b.height();
+        const int x0 = std::max(0, static_cast<int>(b.min_x - gx));
+        const int y0 = std::max(0, static_cast<int>(b.min_y - gy));
+        const int x1 = std::min(seen.width() - 1, static_cast<int>(b.max_x + gx));
+        const int y1 = std::min(seen.height() - 1, static_cast<int>(b.max_y + gy));
+        for (int y = y0; y <= y1; ++y) {
+          for (int x = x0; x <= x1; ++x) (*exclude)(x, y) = kMaskOn;
+        }
+      }
+    }
+    StatusOr<tracking::TrackResult> r = m.tracker->Track(seen, exclude ? &*exclude : nullptr);
     if (!r.ok()) {
       failure = r.status();
       m.EmergencyLand("the tracker failed", &report);
@@ -455,9 +535,7 @@ StatusOr<DroneFlightReport> DroneClient::Fly(const std::vector<ScriptStep>& scri
     if (r->has_pose) {
       ++report.tracked;
       ++tracked_window;
-      if (state && captured - state->time_s < m.options.altitude_max_age_s &&
-          state->time_s - captured < m.options.altitude_max_age_s)
-        altitude = TelloTofHeightM(state->state.tof_cm);
+      altitude = HeightAt(heights, captured, m.options.altitude_max_age_s);
       const FlightPhase before = m.trainer.phase();
       m.trainer.Observe(r->world_from_camera.translation(), altitude);
       if (before != FlightPhase::kMetric && m.trainer.phase() == FlightPhase::kMetric)

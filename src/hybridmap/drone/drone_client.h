@@ -23,6 +23,7 @@
 #include "hybridmap/drone/flight.h"
 #include "hybridmap/drone/tello_link.h"
 #include "hybridmap/io/trajectory_io.h"
+#include "hybridmap/people/skeleton_detector.h"
 #include "hybridmap/tracking/monocular_tracker.h"
 
 namespace hybridmap::drone {
@@ -55,6 +56,13 @@ struct DroneClientOptions {
   double rc_rate_hz = 20;
   /// An altitude older than this (s) is not used for the scale.
   double altitude_max_age_s = 0.3;
+  /// People-aware tracking: "movenet" finds the people (the people models' MoveNet, one
+  /// thread) in every `people_every`-th picture the tracker sees, and no feature is taken inside
+  /// their boxes (grown by `people_margin` of their size) until the next detection; "none"
+  /// leaves it to PnP-RANSAC's rigidity test.
+  std::string people_mask = "movenet";
+  int people_every = 3;
+  double people_margin = 0.15;
   /// Pictures damaged by lost datagrams (concealed by the decoder, every one up to the next
   /// clean key frame) are tracked (their damage is local, and RANSAC takes it) but never
   /// streamed; false: skipped altogether.
@@ -80,6 +88,7 @@ struct DroneStatus {
 
 struct DroneFlightReport {
   int pictures = 0, damaged = 0, tracked = 0, lost = 0;  // damaged: tracked, not sent
+  int people_detections = 0, pictures_with_people = 0;   // people_mask movenet
   int sent = 0, replaced = 0;  // replaced: a newer frame took the slot before it went out
   int queued = 0, dropped = 0, rejected = 0;  // the server's acks
   FlightPhase phase = FlightPhase::kInitial;

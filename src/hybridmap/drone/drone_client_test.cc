@@ -51,7 +51,8 @@ struct Rig {
     options.tello.command_port = emulator->command_port();
     options.tello.state_port = state_port;
     options.tello.video_port = video_port;
-    options.server_host.clear();  // no server
+    options.server_host.clear();   // no server
+    options.people_mask = "none";  // no people in these scenes; the models are not needed
     options.calibration = (dir / "calibration.yaml").string();
   }
   ~Rig() { fs::remove_all(dir); }
@@ -172,10 +173,10 @@ TEST(DroneClient, BadOptionsAreErrors) {
   DroneClientOptions o;
   o.send_rate_hz = 0;
   EXPECT_FALSE(DroneClient::Connect(o).ok());
-  o = {};
-  o.calibration = "no-such-camera";
-  o.server_host.clear();
-  auto c = DroneClient::Connect(o);
+  DroneClientOptions p;
+  p.calibration = "no-such-camera";
+  p.server_host.clear();
+  auto c = DroneClient::Connect(p);
   ASSERT_FALSE(c.ok());
   EXPECT_NE(c.status().message().find("no-such-camera"), std::string::npos);
 }
