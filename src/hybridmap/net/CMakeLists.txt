@@ -21,7 +21,10 @@ if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
   set(detector_protocol_fuzz_extra
     ${CMAKE_CURRENT_SOURCE_DIR}/detector_protocol.cc
     ${PROJECT_SOURCE_DIR}/src/hybridmap/core/keypoint_set.cc)
-  foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz detector_protocol_fuzz image_header_fuzz)
+  # The Tello SDK's text parsers (drone/tello_protocol.cc need only core and fmt).
+  set(tello_protocol_fuzz_extra ${PROJECT_SOURCE_DIR}/src/hybridmap/drone/tello_protocol.cc)
+  foreach(fuzzer native_protocol_fuzz legacy_protocol_fuzz detector_protocol_fuzz image_header_fuzz
+                 tello_protocol_fuzz)
     set(extra ${${fuzzer}_extra})
     set(out ${PROJECT_BINARY_DIR}/fuzz/${fuzzer})
     add_custom_command(
@@ -35,6 +38,7 @@ if(HYBRIDMAP_BUILD_TESTS AND HYBRIDMAP_CLANGXX)
               ${CMAKE_CURRENT_SOURCE_DIR}/legacy_protocol.h ${CMAKE_CURRENT_SOURCE_DIR}/native_protocol.h
               ${CMAKE_CURRENT_SOURCE_DIR}/detector_protocol.h
               ${PROJECT_SOURCE_DIR}/src/hybridmap/io/image_header.h
+              ${PROJECT_SOURCE_DIR}/src/hybridmap/drone/tello_protocol.h
       COMMENT "Building fuzz target ${fuzzer} with clang"
       VERBATIM)
     add_custom_target(${fuzzer} ALL DEPENDS ${out})
