@@ -26,6 +26,12 @@ class StageStats {
   std::map<std::string, std::vector<double>> samples_s_;  // guarded by mutex_
 };
 
+/// Now on the system clock, in seconds since 1970: time stamps that two processes on one machine
+/// share (a live client's capture times, the drone emulator's truth).
+inline double SystemClockSeconds() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
 /// Wall-clock stopwatch.
 class Stopwatch {
  public:

@@ -28,10 +28,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double WallSeconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -225,7 +221,7 @@ struct DroneClient::Impl {
           HM_LOG_ERROR("drone: streaming to the server stopped: {}", s.message());
           stream_error = s.message();
         } else {
-          latencies_ms.push_back(1000.0 * (WallSeconds() - p.captured_s));
+          latencies_ms.push_back(1000.0 * (SystemClockSeconds() - p.captured_s));
         }
       }
       if (recorder && record_status.ok()) record_status = recorder->Write(p.frame);

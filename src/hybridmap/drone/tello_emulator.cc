@@ -13,6 +13,7 @@
 #include <random>
 
 #include "hybridmap/core/log.h"
+#include "hybridmap/core/timing.h"
 #include "hybridmap/drone/h264.h"
 #include "hybridmap/drone/tello_protocol.h"
 #include "hybridmap/io/file_io.h"
@@ -38,10 +39,6 @@ constexpr double kLag = 0.25;                 // s, the velocity's first-order r
 constexpr double kClimbSpeed = 0.5;           // take-off and landing (m/s)
 constexpr double kTurnSpeed = 90.0 * kDeg;    // cw/ccw (rad/s)
 constexpr double kWallMargin = 0.25;          // m kept from walls and ceiling
-
-double WallSeconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 double WrapPi(double a) {
   while (a > kPi) a -= 2 * kPi;
@@ -514,7 +511,7 @@ struct TelloEmulator::Impl {
           next_state = now + 1.0 / options.state_rate_hz;
           const TelloState s = State();
           const std::string text = FormatTelloState(s);
-          const double wall = WallSeconds();
+          const double wall = SystemClockSeconds();
           altitude_csv +=
               fmt::format("{:.6f},{:.3f},{}\n", wall, TelloTofHeightM(s.tof_cm), s.tof_cm);
           state_log += fmt::format("{:.6f} {}", wall, text.substr(0, text.size() - 2)) + "\n";
@@ -554,7 +551,7 @@ struct TelloEmulator::Impl {
       }
       std::this_thread::sleep_until(next);
       next = std::max(next + interval, Clock::now());
-      const double wall = WallSeconds();
+      const double wall = SystemClockSeconds();
       const double scene_t = std::min(t, (options.scene.frames - 1) / options.scene.fps);
       if (Status s = sim->RenderView(index, scene_t, pose, &frame); !s.ok()) {
         HM_LOG_ERROR("tello emulator: {}", s.message());

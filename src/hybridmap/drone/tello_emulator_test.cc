@@ -37,6 +37,24 @@ std::unique_ptr<TelloEmulator> Emulator(int state_port, int video_port,
   return std::move(*e);
 }
 
+// A port free now (its next neighbour is taken to be free too: the tests' video port).
+int FreePort() {
+  auto probe = net::UdpSocket::Bind("127.0.0.1", 0);
+  EXPECT_TRUE(probe.ok());
+  return (*probe)->port();
+}
+
+// A link on loopback to `emulator`, receiving on the ports the emulator sends to.
+TelloLinkOptions LinkTo(const TelloEmulator& emulator, int state_port, int video_port) {
+  TelloLinkOptions lo;
+  lo.address = "127.0.0.1";
+  lo.local_address = "127.0.0.1";
+  lo.command_port = emulator.command_port();
+  lo.state_port = state_port;
+  lo.video_port = video_port;
+  return lo;
+}
+
 struct Client {
   std::unique_ptr<net::UdpSocket> commands, state, video;
   Client() {
@@ -152,18 +170,9 @@ TEST(TelloEmulator, FliesTheLinksCommandsAndReportsItInTheState) {
 }
 
 TEST(TelloEmulator, StreamsVideoThatTheLinkDecodesAndWritesItsTruth) {
-  auto probe = net::UdpSocket::Bind("127.0.0.1", 0);
-  ASSERT_TRUE(probe.ok());
-  const int base = (*probe)->port();
-  probe->reset();
+  const int base = FreePort();
   auto emulator = Emulator(base, base + 1);
-  TelloLinkOptions lo;
-  lo.address = "127.0.0.1";
-  lo.local_address = "127.0.0.1";
-  lo.command_port = emulator->command_port();
-  lo.state_port = base;
-  lo.video_port = base + 1;
-  auto link = TelloLink::Connect(lo);
+  auto link = TelloLink::Connect(LinkTo(*emulator, base, base + 1));
   ASSERT_TRUE(link.ok()) << link.status().message();
   ASSERT_TRUE((*link)->Do("streamon").ok());
   int pictures = 0, clean = 0;
@@ -196,21 +205,12 @@ TEST(TelloEmulator, StreamsVideoThatTheLinkDecodesAndWritesItsTruth) {
 }
 
 TEST(TelloEmulator, ALossyLinkDamagesPicturesAndRecoversAtKeyFrames) {
-  auto probe = net::UdpSocket::Bind("127.0.0.1", 0);
-  ASSERT_TRUE(probe.ok());
-  const int base = (*probe)->port();
-  probe->reset();
+  const int base = FreePort();
   TelloEmulatorOptions o;
   o.video_loss = 0.05;
   o.video_jitter_ms = 20;
   auto emulator = Emulator(base, base + 1, o);
-  TelloLinkOptions lo;
-  lo.address = "127.0.0.1";
-  lo.local_address = "127.0.0.1";
-  lo.command_port = emulator->command_port();
-  lo.state_port = base;
-  lo.video_port = base + 1;
-  auto link = TelloLink::Connect(lo);
+  auto link = TelloLink::Connect(LinkTo(*emulator, base, base + 1));
   ASSERT_TRUE(link.ok()) << link.status().message();
   ASSERT_TRUE((*link)->Do("streamon").ok());
   int damaged = 0, recovered = 0;

@@ -6,15 +6,12 @@
 #include <limits>
 
 #include "hybridmap/core/log.h"
+#include "hybridmap/core/timing.h"
 #include "hybridmap/drone/h264.h"
 
 namespace hybridmap::drone {
 
 namespace {
-
-double WallSeconds() {
-  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
 
 // Commands whose reply comes only once they have been flown.
 bool IsLong(const std::string& command) {
@@ -101,7 +98,7 @@ StatusOr<TelloReply> TelloLink::CommandLocked(const std::string& command) {
       if (!stale.ok() || !stale->has_value()) break;
     }
     HM_RETURN_IF_ERROR(command_->SendTo(command, drone));
-    last_command_s_ = WallSeconds();
+    last_command_s_ = SystemClockSeconds();
     {
       std::lock_guard<std::mutex> lock(mutex_);
       ++stats_.commands;
@@ -137,13 +134,13 @@ Status TelloLink::Do(const std::string& command) {
 }
 
 Status TelloLink::Rc(int roll, int pitch, int throttle, int yaw) {
-  last_command_s_ = WallSeconds();
+  last_command_s_ = SystemClockSeconds();
   return command_->SendTo(TelloRcCommand(roll, pitch, throttle, yaw),
                           {options_.address, options_.command_port});
 }
 
 Status TelloLink::SendNow(const std::string& command) {
-  last_command_s_ = WallSeconds();
+  last_command_s_ = SystemClockSeconds();
   return command_->SendTo(command, {options_.address, options_.command_port});
 }
 
@@ -155,7 +152,7 @@ std::optional<TimedState> TelloLink::LatestState() const {
 double TelloLink::StateAge() const {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!state_) return std::numeric_limits<double>::infinity();
-  return WallSeconds() - state_->time_s;
+  return SystemClockSeconds() - state_->time_s;
 }
 
 std::optional<TelloPicture> TelloLink::NextPicture(std::chrono::milliseconds timeout) {
@@ -187,7 +184,7 @@ void TelloLink::StateLoop() {
       continue;
     }
     ++stats_.states;
-    state_ = TimedState{*s, WallSeconds()};
+    state_ = TimedState{*s, SystemClockSeconds()};
   }
 }
 
@@ -203,7 +200,7 @@ void TelloLink::VideoLoop() {
   while (!stop_) {
     auto got = video_->Receive(buffer, std::chrono::milliseconds(100));
     if (!got.ok() || !got->has_value()) continue;
-    const double arrived = WallSeconds();
+    const double arrived = SystemClockSeconds();
     {
       std::lock_guard<std::mutex> lock(mutex_);
       ++stats_.datagrams;
@@ -225,7 +222,7 @@ void TelloLink::VideoLoop() {
     TelloPicture picture;
     picture.rgb = std::move((*p)->rgb);
     picture.time_s = arrived;
-    picture.decode_ms = 1000.0 * (WallSeconds() - arrived);
+    picture.decode_ms = 1000.0 * (SystemClockSeconds() - arrived);
     picture.index = index++;
     picture.keyframe = (*p)->keyframe;
     picture.damaged = (*p)->damaged;
@@ -241,7 +238,7 @@ void TelloLink::VideoLoop() {
 void TelloLink::KeepaliveLoop() {
   while (!stop_) {
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    if (WallSeconds() - last_command_s_ < options_.keepalive_s) continue;
+    if (SystemClockSeconds() - last_command_s_ < options_.keepalive_s) continue;
     std::unique_lock<std::mutex> lock(command_mutex_, std::try_to_lock);
     if (!lock.owns_lock()) continue;  // a command is in flight: that keeps it alive
     (void)CommandLocked("battery?");

@@ -168,10 +168,7 @@ void Session::WorkerLoop() {
                    std::chrono::duration<double>(Clock::now() - queued.received).count());
       // A time stamp on the system clock (a live client's capture time, as the drone client
       // sends): the latency from capture to fusion, across both processes.
-      const double now =
-          std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
-              .count();
-      const double since_capture = now - queued.frame.timestamp_s;
+      const double since_capture = SystemClockSeconds() - queued.frame.timestamp_s;
       if (since_capture >= 0 && since_capture < 300) latency_.Add("capture", since_capture);
     }
   }
